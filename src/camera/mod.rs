@@ -1,0 +1,463 @@
+//! The NanoCam: a pinhole (thin-lens) camera model with OpenCV conventions, camera-model files, and
+//! the mount at the blade root (thesis ch. 4, Table 4.1, Eqs. 4.3-4.4).
+//!
+//! # Conventions
+//!
+//! * Camera frame B (OpenCV): x right, y down, z forward along the optical axis; metres.
+//! * Pixel frame: u right, v down, in pixels; **pixel centres at integer coordinates**, so pixel
+//!   (0, 0) covers [-0.5, 0.5] x [-0.5, 0.5] and a 2048 x 1536 image spans u in [-0.5, 2047.5].
+//! * Projection `pixel_from_camera`: `x' = x / z`, `y' = y / z`, OpenCV's distortion
+//!   (k1, k2, p1, p2, k3), then `u = fx x'' + cx`, `v = fy y'' + cy`. This is exactly what
+//!   `cv::projectPoints` computes (a test checks agreement to 1e-6 px).
+//!
+//! # Example
+//!
+//! ```
+//! use heliotwist::camera::CameraModel;
+//! use nalgebra::Point3;
+//! let cam = CameraModel::nanocam_c1u();
+//! // One pixel subtends atan(3.1 um / 35 mm) = 0.005075 deg (thesis: 0.0051 deg).
+//! assert!((cam.pixel_angle_rad().to_degrees() - 0.005075).abs() < 1e-6);
+//! let px = cam.project(&Point3::new(0.0, 0.0, 50.0)).unwrap();
+//! assert_eq!((px.x, px.y), (1023.5, 767.5));
+//! ```
+
+pub mod mount;
+
+use std::path::Path;
+
+use nalgebra::{Point2, Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{check_finite, check_positive, ScenarioError};
+
+/// The default camera file, compiled in so the default scenario works from any directory.
+pub const NANOCAM_C1U_TOML: &str = include_str!("../../camera-models/nanocam-c1u.toml");
+/// The 70 mm lens option.
+pub const NANOCAM_C1U_70MM_TOML: &str = include_str!("../../camera-models/nanocam-c1u-70mm.toml");
+
+/// OpenCV's radial-tangential lens distortion coefficients (dimensionless). All zero: ideal pinhole.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Distortion {
+    /// Radial, r^2.
+    pub k1: f64,
+    /// Radial, r^4.
+    pub k2: f64,
+    /// Tangential.
+    pub p1: f64,
+    /// Tangential.
+    pub p2: f64,
+    /// Radial, r^6.
+    pub k3: f64,
+}
+
+impl Distortion {
+    /// True when every coefficient is zero.
+    pub fn is_zero(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Apply distortion to normalised image coordinates (x/z, y/z).
+    pub fn distort(&self, x: f64, y: f64) -> (f64, f64) {
+        let r2 = x * x + y * y;
+        let radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
+        (
+            x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x),
+            y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y,
+        )
+    }
+
+    /// Invert [`Distortion::distort`] by fixed-point iteration (as OpenCV's `undistortPoints`).
+    pub fn undistort(&self, xd: f64, yd: f64) -> (f64, f64) {
+        if self.is_zero() {
+            return (xd, yd);
+        }
+        let (mut x, mut y) = (xd, yd);
+        for _ in 0..50 {
+            let r2 = x * x + y * y;
+            let radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
+            let dx = 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x);
+            let dy = self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y;
+            let (nx, ny) = ((xd - dx) / radial, (yd - dy) / radial);
+            let done = (nx - x).abs() < 1e-15 && (ny - y).abs() < 1e-15;
+            x = nx;
+            y = ny;
+            if done {
+                break;
+            }
+        }
+        (x, y)
+    }
+}
+
+/// A camera model file (`camera-models/*.toml`), as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    /// Human-readable name.
+    pub name: String,
+    /// Lens focal length (mm).
+    pub focal_length_mm: f64,
+    /// Image width (px).
+    pub width_px: u32,
+    /// Image height (px).
+    pub height_px: u32,
+    /// Square pixel pitch (um).
+    pub pixel_pitch_um: f64,
+    /// Sensor output bit depth (bits), 1 to 16.
+    pub bit_depth: u32,
+    /// Principal point (px); the image centre when left out.
+    #[serde(default)]
+    pub principal_point_px: Option<[f64; 2]>,
+    /// Lens distortion; zero when left out.
+    #[serde(default)]
+    pub distortion: Distortion,
+}
+
+/// A validated pinhole camera: intrinsics in pixels plus distortion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CameraModel {
+    /// Human-readable name.
+    pub name: String,
+    /// Focal length (mm).
+    pub focal_length_mm: f64,
+    /// Pixel pitch (um).
+    pub pixel_pitch_um: f64,
+    /// Focal length in x (px).
+    pub fx: f64,
+    /// Focal length in y (px).
+    pub fy: f64,
+    /// Principal point x (px).
+    pub cx: f64,
+    /// Principal point y (px).
+    pub cy: f64,
+    /// Image width (px).
+    pub width_px: u32,
+    /// Image height (px).
+    pub height_px: u32,
+    /// Sensor bit depth (bits).
+    pub bit_depth: u32,
+    /// Lens distortion.
+    pub distortion: Distortion,
+}
+
+/// Why a point has no pixel.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ProjectionError {
+    /// The point is on or behind the camera's image plane (z <= 0 in the camera frame).
+    #[error("point is behind the camera (z = {z_m} m)")]
+    BehindCamera {
+        /// Depth along the optical axis (m).
+        z_m: f64,
+    },
+    /// The point projects outside the image.
+    #[error("point projects outside the image at ({u_px:.1}, {v_px:.1}) px")]
+    OutOfImage {
+        /// Column (px).
+        u_px: f64,
+        /// Row (px).
+        v_px: f64,
+    },
+}
+
+impl CameraModel {
+    /// Parse and validate a camera file's text. `source` names it in errors.
+    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ScenarioError> {
+        let file: CameraFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: Some(source.into()),
+            message: e.to_string(),
+        })?;
+        Self::from_file(&file, source)
+    }
+
+    /// Read a camera file from disk. The two shipped models (`camera-models/nanocam-c1u.toml`,
+    /// `camera-models/nanocam-c1u-70mm.toml`) are compiled in and used when the file is not on disk
+    /// under that relative path.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        match std::fs::read_to_string(path) {
+            Ok(text) => Self::from_toml_str(&text, &path.display().to_string()),
+            Err(source) => {
+                let name = path.to_string_lossy();
+                let builtin = if name.ends_with("camera-models/nanocam-c1u.toml") {
+                    Some(NANOCAM_C1U_TOML)
+                } else if name.ends_with("camera-models/nanocam-c1u-70mm.toml") {
+                    Some(NANOCAM_C1U_70MM_TOML)
+                } else {
+                    None
+                };
+                match (builtin, path.is_relative()) {
+                    (Some(text), true) => Self::from_toml_str(text, &name),
+                    _ => Err(ScenarioError::Io {
+                        path: path.to_path_buf(),
+                        source,
+                    }),
+                }
+            }
+        }
+    }
+
+    /// Validate a parsed camera file.
+    pub fn from_file(file: &CameraFile, source: &str) -> Result<Self, ScenarioError> {
+        let key = |k: &str| format!("{source}: {k}");
+        check_positive(&key("focal_length_mm"), file.focal_length_mm)?;
+        check_positive(&key("pixel_pitch_um"), file.pixel_pitch_um)?;
+        for (k, v) in [("width_px", file.width_px), ("height_px", file.height_px)] {
+            if !(2..=65536).contains(&v) {
+                return Err(ScenarioError::invalid(
+                    &key(k),
+                    v,
+                    "an integer from 2 to 65536",
+                ));
+            }
+        }
+        if !(1..=16).contains(&file.bit_depth) {
+            return Err(ScenarioError::invalid(
+                &key("bit_depth"),
+                file.bit_depth,
+                "1 to 16 bits",
+            ));
+        }
+        let (w, h) = (file.width_px as f64, file.height_px as f64);
+        let [cx, cy] = file
+            .principal_point_px
+            .unwrap_or([(w - 1.0) / 2.0, (h - 1.0) / 2.0]);
+        check_finite(&key("principal_point_px[0]"), cx)?;
+        check_finite(&key("principal_point_px[1]"), cy)?;
+        if !(-0.5..=w - 0.5).contains(&cx) || !(-0.5..=h - 0.5).contains(&cy) {
+            return Err(ScenarioError::invalid(
+                &key("principal_point_px"),
+                format!("[{cx}, {cy}]"),
+                "a point inside the image",
+            ));
+        }
+        let d = file.distortion;
+        for (k, v) in [
+            ("k1", d.k1),
+            ("k2", d.k2),
+            ("p1", d.p1),
+            ("p2", d.p2),
+            ("k3", d.k3),
+        ] {
+            check_finite(&key(&format!("distortion.{k}")), v)?;
+        }
+        let f_px = file.focal_length_mm / (file.pixel_pitch_um * 1e-3);
+        Ok(Self {
+            name: file.name.clone(),
+            focal_length_mm: file.focal_length_mm,
+            pixel_pitch_um: file.pixel_pitch_um,
+            fx: f_px,
+            fy: f_px,
+            cx,
+            cy,
+            width_px: file.width_px,
+            height_px: file.height_px,
+            bit_depth: file.bit_depth,
+            distortion: d,
+        })
+    }
+
+    /// The thesis's camera (Table 4.1): NanoCam C1U, 35 mm, 2048 x 1536, 3.1 um.
+    pub fn nanocam_c1u() -> Self {
+        match Self::from_toml_str(NANOCAM_C1U_TOML, "camera-models/nanocam-c1u.toml") {
+            Ok(c) => c,
+            Err(e) => panic!("the compiled-in camera file is invalid: {e}"),
+        }
+    }
+
+    /// The 3x3 intrinsic matrix K (px).
+    pub fn k_matrix(&self) -> nalgebra::Matrix3<f64> {
+        nalgebra::Matrix3::new(self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0)
+    }
+
+    /// Angle one pixel subtends at the optical axis, atan(pitch / f) (rad).
+    pub fn pixel_angle_rad(&self) -> f64 {
+        (1.0 / self.fx).atan()
+    }
+
+    /// Full horizontal, vertical and diagonal fields of view (deg), derived from the sensor size.
+    pub fn field_of_view_deg(&self) -> (f64, f64, f64) {
+        let (w, h) = (
+            self.width_px as f64 / self.fx,
+            self.height_px as f64 / self.fy,
+        );
+        let full = |half: f64| 2.0 * (half / 2.0).atan().to_degrees();
+        (full(w), full(h), full(w.hypot(h)))
+    }
+
+    /// Project a point in the camera frame to pixels, whether or not it lands inside the image.
+    /// Fails only for points on or behind the image plane.
+    pub fn project_unbounded(
+        &self,
+        point_in_camera: &Point3<f64>,
+    ) -> Result<Point2<f64>, ProjectionError> {
+        let z = point_in_camera.z;
+        if z.is_nan() || z <= 0.0 {
+            return Err(ProjectionError::BehindCamera { z_m: z });
+        }
+        let (xd, yd) = self
+            .distortion
+            .distort(point_in_camera.x / z, point_in_camera.y / z);
+        Ok(Point2::new(self.fx * xd + self.cx, self.fy * yd + self.cy))
+    }
+
+    /// Project a point in the camera frame to pixels; points outside the image are an error.
+    pub fn project(&self, point_in_camera: &Point3<f64>) -> Result<Point2<f64>, ProjectionError> {
+        let px = self.project_unbounded(point_in_camera)?;
+        if self.contains(&px) {
+            Ok(px)
+        } else {
+            Err(ProjectionError::OutOfImage {
+                u_px: px.x,
+                v_px: px.y,
+            })
+        }
+    }
+
+    /// True when a pixel coordinate lies on the sensor, [-0.5, w - 0.5] x [-0.5, h - 0.5].
+    pub fn contains(&self, px: &Point2<f64>) -> bool {
+        px.x >= -0.5
+            && px.x <= self.width_px as f64 - 0.5
+            && px.y >= -0.5
+            && px.y <= self.height_px as f64 - 0.5
+    }
+
+    /// Back-project a pixel to the unit ray through it, in the camera frame (z > 0).
+    pub fn ray_from_pixel(&self, px: &Point2<f64>) -> Vector3<f64> {
+        let (x, y) = self
+            .distortion
+            .undistort((px.x - self.cx) / self.fx, (px.y - self.cy) / self.fy);
+        Vector3::new(x, y, 1.0).normalize()
+    }
+}
+
+/// A camera model on its root mount: projects blade-frame points to pixels.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MountedCamera {
+    /// The camera's intrinsics.
+    pub model: CameraModel,
+    /// Where it sits on the root.
+    pub mount: mount::CameraMount,
+}
+
+impl MountedCamera {
+    /// `pixel_from_blade`: project a blade-frame point; outside the image is an error.
+    pub fn pixel_from_blade(
+        &self,
+        point_in_blade: &Point3<f64>,
+    ) -> Result<Point2<f64>, ProjectionError> {
+        self.model
+            .project(&self.mount.point_in_camera(point_in_blade))
+    }
+
+    /// Project a blade-frame point whether or not it lands inside the image.
+    pub fn pixel_from_blade_unbounded(
+        &self,
+        point_in_blade: &Point3<f64>,
+    ) -> Result<Point2<f64>, ProjectionError> {
+        self.model
+            .project_unbounded(&self.mount.point_in_camera(point_in_blade))
+    }
+
+    /// The ray through a pixel, in the blade frame: (origin = camera centre, unit direction).
+    pub fn ray_in_blade(&self, px: &Point2<f64>) -> (Point3<f64>, Vector3<f64>) {
+        let dir = self.mount.camera_from_blade_rotation().inverse() * self.model.ray_from_pixel(px);
+        (self.mount.camera_in_blade(), dir)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn distorted() -> CameraModel {
+        let mut c = CameraModel::nanocam_c1u();
+        c.distortion = Distortion {
+            k1: -0.2,
+            k2: 0.05,
+            p1: 1e-3,
+            p2: -5e-4,
+            k3: 0.01,
+        };
+        c
+    }
+
+    /// Table 4.1 values and the derived field of view (closed form 2 atan(w p / 2 f)).
+    #[test]
+    fn nanocam_intrinsics() {
+        let c = CameraModel::nanocam_c1u();
+        assert!((c.fx - 35.0 / 0.0031).abs() < 1e-9);
+        let (h, v, d) = c.field_of_view_deg();
+        assert!(
+            (h - 10.3648).abs() < 1e-3 && (v - 7.7829).abs() < 1e-3 && (d - 12.9362).abs() < 1e-3
+        );
+        let c70 = CameraModel::from_toml_str(NANOCAM_C1U_70MM_TOML, "70mm").expect("valid");
+        assert!((c70.pixel_angle_rad() - c.pixel_angle_rad() / 2.0).abs() < 1e-12);
+    }
+
+    /// pixel -> ray -> pixel returns the pixel to 1e-9 px, with and without distortion.
+    #[test]
+    fn pixel_ray_pixel_round_trip() {
+        for cam in [CameraModel::nanocam_c1u(), distorted()] {
+            for (u, v) in [
+                (0.0, 0.0),
+                (1023.5, 767.5),
+                (2047.0, 1535.0),
+                (100.25, 1400.75),
+            ] {
+                let ray = cam.ray_from_pixel(&Point2::new(u, v));
+                let back = cam.project(&Point3::from(ray * 37.0)).expect("in view");
+                assert!(
+                    (back.x - u).abs() < 1e-9 && (back.y - v).abs() < 1e-9,
+                    "{u},{v} -> {back}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn typed_projection_failures() {
+        let c = CameraModel::nanocam_c1u();
+        assert!(matches!(
+            c.project(&Point3::new(0.0, 0.0, -1.0)),
+            Err(ProjectionError::BehindCamera { .. })
+        ));
+        assert!(matches!(
+            c.project(&Point3::new(10.0, 0.0, 1.0)),
+            Err(ProjectionError::OutOfImage { .. })
+        ));
+    }
+
+    #[test]
+    fn bad_camera_files_name_the_field() {
+        let base = NANOCAM_C1U_TOML;
+        let cases = [
+            (
+                base.replace("focal_length_mm = 35.0", "focal_length_mm = -35.0"),
+                "focal_length_mm",
+            ),
+            (
+                base.replace("pixel_pitch_um = 3.1", "pixel_pitch_um = 0.0"),
+                "pixel_pitch_um",
+            ),
+            (
+                base.replace("focal_length_mm = 35.0\n", ""),
+                "focal_length_mm",
+            ),
+            (
+                base.replace("bit_depth = 10", "bit_depth = 40"),
+                "bit_depth",
+            ),
+            (base.replace("width_px = 2048", "width_px = 0"), "width_px"),
+            (base.replace("k1 = 0.0", "k1 = nan"), "distortion.k1"),
+            (
+                base.replace("[1023.5, 767.5]", "[5000.0, 767.5]"),
+                "principal_point_px",
+            ),
+        ];
+        for (text, field) in cases {
+            let e = CameraModel::from_toml_str(&text, "cam.toml").expect_err("invalid");
+            assert!(e.to_string().contains(field), "{field}: {e}");
+        }
+    }
+}

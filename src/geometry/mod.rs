@@ -1,0 +1,314 @@
+//! The deformed blade in 3D: coning from solar pressure (Eq. 4.1) and twist (Eq. 4.2), in the
+//! blade frame N of [`crate::camera::mount`] (x chordwise to the leading edge, y spanwise, z toward
+//! the camera).
+//!
+//! # Coning (Eq. 4.1)
+//!
+//! The local coning slope is `beta(r) = 2 p_n / (t rho Omega^2 (R + r))`; integrating from the root,
+//! the flapwise deflection is `w(r) = 2 p_n / (t rho Omega^2) ln((R + r) / R)`, away from the camera
+//! (the Sun-lit side is the camera side), so the coned centreline is `(0, r, -w(r))`. Eq. 4.1 uses the
+//! membrane's own centrifugal stress only, so the tip mass does not enter it. With Table 2.1's blade
+//! the tip deflection is `2 ln 2 p_n / (t rho Omega^2) = 3.03e5 m/Pa * p_n`: the thesis's 0.28 m needs
+//! p_n = 9.23e-7 Pa; a perfect reflector facing the Sun at 1 AU feels 9.08e-6 Pa and cones 2.75 m.
+//!
+//! # Twist (Eq. 4.2)
+//!
+//! A chord point at chordwise coordinate `s` (m, +c/2 = leading edge) of a section twisted by
+//! `theta` (rad, differential twist theta_i - theta_1) sits at
+//! `centre(r) + s cos(theta) x_N - s sin(theta) n(r)`, Eq. 4.2's rotation about the span axis applied
+//! about the *coned* local span axis, `n(r)` being the coned surface normal. (Applying Eq. 4.2 about
+//! the root's y axis after coning, literally, would swing the coned centreline sideways by
+//! `w sin(theta)`, which a twist does not do.) Between rungs the twist is linear in span, as in the
+//! membrane ladder.
+
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Thesis value of the solar pressure that reproduces its 0.28 m tip deflection (Pa).
+pub const THESIS_SOLAR_PRESSURE_PA: f64 = 9.23e-7;
+/// Radiation pressure on a perfect reflector facing the Sun at 1 AU, 2 * 1361 W/m^2 / c (Pa).
+pub const PHYSICAL_SOLAR_PRESSURE_1AU_PA: f64 = 2.0 * 1361.0 / 299_792_458.0;
+
+/// Coning of the blade under solar pressure (Eq. 4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Coning {
+    /// Normal solar pressure p_n (Pa); zero for a flat blade.
+    pub solar_pressure_pa: f64,
+    /// Membrane thickness t (m).
+    pub thickness_m: f64,
+    /// Membrane density rho (kg/m^3).
+    pub density_kg_m3: f64,
+    /// Spin rate Omega (rad/s).
+    pub spin_rate_rad_s: f64,
+    /// Blade span R (m).
+    pub span_m: f64,
+}
+
+impl Coning {
+    fn scale_m(&self) -> f64 {
+        2.0 * self.solar_pressure_pa
+            / (self.thickness_m * self.density_kg_m3 * self.spin_rate_rad_s.powi(2))
+    }
+
+    /// Local coning slope beta(r) = dw/dr (rad).
+    pub fn slope_rad(&self, r_m: f64) -> f64 {
+        self.scale_m() / (self.span_m + r_m)
+    }
+
+    /// Flapwise deflection w(r) away from the camera (m), w(0) = 0.
+    pub fn deflection_m(&self, r_m: f64) -> f64 {
+        self.scale_m() * ((self.span_m + r_m) / self.span_m).ln()
+    }
+
+    /// Deflection at the tip (m).
+    pub fn tip_deflection_m(&self) -> f64 {
+        self.deflection_m(self.span_m)
+    }
+}
+
+/// Static differential-twist profiles along the span, in the spirit of thesis Fig. 4.4, as functions
+/// of `xi = r / R` with amplitude `A` (the twist at the profile's peak).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum TwistProfile {
+    /// `A xi`: a constant twist rate, root to tip.
+    Uniform,
+    /// `A (2 xi - xi^2)`: rises from the root and flattens at the free tip, as the blade lags a
+    /// collective pitch command.
+    Collective,
+    /// `A sin(pi xi)`: peaks mid-span and returns at the tip, as in a cyclic maneuver.
+    Cyclic,
+}
+
+impl TwistProfile {
+    /// Twist (rad) at span fraction `xi` for amplitude `amplitude_rad`.
+    pub fn twist_rad(self, xi: f64, amplitude_rad: f64) -> f64 {
+        amplitude_rad
+            * match self {
+                TwistProfile::Uniform => xi,
+                TwistProfile::Collective => 2.0 * xi - xi * xi,
+                TwistProfile::Cyclic => (std::f64::consts::PI * xi).sin(),
+            }
+    }
+}
+
+/// Why a blade shape cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// A rung-angle vector does not match the rung positions.
+    #[error("rung angles: got {got} values, expected {expected} (one per rung)")]
+    WrongLength {
+        /// Values given.
+        got: usize,
+        /// Values expected.
+        expected: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} has a non-finite value at index {index}")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+        /// Where.
+        index: usize,
+    },
+}
+
+/// The coned, twisted blade: rung positions and differential twists plus the coning and chord.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DeformedBlade {
+    /// Span position of each geometry rung (m), root first, ascending, last = span.
+    pub rung_span_m: Vec<f64>,
+    /// Differential twist theta_i - theta_1 of each rung (rad); the root's is zero.
+    pub twist_rad: Vec<f64>,
+    /// Chord (m).
+    pub chord_m: f64,
+    /// Coning.
+    pub coning: Coning,
+}
+
+impl DeformedBlade {
+    /// `elements` equal elements with a static profile of amplitude `amplitude_rad`.
+    pub fn from_profile(
+        elements: usize,
+        chord_m: f64,
+        coning: Coning,
+        profile: TwistProfile,
+        amplitude_rad: f64,
+    ) -> Self {
+        let span = coning.span_m;
+        let rung_span_m: Vec<f64> = (0..=elements)
+            .map(|i| span * i as f64 / elements as f64)
+            .collect();
+        let twist_rad = rung_span_m
+            .iter()
+            .map(|r| profile.twist_rad(r / span, amplitude_rad))
+            .collect();
+        Self {
+            rung_span_m,
+            twist_rad,
+            chord_m,
+            coning,
+        }
+    }
+
+    /// `elements` equal elements whose twist is interpolated (linearly in span) from the absolute
+    /// rung angles of the dynamics model, minus the root's: the camera pitches with the root.
+    pub fn from_rung_angles(
+        elements: usize,
+        chord_m: f64,
+        coning: Coning,
+        dynamics_rung_span_m: &[f64],
+        dynamics_rung_angle_rad: &[f64],
+    ) -> Result<Self, GeometryError> {
+        if dynamics_rung_angle_rad.len() != dynamics_rung_span_m.len()
+            || dynamics_rung_span_m.len() < 2
+        {
+            return Err(GeometryError::WrongLength {
+                got: dynamics_rung_angle_rad.len(),
+                expected: dynamics_rung_span_m.len(),
+            });
+        }
+        if let Some(index) = dynamics_rung_angle_rad.iter().position(|v| !v.is_finite()) {
+            return Err(GeometryError::NonFinite {
+                what: "rung angles",
+                index,
+            });
+        }
+        let root = dynamics_rung_angle_rad[0];
+        let span = coning.span_m;
+        let rung_span_m: Vec<f64> = (0..=elements)
+            .map(|i| span * i as f64 / elements as f64)
+            .collect();
+        let twist_rad = rung_span_m
+            .iter()
+            .map(|&r| interpolate(dynamics_rung_span_m, dynamics_rung_angle_rad, r) - root)
+            .collect();
+        Ok(Self {
+            rung_span_m,
+            twist_rad,
+            chord_m,
+            coning,
+        })
+    }
+
+    /// Differential twist at span position `r_m` (rad), linear between rungs.
+    pub fn twist_at(&self, r_m: f64) -> f64 {
+        interpolate(&self.rung_span_m, &self.twist_rad, r_m)
+    }
+
+    /// The blade-frame point at span `r_m` and chordwise coordinate `s_m` (+c/2 leading edge).
+    pub fn point_in_blade(&self, r_m: f64, s_m: f64) -> Point3<f64> {
+        let theta = self.twist_at(r_m);
+        let w = self.coning.deflection_m(r_m);
+        let slope = self.coning.slope_rad(r_m);
+        // Centreline (0, r, -w); tangent (0, 1, -w'); normal toward the camera side (0, w', 1).
+        let normal = Vector3::new(0.0, slope, 1.0).normalize();
+        let (sin_t, cos_t) = theta.sin_cos();
+        Point3::new(0.0, r_m, -w) + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
+    }
+
+    /// Leading- and trailing-edge points of the section at span `r_m`.
+    pub fn edges_at(&self, r_m: f64) -> (Point3<f64>, Point3<f64>) {
+        let half = self.chord_m / 2.0;
+        (
+            self.point_in_blade(r_m, half),
+            self.point_in_blade(r_m, -half),
+        )
+    }
+}
+
+/// Piecewise-linear interpolation of `values` at `x` over ascending `xs`, clamped at the ends.
+fn interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
+    let n = xs.len();
+    if x <= xs[0] {
+        return values[0];
+    }
+    if x >= xs[n - 1] {
+        return values[n - 1];
+    }
+    let i = xs.partition_point(|&v| v <= x).clamp(1, n - 1);
+    let t = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+    values[i - 1] + t * (values[i] - values[i - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn thesis_coning(p: f64) -> Coning {
+        Coning {
+            solar_pressure_pa: p,
+            thickness_m: 2.5e-6,
+            density_kg_m3: 1500.0,
+            spin_rate_rad_s: std::f64::consts::PI / 90.0,
+            span_m: 200.0,
+        }
+    }
+
+    /// Eq. 4.1 integrated in closed form vs a numerical (Simpson) integral of the slope, and the
+    /// thesis's 0.28 m at p_n = 9.23e-7 Pa; 2.75 m at the physical 9.08e-6 Pa.
+    #[test]
+    fn coning_deflection() {
+        let c = thesis_coning(THESIS_SOLAR_PRESSURE_PA);
+        let n = 1000;
+        let h = 200.0 / n as f64;
+        let simpson: f64 = (0..=n)
+            .map(|i| {
+                let wgt = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                wgt * c.slope_rad(i as f64 * h)
+            })
+            .sum::<f64>()
+            * h
+            / 3.0;
+        assert!((simpson - c.tip_deflection_m()).abs() < 1e-9);
+        assert!(
+            (c.tip_deflection_m() - 0.28).abs() < 0.001,
+            "{}",
+            c.tip_deflection_m()
+        );
+        let phys = thesis_coning(PHYSICAL_SOLAR_PRESSURE_1AU_PA).tip_deflection_m();
+        assert!((phys - 2.75).abs() < 0.01, "{phys}");
+    }
+
+    /// Edges stay a chord apart, and the twist of the section is recovered from them.
+    #[test]
+    fn edges_span_the_chord_with_the_twist() {
+        let blade = DeformedBlade::from_profile(
+            51,
+            0.75,
+            thesis_coning(THESIS_SOLAR_PRESSURE_PA),
+            TwistProfile::Collective,
+            45f64.to_radians(),
+        );
+        for r in [10.0, 52.63, 150.0, 200.0] {
+            let (le, te) = blade.edges_at(r);
+            assert!(((le - te).norm() - 0.75).abs() < 1e-12);
+            let d = le - te;
+            // Twist about the (nearly y) span axis: angle of the chord line below x_N.
+            let measured = (-d.z).atan2(d.x);
+            let slope = thesis_coning(THESIS_SOLAR_PRESSURE_PA).slope_rad(r);
+            assert!((measured - blade.twist_at(r)).abs() < slope.powi(2) + 1e-12);
+        }
+    }
+
+    #[test]
+    fn interpolates_dynamics_rungs_relative_to_root() {
+        let spans = [0.0, 100.0, 200.0];
+        let angles = [0.1, 0.3, 0.2];
+        let blade = DeformedBlade::from_rung_angles(4, 0.75, thesis_coning(0.0), &spans, &angles)
+            .expect("ok");
+        let expected = [0.0, 0.1, 0.2, 0.15, 0.1];
+        for (t, e) in blade.twist_rad.iter().zip(expected) {
+            assert!((t - e).abs() < 1e-12, "{t} vs {e}");
+        }
+        let err =
+            DeformedBlade::from_rung_angles(4, 0.75, thesis_coning(0.0), &spans, &angles[..2]);
+        assert!(matches!(err, Err(GeometryError::WrongLength { .. })));
+    }
+}

@@ -1,0 +1,126 @@
+//! The OpenCV adapter: the only module that touches the `opencv` crate.
+//!
+//! Functions here take the crate's own types and convert at the boundary, so the rest of heliotwist
+//! speaks nalgebra and `image`. OpenCV objects (`Mat`, `Vector`) are created and dropped inside each
+//! call; they are not `Sync` and never leave the calling thread.
+
+use nalgebra::{Point2, Vector2};
+use opencv::core::{Point2f, Vec4f, Vector};
+
+/// An error from OpenCV, with the operation that raised it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("OpenCV {operation} failed: {message}")]
+pub struct CvError {
+    /// The OpenCV function called.
+    pub operation: &'static str,
+    /// OpenCV's message.
+    pub message: String,
+}
+
+impl CvError {
+    fn from_cv(operation: &'static str, e: opencv::Error) -> Self {
+        Self {
+            operation,
+            message: e.message,
+        }
+    }
+}
+
+/// A straight line in the pixel frame: a point on it and a unit direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelLine {
+    /// A point on the line (px).
+    pub point_px: Point2<f64>,
+    /// Unit direction of the line.
+    pub direction: Vector2<f64>,
+}
+
+impl PixelLine {
+    /// Signed perpendicular distance of a point from the line (px).
+    pub fn distance_px(&self, p: &Point2<f64>) -> f64 {
+        let d = p - self.point_px;
+        self.direction.x * d.y - self.direction.y * d.x
+    }
+}
+
+/// The OpenCV library version the crate is linked against, e.g. "4.6.0".
+pub fn opencv_version() -> String {
+    opencv::core::get_version_string().unwrap_or_else(|_| "unknown".to_string())
+}
+
+/// Least-squares (L2) line through pixel points with OpenCV's `fitLine` (`DIST_L2`), which minimises
+/// the sum of squared perpendicular distances. Needs at least two distinct points.
+pub fn fit_line_px(points: &[Point2<f64>]) -> Result<PixelLine, CvError> {
+    if points.len() < 2 {
+        return Err(CvError {
+            operation: "fitLine",
+            message: format!("need at least 2 points, got {}", points.len()),
+        });
+    }
+    let pts: Vector<Point2f> = points
+        .iter()
+        .map(|p| Point2f::new(p.x as f32, p.y as f32))
+        .collect();
+    let mut line = Vec4f::default();
+    opencv::imgproc::fit_line(&pts, &mut line, opencv::imgproc::DIST_L2, 0.0, 1e-6, 1e-6)
+        .map_err(|e| CvError::from_cv("fitLine", e))?;
+    let direction = Vector2::new(line[0] as f64, line[1] as f64);
+    let norm = direction.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return Err(CvError {
+            operation: "fitLine",
+            message: "degenerate point set (no direction)".to_string(),
+        });
+    }
+    Ok(PixelLine {
+        point_px: Point2::new(line[2] as f64, line[3] as f64),
+        direction: direction / norm,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// OpenCV's fit against the closed-form total-least-squares line (centroid and the principal
+    /// axis of the 2x2 scatter matrix). OpenCV works in f32, so agreement is to 1e-4 px / 1e-5 rad.
+    #[test]
+    fn fit_line_matches_closed_form_total_least_squares() {
+        // Points near y = 0.3 x + 12 with a deterministic zig-zag perturbation.
+        let pts: Vec<Point2<f64>> = (0..40)
+            .map(|i| {
+                let x = i as f64 * 2.5;
+                let wiggle = if i % 2 == 0 { 0.4 } else { -0.35 } * (1.0 + (i % 5) as f64 * 0.1);
+                Point2::new(x, 0.3 * x + 12.0 + wiggle)
+            })
+            .collect();
+        let line = fit_line_px(&pts).expect("fit");
+        let n = pts.len() as f64;
+        let (mx, my) = (
+            pts.iter().map(|p| p.x).sum::<f64>() / n,
+            pts.iter().map(|p| p.y).sum::<f64>() / n,
+        );
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for p in &pts {
+            sxx += (p.x - mx).powi(2);
+            sxy += (p.x - mx) * (p.y - my);
+            syy += (p.y - my).powi(2);
+        }
+        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let ours = line.direction.y.atan2(line.direction.x);
+        let diff = (ours - angle).rem_euclid(std::f64::consts::PI);
+        let diff = diff.min(std::f64::consts::PI - diff);
+        assert!(diff < 1e-5, "angle {ours} vs {angle}");
+        assert!(line.distance_px(&Point2::new(mx, my)).abs() < 1e-4);
+    }
+
+    #[test]
+    fn fit_line_needs_two_points() {
+        assert!(fit_line_px(&[Point2::new(1.0, 2.0)]).is_err());
+    }
+
+    #[test]
+    fn linked_opencv_is_4_6() {
+        assert!(opencv_version().starts_with("4."), "{}", opencv_version());
+    }
+}

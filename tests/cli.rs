@@ -1,0 +1,217 @@
+//! The `heliotwist` binary as a user meets it: outputs, JSON keys, and exit status 2 with a clear
+//! message for each class of bad input.
+
+use assert_cmd::Command;
+use std::io::Write as _;
+
+fn heliotwist() -> Command {
+    Command::cargo_bin("heliotwist").expect("binary built")
+}
+
+fn scenario_file(text: &str) -> tempfile::NamedTempFile {
+    let mut f = tempfile::Builder::new()
+        .suffix(".toml")
+        .tempfile()
+        .expect("temp file");
+    f.write_all(text.as_bytes()).expect("write");
+    f
+}
+
+/// Run with a scenario and return (exit code, stderr).
+fn run_with(text: &str, args: &[&str]) -> (i32, String) {
+    let f = scenario_file(text);
+    let out = heliotwist()
+        .arg("--config")
+        .arg(f.path())
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn modes_json_has_the_documented_keys() {
+    let out = heliotwist()
+        .args(["modes", "--json", "--count", "4"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["elements"], 19);
+    assert!(
+        (v["spin_rate_rad_s"].as_f64().expect("number") - std::f64::consts::PI / 90.0).abs()
+            < 1e-12
+    );
+    for family in ["clamped_root_modes", "free_root_modes"] {
+        let modes = v[family].as_array().expect("array");
+        assert_eq!(modes.len(), 4);
+        for key in ["mode", "freq_per_rev", "freq_hz", "damping_ratio"] {
+            assert!(modes[0].get(key).is_some(), "{family}[0].{key} missing");
+        }
+    }
+    let mac: Vec<f64> = v["macneal_per_rev"]
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect();
+    let exact = [2f64.sqrt(), 7f64.sqrt(), 4.0, 29f64.sqrt()];
+    for (a, b) in mac.iter().zip(exact) {
+        assert!((a - b).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn modes_elements_and_tip_mass_flags() {
+    let out = heliotwist()
+        .args([
+            "modes",
+            "--json",
+            "--elements",
+            "1000",
+            "--tip-mass",
+            "0",
+            "--count",
+            "2",
+        ])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let f1 = v["clamped_root_modes"][0]["freq_per_rev"]
+        .as_f64()
+        .expect("number");
+    assert!((f1 / 2f64.sqrt() - 1.0).abs() < 1e-3, "{f1}");
+}
+
+#[test]
+fn modes_table_is_readable() {
+    let out = heliotwist().arg("modes").output().expect("runs");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("clamped root") && text.contains("MacNeal") && text.contains("free root")
+    );
+}
+
+#[test]
+fn print_default_round_trips() {
+    let out = heliotwist()
+        .args(["config", "--print-default"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    // The printed default, fed back, is accepted and checked.
+    let (code, err) = run_with(&text, &["config", "--check"]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn bad_scenarios_exit_2_naming_key_value_and_range() {
+    let cases: &[(&str, &[&str])] = &[
+        ("[blade]\nchord_mm = 750\n", &["chord_mm"]),
+        (
+            "[blade]\nspan_m = nan\n",
+            &["blade.span_m", "NaN", "finite"],
+        ),
+        (
+            "[blade]\nspan_m = inf\n",
+            &["blade.span_m", "inf", "finite"],
+        ),
+        (
+            "[blade]\nthickness_m = 0.0\n",
+            &["blade.thickness_m", "0", "> 0"],
+        ),
+        (
+            "[blade]\ndensity_kg_m3 = -1500.0\n",
+            &["blade.density_kg_m3", "-1500", "> 0"],
+        ),
+        (
+            "[blade]\nelements = 1\n",
+            &["blade.elements", "1", "2 to 5000"],
+        ),
+        (
+            "[blade]\nelements = 100000\n",
+            &["blade.elements", "100000", "2 to 5000"],
+        ),
+        (
+            "[sensing]\nstation_rung = 40\n",
+            &["sensing.station_rung", "40", "2 to 20"],
+        ),
+        (
+            "[actuator]\ngear_ratio = -531.0\n",
+            &["actuator.gear_ratio", "-531"],
+        ),
+        ("not toml at all [", &["invalid scenario"]),
+    ];
+    for (text, needles) in cases {
+        let (code, err) = run_with(text, &["modes"]);
+        assert_eq!(code, 2, "{text:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{text:?}: stderr {err:?} lacks {n:?}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn bad_flags_exit_2() {
+    for args in [
+        &["modes", "--elements", "1"][..],
+        &["modes", "--tip-mass", "-1"][..],
+        &["modes", "--count", "0"][..],
+        &["modes", "--elements", "many"][..],
+        &["config"][..],
+    ] {
+        let out = heliotwist().args(args).output().expect("runs");
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = heliotwist()
+        .args(["--config", "/nonexistent/s.toml", "modes"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/s.toml"));
+}
+
+#[test]
+fn modes_rrd_is_written_and_decodes() {
+    let dir = tempfile::tempdir().expect("dir");
+    let path = dir.path().join("modes.rrd");
+    let out = heliotwist()
+        .args(["modes", "--count", "3", "--rrd"])
+        .arg(&path)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = heliotwist::viz::rerun_adapter::read_rrd(&path).expect("decodes");
+    assert_eq!(
+        summary
+            .chunks_per_entity
+            .keys()
+            .filter(|k| k.starts_with("/modes/clamped/"))
+            .count(),
+        3
+    );
+    assert_eq!(
+        summary
+            .chunks_per_entity
+            .keys()
+            .filter(|k| k.starts_with("/modes/free/"))
+            .count(),
+        3
+    );
+}
