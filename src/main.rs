@@ -6,8 +6,11 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 
+use heliotwist::analysis::project::project_blade;
+use heliotwist::analysis::resolution::resolution_report;
 use heliotwist::blade::report::ModesReport;
 use heliotwist::blade::LadderModel;
+use heliotwist::geometry::{DeformedBlade, TwistProfile};
 use heliotwist::scenario::{Scenario, ScenarioError, DEFAULT_SCENARIO_TOML};
 use heliotwist::viz::rerun_adapter::Recorder;
 
@@ -50,6 +53,55 @@ enum Command {
         /// Also write the mode shapes to a rerun recording.
         #[arg(long, value_name = "FILE.rrd")]
         rrd: Option<PathBuf>,
+    },
+    /// Camera resolution at the sensing station (thesis ch. 4): pixel angle, mm per pixel, the
+    /// one-pixel twist resolution, chord width in pixels, the visible span range.
+    Resolution {
+        /// Sensing station span position in m (default: the scenario's sensing rung, 52.63 m).
+        #[arg(
+            long,
+            value_name = "M",
+            allow_negative_numbers = true,
+            conflicts_with = "stations"
+        )]
+        station: Option<f64>,
+        /// Several stations, comma-separated (m), for a table along the span.
+        #[arg(
+            long,
+            value_name = "A,B,C",
+            value_delimiter = ',',
+            allow_negative_numbers = true
+        )]
+        stations: Option<Vec<f64>>,
+        /// Camera model file (overrides camera.model).
+        #[arg(long, value_name = "FILE")]
+        camera: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Projected leading- and trailing-edge pixels of every geometry rung for a static twist profile.
+    Project {
+        /// Twist amplitude in degrees (the profile's peak differential twist).
+        #[arg(
+            long,
+            value_name = "DEG",
+            allow_negative_numbers = true,
+            default_value_t = 0.0
+        )]
+        twist_deg: f64,
+        /// Twist profile along the span.
+        #[arg(long, value_enum, default_value_t = TwistProfile::Collective)]
+        profile: TwistProfile,
+        /// Camera model file (overrides camera.model).
+        #[arg(long, value_name = "FILE")]
+        camera: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Draw the camera's view of the edges and rungs, station marked, to a PNG (thesis Fig. 4.10).
+        #[arg(long, value_name = "FILE.png")]
+        plot: Option<PathBuf>,
     },
 }
 
@@ -94,6 +146,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             count,
             json,
             rrd.as_deref(),
+        ),
+        Command::Resolution {
+            station,
+            stations,
+            camera,
+            json,
+        } => cmd_resolution(
+            cli.config.as_deref(),
+            station,
+            stations,
+            camera.as_deref(),
+            json,
+        ),
+        Command::Project {
+            twist_deg,
+            profile,
+            camera,
+            json,
+            plot,
+        } => cmd_project(
+            cli.config.as_deref(),
+            twist_deg,
+            profile,
+            camera.as_deref(),
+            json,
+            plot.as_deref(),
         ),
     }
 }
@@ -160,6 +238,86 @@ fn cmd_modes(
                 path.display(),
                 path.display()
             );
+        }
+    }
+    Ok(())
+}
+
+/// The scenario, with `--camera FILE` (a path relative to the working directory) applied.
+fn scenario_with_camera(config: Option<&Path>, camera: Option<&Path>) -> anyhow::Result<Scenario> {
+    let mut scenario = Scenario::load_or_default(config)?;
+    if let Some(c) = camera {
+        let absolute = std::env::current_dir()
+            .context("working directory")?
+            .join(c);
+        scenario.camera.model = absolute.to_string_lossy().into_owned();
+    }
+    Ok(scenario)
+}
+
+fn cmd_resolution(
+    config: Option<&Path>,
+    station: Option<f64>,
+    stations: Option<Vec<f64>>,
+    camera: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let scenario = scenario_with_camera(config, camera)?;
+    let cam = scenario.mounted_camera()?;
+    let stations = match (station, stations) {
+        (_, Some(list)) if list.is_empty() => {
+            return Err(UsageError("--stations needs at least one value".into()).into())
+        }
+        (_, Some(list)) => list,
+        (Some(s), None) => vec![s],
+        (None, None) => vec![scenario.station_m()],
+    };
+    let report = resolution_report(&cam, scenario.blade.chord_m, scenario.coning(), &stations)
+        .map_err(|e| UsageError(e.to_string()))?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_table());
+    }
+    Ok(())
+}
+
+fn cmd_project(
+    config: Option<&Path>,
+    twist_deg: f64,
+    profile: TwistProfile,
+    camera: Option<&Path>,
+    json: bool,
+    plot: Option<&Path>,
+) -> anyhow::Result<()> {
+    if !twist_deg.is_finite() || twist_deg.abs() > 90.0 {
+        return Err(UsageError(format!(
+            "--twist-deg {twist_deg}: allowed a finite twist from -90 to 90 deg"
+        ))
+        .into());
+    }
+    let scenario = scenario_with_camera(config, camera)?;
+    let cam = scenario.mounted_camera()?;
+    let blade = DeformedBlade::from_profile(
+        scenario.geometry.elements,
+        scenario.blade.chord_m,
+        scenario.coning(),
+        profile,
+        twist_deg.to_radians(),
+    );
+    let station_m = scenario.station_m();
+    let report = project_blade(&cam, &blade, station_m);
+    if let Some(path) = plot {
+        let img = heliotwist::viz::plot::camera_view(&cam, &blade, station_m);
+        img.save(path)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_table());
+        if let Some(path) = plot {
+            println!("Camera view written to {}.", path.display());
         }
     }
     Ok(())

@@ -4,8 +4,10 @@
 //! speaks nalgebra and `image`. OpenCV objects (`Mat`, `Vector`) are created and dropped inside each
 //! call; they are not `Sync` and never leave the calling thread.
 
-use nalgebra::{Point2, Vector2};
-use opencv::core::{Point2f, Vec4f, Vector};
+use nalgebra::{Isometry3, Point2, Point3, Vector2};
+use opencv::core::{Mat, Point2d, Point2f, Point3d, Vec4f, Vector};
+
+use crate::camera::CameraModel;
 
 /// An error from OpenCV, with the operation that raised it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -76,6 +78,37 @@ pub fn fit_line_px(points: &[Point2<f64>]) -> Result<PixelLine, CvError> {
         point_px: Point2::new(line[2] as f64, line[3] as f64),
         direction: direction / norm,
     })
+}
+
+/// Project blade-frame points to pixels with OpenCV's `projectPoints`, given the camera pose
+/// `camera_from_blade` and the camera's intrinsics and distortion. Used to check
+/// [`crate::camera::MountedCamera`] against OpenCV; the crate's own projection is the one in use.
+pub fn project_points_px(
+    points_in_blade: &[Point3<f64>],
+    camera_from_blade: &Isometry3<f64>,
+    camera: &CameraModel,
+) -> Result<Vec<Point2<f64>>, CvError> {
+    let err = |e| CvError::from_cv("projectPoints", e);
+    let object: Vector<Point3d> = points_in_blade
+        .iter()
+        .map(|p| Point3d::new(p.x, p.y, p.z))
+        .collect();
+    let rvec_na = camera_from_blade.rotation.scaled_axis();
+    let t = camera_from_blade.translation.vector;
+    let rvec = Vector::<f64>::from_slice(&[rvec_na.x, rvec_na.y, rvec_na.z]);
+    let tvec = Vector::<f64>::from_slice(&[t.x, t.y, t.z]);
+    let k = Mat::from_slice_2d(&[
+        [camera.fx, 0.0, camera.cx],
+        [0.0, camera.fy, camera.cy],
+        [0.0, 0.0, 1.0],
+    ])
+    .map_err(err)?;
+    let d = camera.distortion;
+    let dist = Vector::<f64>::from_slice(&[d.k1, d.k2, d.p1, d.p2, d.k3]);
+    let mut image: Vector<Point2d> = Vector::new();
+    opencv::calib3d::project_points_def(&object, &rvec, &tvec, &k, &dist, &mut image)
+        .map_err(err)?;
+    Ok(image.iter().map(|p| Point2::new(p.x, p.y)).collect())
 }
 
 #[cfg(test)]
