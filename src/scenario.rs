@@ -289,13 +289,15 @@ impl Default for Scenario {
 /// Why a scenario cannot be used. The CLI maps every variant to exit status 2.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("cannot read scenario file {path}: {source}")]
+    /// A file could not be read.
+    #[error("cannot read {what} {path}: {error}")]
     Io {
+        /// What kind of file ("scenario file", "camera model").
+        what: &'static str,
         /// The path given.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is not valid TOML, has an unknown key, or a value of the wrong type. The message is
     /// toml's, which names the key and the line.
@@ -369,9 +371,10 @@ impl Scenario {
 
     /// Read, parse and validate a scenario file; relative paths inside resolve against its directory.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
+            what: "scenario file",
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let mut scenario = Self::from_toml_str(&text).map_err(|e| match e {
             ScenarioError::Parse { message, .. } => ScenarioError::Parse {
@@ -536,12 +539,19 @@ impl Scenario {
         self.validate()
     }
 
-    /// The camera model path, resolved against the scenario's directory.
+    /// The camera model path: relative to the scenario file's directory if it exists there, else
+    /// as given (relative to the working directory).
     pub fn camera_model_path(&self) -> PathBuf {
-        self.base_dir.join(&self.camera.model)
+        let beside = self.base_dir.join(&self.camera.model);
+        if beside.exists() {
+            beside
+        } else {
+            PathBuf::from(&self.camera.model)
+        }
     }
 
-    /// The camera model file, loaded and validated.
+    /// The camera model file, loaded and validated. The two shipped models are compiled in and used
+    /// when `camera.model` names one of them and no such file is on disk.
     pub fn camera_model(&self) -> Result<CameraModel, ScenarioError> {
         CameraModel::load(&self.camera_model_path())
     }

@@ -326,3 +326,22 @@ fn project_lists_every_rung_and_draws_the_view() {
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A scenario file outside the checkout still finds the shipped camera (compiled in), and the
+/// documented alternative tilt (+0.7 deg, toward the blade) brings the near edge of the view to the
+/// chord's width limit, 0.375 m / tan(5.18 deg) = 4.13 m.
+#[test]
+fn scenario_elsewhere_uses_builtin_camera() {
+    let f = scenario_file("[camera]\ntilt_deg = 0.7\n");
+    let out = heliotwist()
+        .arg("--config")
+        .arg(f.path())
+        .args(["resolution", "--json"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let from = v["visible_from_m"].as_f64().expect("number");
+    let exact = 0.375 / (1024.0 * 3.1e-3 / 35.0_f64).atan().tan();
+    assert!((from - exact).abs() < 0.02, "{from} vs {exact}");
+}

@@ -172,12 +172,12 @@ impl CameraModel {
     }
 
     /// Read a camera file from disk. The two shipped models (`camera-models/nanocam-c1u.toml`,
-    /// `camera-models/nanocam-c1u-70mm.toml`) are compiled in and used when the file is not on disk
-    /// under that relative path.
+    /// `camera-models/nanocam-c1u-70mm.toml`) are compiled in and used when a path ending in that
+    /// name is not on disk, so the default scenario works from any directory.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         match std::fs::read_to_string(path) {
             Ok(text) => Self::from_toml_str(&text, &path.display().to_string()),
-            Err(source) => {
+            Err(error) => {
                 let name = path.to_string_lossy();
                 let builtin = if name.ends_with("camera-models/nanocam-c1u.toml") {
                     Some(NANOCAM_C1U_TOML)
@@ -186,11 +186,12 @@ impl CameraModel {
                 } else {
                     None
                 };
-                match (builtin, path.is_relative()) {
-                    (Some(text), true) => Self::from_toml_str(text, &name),
-                    _ => Err(ScenarioError::Io {
+                match builtin {
+                    Some(text) => Self::from_toml_str(text, &name),
+                    None => Err(ScenarioError::Io {
+                        what: "camera model",
                         path: path.to_path_buf(),
-                        source,
+                        error,
                     }),
                 }
             }
