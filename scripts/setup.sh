@@ -4,7 +4,7 @@
 # pkg-config. Safe to run any number of times: it does nothing when everything is present.
 set -euo pipefail
 
-packages=(libopencv-dev clang libclang-dev pkg-config)
+packages=(libopencv-dev clang libclang-dev pkg-config fonts-dejavu-core)
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

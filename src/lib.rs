@@ -12,7 +12,10 @@
 //! | membrane-ladder blade dynamics, state space, modes | [`blade`] | ch. 2, Eqs. 2.1-2.16 |
 //! | pinhole NanoCam, camera files, the root mount | [`camera`] | Table 4.1, Eqs. 4.3-4.4 |
 //! | the coned, twisted blade in 3D | [`geometry`] | Eqs. 4.1-4.2 |
-//! | resolution analysis, projected edges | [`analysis`] | ch. 4 |
+//! | root actuator and friction | [`actuator`] | Table 3.1, Eqs. 3.1-3.5, Fig. 3.9 |
+//! | maneuvers, inner and outer loops, sensor models | [`control`] | Figs. 3.4, 3.11, 3.16 |
+//! | the closed-loop simulation | [`sim`] | Section 3.2-3.3 |
+//! | resolution, projected edges, loop analysis | [`analysis`] | ch. 3-4 |
 //! | frame measurement (the OpenCV adapter lives here) | [`measure`] | ch. 4 |
 //! | visualisation (the rerun adapter lives here) | [`viz`] | - |
 //!
@@ -21,10 +24,13 @@
 //! depend on.
 #![deny(missing_docs)]
 
+pub mod actuator;
 pub mod analysis;
 pub mod blade;
 pub mod camera;
+pub mod control;
 pub mod geometry;
 pub mod measure;
 pub mod scenario;
+pub mod sim;
 pub mod viz;

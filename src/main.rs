@@ -6,12 +6,16 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 
+use heliotwist::analysis::loops::{analyze_loop, export_state_space, LoopKind};
 use heliotwist::analysis::project::project_blade;
 use heliotwist::analysis::resolution::resolution_report;
 use heliotwist::blade::report::ModesReport;
 use heliotwist::blade::LadderModel;
+use heliotwist::control::{DifferentialTwistSensor, IdealSensor, QuantizedSensor};
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
 use heliotwist::scenario::{Scenario, ScenarioError, DEFAULT_SCENARIO_TOML};
+use heliotwist::sim::report::simulate_scenario;
+use heliotwist::sim::ClosedLoop;
 use heliotwist::viz::rerun_adapter::Recorder;
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -103,6 +107,60 @@ enum Command {
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
     },
+    /// Loop analysis: crossover, phase and gain margins, Nyquist vs eigenvalues, Bode/Nyquist/pole-zero plots.
+    Analyze {
+        /// Which loop.
+        #[arg(long = "loop", value_enum, default_value_t = LoopKind::Outer)]
+        loop_kind: LoopKind,
+        /// Print JSON instead of a summary.
+        #[arg(long)]
+        json: bool,
+        /// Write Bode, Nyquist and pole-zero plots (PNG and SVG) into this directory.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+    },
+    /// Write the state-space matrices (A, B, C, D with named states) as JSON for any control toolbox.
+    ExportStateSpace {
+        /// Which system: plant (blade + actuator, current in), inner (theta_cmd in), outer (theta_ref in).
+        #[arg(long = "loop", value_enum, default_value_t = ExportLoop::Plant)]
+        loop_kind: ExportLoop,
+        /// JSON output (the only format; accepted for symmetry with the other commands).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
+    Simulate {
+        /// The outer loop's differential-twist sensor.
+        #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
+        sensor: SensorKind,
+        /// Simulated maneuver time in s (default: simulation.duration_s, 6000 s).
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// Switch the outer loop off (inner position loop only).
+        #[arg(long)]
+        inner_only: bool,
+        /// Print JSON instead of a summary.
+        #[arg(long)]
+        json: bool,
+        /// Write the maneuver's time histories as CSV (one row per second).
+        #[arg(long, value_name = "FILE.csv")]
+        csv: Option<PathBuf>,
+        /// Write time-history plots (PNG and SVG) into this directory.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+    },
+}
+
+/// Which system `export-state-space` writes.
+type ExportLoop = heliotwist::analysis::loops::ExportKind;
+
+/// The outer loop's sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SensorKind {
+    /// The true differential twist.
+    Ideal,
+    /// Rounded to sensing.quantizer_step_deg (0.71 deg).
+    Quantized,
 }
 
 /// An error the user can fix in their input: exit status 2.
@@ -146,6 +204,36 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             count,
             json,
             rrd.as_deref(),
+        ),
+        Command::Analyze {
+            loop_kind,
+            json,
+            plot,
+        } => cmd_analyze(cli.config.as_deref(), loop_kind, json, plot.as_deref()),
+        Command::ExportStateSpace { loop_kind, json: _ } => {
+            let scenario = Scenario::load_or_default(cli.config.as_deref())?;
+            let system = ClosedLoop::from_scenario(&scenario);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&export_state_space(&system, loop_kind))?
+            );
+            Ok(())
+        }
+        Command::Simulate {
+            sensor,
+            duration,
+            inner_only,
+            json,
+            csv,
+            plot,
+        } => cmd_simulate(
+            cli.config.as_deref(),
+            sensor,
+            duration,
+            inner_only,
+            json,
+            csv.as_deref(),
+            plot.as_deref(),
         ),
         Command::Resolution {
             station,
@@ -319,6 +407,98 @@ fn cmd_project(
         if let Some(path) = plot {
             println!("Camera view written to {}.", path.display());
         }
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_simulate(
+    config: Option<&Path>,
+    sensor: SensorKind,
+    duration: Option<f64>,
+    inner_only: bool,
+    json: bool,
+    csv: Option<&Path>,
+    plot: Option<&Path>,
+) -> anyhow::Result<()> {
+    let mut scenario = Scenario::load_or_default(config)?;
+    if let Some(d) = duration {
+        scenario.simulation.duration_s = d;
+        scenario.validate()?;
+    }
+    if inner_only {
+        scenario.controller.outer_gain = 0.0;
+    }
+    let step = scenario.sensing.quantizer_step_deg.to_radians();
+    let mut make_sensor = || -> Box<dyn DifferentialTwistSensor> {
+        match sensor {
+            SensorKind::Ideal => Box::new(IdealSensor),
+            SensorKind::Quantized => Box::new(QuantizedSensor { step_rad: step }),
+        }
+    };
+    let bar = progress_bar(!json);
+    let (report, records) = simulate_scenario(
+        &scenario,
+        &mut make_sensor,
+        scenario.simulation.duration_s,
+        &mut |f| bar.set_position((f * 1000.0) as u64),
+    )?;
+    bar.finish_and_clear();
+    if let Some(path) = csv {
+        heliotwist::viz::plot::write_record_csv(&records.maneuver, 1.0, path)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(dir) = plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        heliotwist::viz::plot::time_history_plots(&records, &report.sensor, dir)?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_table());
+    }
+    Ok(())
+}
+
+/// A progress bar on stderr (hidden when `visible` is false or stderr is not a terminal).
+fn progress_bar(visible: bool) -> indicatif::ProgressBar {
+    let bar = if visible {
+        indicatif::ProgressBar::new(1000)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {percent}% (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn cmd_analyze(
+    config: Option<&Path>,
+    kind: LoopKind,
+    json: bool,
+    plot: Option<&Path>,
+) -> anyhow::Result<()> {
+    let scenario = Scenario::load_or_default(config)?;
+    let system = ClosedLoop::from_scenario(&scenario);
+    if kind == LoopKind::Outer && system.lag.gain == 0.0 {
+        return Err(UsageError(
+            "controller.outer_gain is 0: there is no outer loop to analyse".into(),
+        )
+        .into());
+    }
+    let report = analyze_loop(&system, kind);
+    if let Some(dir) = plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        heliotwist::viz::plot::loop_plots(&system, &report, dir)?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_table());
     }
     Ok(())
 }

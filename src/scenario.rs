@@ -34,6 +34,11 @@ use crate::geometry::Coning;
 /// The documented default scenario file, compiled in.
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../scenarios/default.toml");
 
+/// Default lag compensator zero (rad/s); see docs/validation.md for how it was chosen.
+pub const LAG_ZERO_DEFAULT: f64 = 0.2;
+/// Default lag compensator pole (rad/s).
+pub const LAG_POLE_DEFAULT: f64 = 0.001;
+
 /// Smallest and largest element counts accepted.
 pub const ELEMENTS_RANGE: (usize, usize) = (2, 5000);
 
@@ -104,6 +109,26 @@ pub struct ActuatorSection {
     pub viscous_friction_motor_nm_s_per_rad: f64,
     /// Kinetic (Coulomb) friction limit at the root (N m).
     pub kinetic_friction_limit_root_nm: f64,
+    /// Static friction: `off` (the thesis's saturated viscous model) or `lugre`.
+    pub stiction: StictionKind,
+    /// LuGre: breakaway (static) friction at the root (N m), above the kinetic limit.
+    pub static_friction_root_nm: f64,
+    /// LuGre: Stribeck velocity at the root (rad/s).
+    pub stribeck_velocity_rad_s: f64,
+    /// LuGre: bristle stiffness sigma_0 at the root (N m/rad).
+    pub bristle_stiffness_nm_per_rad: f64,
+    /// LuGre: bristle damping sigma_1 at the root (N m s/rad).
+    pub bristle_damping_nm_s_per_rad: f64,
+}
+
+/// Static-friction model of the root actuator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StictionKind {
+    /// No stiction: viscous friction saturating at the kinetic limit (thesis Fig. 3.9).
+    Off,
+    /// The LuGre bristle model with a Stribeck curve (the thesis's future work).
+    Lugre,
 }
 
 /// `[controller]`: gains of the inner position loop and the outer differential-twist loop.
@@ -114,6 +139,10 @@ pub struct ControllerSection {
     pub inner_gain_a_per_rad: f64,
     /// Outer-loop gain on the differential twist (dimensionless); zero switches the outer loop off.
     pub outer_gain: f64,
+    /// Lag compensator zero (rad/s): C(s) = (s / zero + 1) / (s / pole + 1), pole < zero.
+    pub lag_zero_rad_s: f64,
+    /// Lag compensator pole (rad/s).
+    pub lag_pole_rad_s: f64,
 }
 
 /// The three reference maneuvers of the thesis (Section 3.2, after MacNeal).
@@ -146,12 +175,18 @@ pub struct ManeuverSection {
     pub ramp_revs: f64,
 }
 
-/// `[sensing]`: where the differential twist is sensed.
+/// `[sensing]`: where and how the differential twist is sensed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingSection {
     /// 1-based rung index of the sensing station (rung 1 is the root), 2 to N + 1.
     pub station_rung: usize,
+    /// Quantiser step of the `quantized` sensor (deg); 0.71 deg is the thesis's one-pixel figure.
+    pub quantizer_step_deg: f64,
+    /// Sample rate of the outer-loop sensor (Hz); 0 samples at every integration step.
+    pub sample_rate_hz: f64,
+    /// Transport delay of the measurement (s).
+    pub delay_s: f64,
 }
 
 /// `[camera]`: the camera model file and its mount at the root (Eqs. 4.3-4.4).
@@ -184,6 +219,10 @@ pub struct SimulationSection {
     pub duration_s: f64,
     /// Fixed integration step (s).
     pub step_s: f64,
+    /// Length of the free-decay run that measures the first mode's damping (s).
+    pub free_decay_duration_s: f64,
+    /// Initial tip twist of the free-decay run, in the closed loop's first mode (deg).
+    pub free_decay_tip_amplitude_deg: f64,
 }
 
 impl Default for BladeSection {
@@ -211,6 +250,11 @@ impl Default for ActuatorSection {
             rotor_inertia_kg_m2: 1.6e-5,
             viscous_friction_motor_nm_s_per_rad: 7.85e-4,
             kinetic_friction_limit_root_nm: 0.9,
+            stiction: StictionKind::Off,
+            static_friction_root_nm: 1.2,
+            stribeck_velocity_rad_s: 1e-3,
+            bristle_stiffness_nm_per_rad: 1e3,
+            bristle_damping_nm_s_per_rad: 30.0,
         }
     }
 }
@@ -220,6 +264,8 @@ impl Default for ControllerSection {
         Self {
             inner_gain_a_per_rad: 1.0,
             outer_gain: 0.4,
+            lag_zero_rad_s: LAG_ZERO_DEFAULT,
+            lag_pole_rad_s: LAG_POLE_DEFAULT,
         }
     }
 }
@@ -238,7 +284,12 @@ impl Default for ManeuverSection {
 
 impl Default for SensingSection {
     fn default() -> Self {
-        Self { station_rung: 6 }
+        Self {
+            station_rung: 6,
+            quantizer_step_deg: 0.71,
+            sample_rate_hz: 0.0,
+            delay_s: 0.0,
+        }
     }
 }
 
@@ -266,6 +317,8 @@ impl Default for SimulationSection {
         Self {
             duration_s: 6000.0,
             step_s: 0.05,
+            free_decay_duration_s: 6000.0,
+            free_decay_tip_amplitude_deg: 10.0,
         }
     }
 }
@@ -434,14 +487,49 @@ impl Scenario {
             "actuator.viscous_friction_motor_nm_s_per_rad",
             a.viscous_friction_motor_nm_s_per_rad,
         )?;
-        check_non_negative(
+        check_positive(
             "actuator.kinetic_friction_limit_root_nm",
             a.kinetic_friction_limit_root_nm,
         )?;
+        if a.stiction == StictionKind::Lugre {
+            if !(a.static_friction_root_nm.is_finite()
+                && a.static_friction_root_nm >= a.kinetic_friction_limit_root_nm)
+            {
+                return Err(ScenarioError::invalid(
+                    "actuator.static_friction_root_nm",
+                    a.static_friction_root_nm,
+                    "a finite value >= actuator.kinetic_friction_limit_root_nm",
+                ));
+            }
+            check_positive(
+                "actuator.stribeck_velocity_rad_s",
+                a.stribeck_velocity_rad_s,
+            )?;
+            check_positive(
+                "actuator.bristle_stiffness_nm_per_rad",
+                a.bristle_stiffness_nm_per_rad,
+            )?;
+            check_non_negative(
+                "actuator.bristle_damping_nm_s_per_rad",
+                a.bristle_damping_nm_s_per_rad,
+            )?;
+        }
 
         let c = &self.controller;
         check_positive("controller.inner_gain_a_per_rad", c.inner_gain_a_per_rad)?;
         check_non_negative("controller.outer_gain", c.outer_gain)?;
+        check_positive("controller.lag_zero_rad_s", c.lag_zero_rad_s)?;
+        check_positive("controller.lag_pole_rad_s", c.lag_pole_rad_s)?;
+        if c.lag_pole_rad_s >= c.lag_zero_rad_s {
+            return Err(ScenarioError::invalid(
+                "controller.lag_pole_rad_s",
+                c.lag_pole_rad_s,
+                &format!(
+                    "a pole below controller.lag_zero_rad_s = {} (a lag compensator)",
+                    c.lag_zero_rad_s
+                ),
+            ));
+        }
 
         let m = &self.maneuver;
         check_finite("maneuver.amplitude_deg", m.amplitude_deg)?;
@@ -467,6 +555,12 @@ impl Scenario {
                 ),
             ));
         }
+        check_positive(
+            "sensing.quantizer_step_deg",
+            self.sensing.quantizer_step_deg,
+        )?;
+        check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
+        check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
         if self.camera.model.trim().is_empty() {
             return Err(ScenarioError::invalid(
                 "camera.model",
@@ -496,6 +590,21 @@ impl Scenario {
         let sim = &self.simulation;
         check_positive("simulation.duration_s", sim.duration_s)?;
         check_positive("simulation.step_s", sim.step_s)?;
+        check_positive(
+            "simulation.free_decay_duration_s",
+            sim.free_decay_duration_s,
+        )?;
+        check_positive(
+            "simulation.free_decay_tip_amplitude_deg",
+            sim.free_decay_tip_amplitude_deg,
+        )?;
+        if sim.free_decay_tip_amplitude_deg > 45.0 {
+            return Err(ScenarioError::invalid(
+                "simulation.free_decay_tip_amplitude_deg",
+                sim.free_decay_tip_amplitude_deg,
+                "0 to 45 deg (the model is linearised in twist)",
+            ));
+        }
         if sim.step_s > sim.duration_s {
             return Err(ScenarioError::invalid(
                 "simulation.step_s",

@@ -339,9 +339,123 @@ fn scenario_elsewhere_uses_builtin_camera() {
         .args(["resolution", "--json"])
         .output()
         .expect("runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let from = v["visible_from_m"].as_f64().expect("number");
     let exact = 0.375 / (1024.0 * 3.1e-3 / 35.0_f64).atan().tan();
     assert!((from - exact).abs() < 0.02, "{from} vs {exact}");
+}
+
+#[test]
+fn simulate_json_keys_and_csv() {
+    let dir = tempfile::tempdir().expect("dir");
+    let csv = dir.path().join("run.csv");
+    let out = heliotwist()
+        .args(["simulate", "--duration", "600", "--json", "--csv"])
+        .arg(&csv)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in [
+        "sensor",
+        "duration_s",
+        "root_tracking_error_rad",
+        "first_mode_damping_ratio",
+        "first_mode_damping_ratio_eig",
+        "avg_power_w",
+        "peak_friction_torque_nm",
+        "peak_root_torque_nm",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    assert_eq!(v["sensor"], "ideal");
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    assert_eq!(text.lines().count(), 602); // header + 0..=600 s
+    let out = heliotwist()
+        .args([
+            "simulate",
+            "--duration",
+            "600",
+            "--sensor",
+            "quantized",
+            "--json",
+        ])
+        .output()
+        .expect("runs");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(v["first_mode_damping_ratio_eig"].is_null());
+}
+
+#[test]
+fn analyze_and_export_json() {
+    let out = heliotwist()
+        .args(["analyze", "--loop", "inner", "--json"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in [
+        "crossover_rad_s",
+        "phase_margin_deg",
+        "gain_margin_db",
+        "closed_loop_eigenvalues",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    let out = heliotwist()
+        .args(["export-state-space", "--loop", "outer", "--json"])
+        .output()
+        .expect("runs");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let n = v["states"].as_array().expect("states").len();
+    assert_eq!(n, 41); // 20 angles, 20 rates, the lag state
+    assert_eq!(v["a"].as_array().expect("a").len(), n);
+    assert_eq!(v["b"][0].as_array().expect("b row").len(), 1);
+    assert_eq!(v["c"].as_array().expect("c").len(), 5);
+}
+
+#[test]
+fn bad_control_values_exit_2() {
+    for (text, key) in [
+        (
+            "[controller]\nlag_pole_rad_s = 0.5\n",
+            "controller.lag_pole_rad_s",
+        ),
+        ("[controller]\nouter_gain = -0.4\n", "controller.outer_gain"),
+        (
+            "[controller]\ninner_gain_a_per_rad = 0.0\n",
+            "controller.inner_gain_a_per_rad",
+        ),
+        (
+            "[sensing]\nquantizer_step_deg = 0.0\n",
+            "sensing.quantizer_step_deg",
+        ),
+        (
+            "[actuator]\nkinetic_friction_limit_root_nm = nan\n",
+            "actuator.kinetic_friction_limit_root_nm",
+        ),
+        (
+            "[actuator]\nstiction = \"lugre\"\nstatic_friction_root_nm = 0.5\n",
+            "actuator.static_friction_root_nm",
+        ),
+        ("[simulation]\nstep_s = 0.0\n", "simulation.step_s"),
+    ] {
+        let (code, err) = run_with(text, &["simulate", "--duration", "10"]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(err.contains(key), "{key}: {err}");
+    }
+    let out = heliotwist()
+        .args(["simulate", "--duration", "-5"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
 }

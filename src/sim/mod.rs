@@ -1,0 +1,523 @@
+//! The closed-loop simulation: blade, actuator, friction, inner and outer loops, and a sensor, with a
+//! fixed step (thesis Figs. 3.11 and 3.16).
+//!
+//! # How it integrates
+//!
+//! Everything linear is in one continuous state space `xdot = A x + B w` with state
+//! `x = [theta (N+1), thetadot (N+1), q]` (q the lag compensator's state) and inputs
+//! `w = [theta_ref, y, tau_nl]`: the reference, the held sensor measurement and the friction's
+//! nonlinear part. The root rung carries the reflected armature inertia and the viscous friction
+//! `N^2 B_m`; the inner loop's current `k_i (theta_cmd - theta_1)` becomes a stiffness and an input.
+//! Each step applies the exact zero-order-hold discretisation `x+ = Phi x + Gamma w`
+//! (`Phi = e^{A h}`, from the matrix exponential of the augmented `[[A, B], [0, 0]] h`), so the stiff
+//! actuator pole (20 ms) and the slow blade modes are both exact. The reference is held at its
+//! mid-step value (second order in h). The saturated friction switches between two exact
+//! discretisations: with the viscous term while `|N^2 B_m thetadot_1|` is below the kinetic limit,
+//! and without it, plus the constant limit torque, while it is above; the friction is continuous in
+//! the velocity, so the switch cannot chatter. LuGre's bristle force is held over sub-steps short
+//! enough to resolve the bristle spring. The viscous friction is never explicit.
+//!
+//! Sensors are sampled at `sensing.sample_rate_hz` (every step when 0), delayed by
+//! `sensing.delay_s`, and held; an invalid measurement holds the last valid one and is counted.
+
+pub mod damping;
+pub mod report;
+
+use std::collections::VecDeque;
+
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::Serialize;
+
+use crate::actuator::{Actuator, FrictionModel, FrictionState};
+use crate::blade::LadderModel;
+use crate::control::{BladeSnapshot, DifferentialTwistSensor, LagCompensator, Reference};
+use crate::scenario::Scenario;
+
+/// Why a simulation cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The closed loop has no lightly damped oscillatory mode to excite in a free-decay run.
+    #[error("the closed loop has no oscillatory mode to excite")]
+    NoOscillatoryMode,
+    /// The state became non-finite (an unstable loop).
+    #[error("the simulation diverged at t = {t_s} s (unstable loop)")]
+    Diverged {
+        /// When.
+        t_s: f64,
+    },
+}
+
+/// Index of each input in `w`.
+const IN_REF: usize = 0;
+const IN_Y: usize = 1;
+const IN_TAU: usize = 2;
+
+/// The blade, the actuator and the two loops, with their linear model.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// The membrane ladder (blade only).
+    pub ladder: LadderModel,
+    /// The actuator at the root.
+    pub actuator: Actuator,
+    /// Inner-loop gain k_i (A/rad).
+    pub inner_gain_a_per_rad: f64,
+    /// Outer-loop compensator (gain 0: inner loop only).
+    pub lag: LagCompensator,
+    /// 0-based index of the sensing rung.
+    pub station_index: usize,
+}
+
+/// One simulated run, sampled at every step (SI units).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Record {
+    /// Time (s).
+    pub t_s: Vec<f64>,
+    /// Reference theta_ref (rad).
+    pub theta_ref: Vec<f64>,
+    /// Root twist theta_1 (rad).
+    pub theta_1: Vec<f64>,
+    /// Station twist (rad).
+    pub theta_station: Vec<f64>,
+    /// Tip twist (rad).
+    pub theta_tip: Vec<f64>,
+    /// True differential twist theta_station - theta_1 (rad).
+    pub diff_true: Vec<f64>,
+    /// Measured (held) differential twist fed to the outer loop (rad).
+    pub diff_measured: Vec<f64>,
+    /// Motor current (A).
+    pub current_a: Vec<f64>,
+    /// Motor terminal voltage (V).
+    pub voltage_v: Vec<f64>,
+    /// Electrical power V I (W).
+    pub power_w: Vec<f64>,
+    /// Friction torque at the root (N m).
+    pub friction_nm: Vec<f64>,
+    /// Torque the root applies to the blade (N m).
+    pub root_torque_nm: Vec<f64>,
+}
+
+/// Counters of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct SensorStats {
+    /// Measurements requested.
+    pub samples: usize,
+    /// Measurements that came back invalid (the last valid value was held).
+    pub invalid: usize,
+}
+
+impl ClosedLoop {
+    /// Build from a validated scenario.
+    pub fn from_scenario(s: &Scenario) -> Self {
+        Self {
+            ladder: LadderModel::new(&s.blade_params()),
+            actuator: Actuator::from_section(&s.actuator),
+            inner_gain_a_per_rad: s.controller.inner_gain_a_per_rad,
+            lag: LagCompensator::from_section(&s.controller),
+            station_index: s.sensing.station_rung - 1,
+        }
+    }
+
+    /// Number of rungs.
+    pub fn rungs(&self) -> usize {
+        self.ladder.rungs()
+    }
+
+    /// Root-rung inertia including the reflected armature (kg m^2).
+    pub fn root_inertia_kg_m2(&self) -> f64 {
+        self.ladder.rung_inertia_kg_m2[0] + self.actuator.reflected_inertia_kg_m2
+    }
+
+    /// Blade + actuator with viscous friction: `xdot = A x + b I` for motor current I, x = [theta, thetadot].
+    pub fn plant(&self) -> (DMatrix<f64>, DVector<f64>) {
+        self.plant_with(true)
+    }
+
+    /// The plant with or without the root's viscous friction term (without: for steps during which
+    /// the friction is saturated at its kinetic limit and so does not depend on the velocity).
+    fn plant_with(&self, root_viscous: bool) -> (DMatrix<f64>, DVector<f64>) {
+        let n = self.rungs();
+        let k = self.ladder.stiffness();
+        let c = self.ladder.damping();
+        let mut j = self.ladder.rung_inertia_kg_m2.clone();
+        j[0] += self.actuator.reflected_inertia_kg_m2;
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            a[(n + i, i)] = -k.diag[i] / j[i];
+            a[(n + i, n + i)] = -c.diag[i] / j[i];
+            if i + 1 < n {
+                a[(n + i, i + 1)] = -k.off[i] / j[i];
+                a[(n + i + 1, i)] = -k.off[i] / j[i + 1];
+                a[(n + i, n + i + 1)] = -c.off[i] / j[i];
+                a[(n + i + 1, n + i)] = -c.off[i] / j[i + 1];
+            }
+        }
+        if root_viscous {
+            a[(n, n)] -= self.actuator.root_viscous_nm_s_per_rad / j[0];
+        }
+        let mut b = DVector::zeros(2 * n);
+        b[n] = self.actuator.root_torque_per_amp() / j[0];
+        (a, b)
+    }
+
+    /// The linear closed loop for simulation: `xdot = A x + B w`, x = [theta, thetadot, q],
+    /// w = [theta_ref, y, tau_nl].
+    pub fn linear_model(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+        self.linear_model_with(true)
+    }
+
+    fn linear_model_with(&self, root_viscous: bool) -> (DMatrix<f64>, DMatrix<f64>) {
+        let n = self.rungs();
+        let (ap, bp) = self.plant_with(root_viscous);
+        let ki = self.inner_gain_a_per_rad;
+        let m = 2 * n + 1;
+        let mut a = DMatrix::zeros(m, m);
+        a.view_mut((0, 0), (2 * n, 2 * n)).copy_from(&ap);
+        // I = k_i (theta_ref + d y + c q - theta_1)
+        for r in 0..2 * n {
+            a[(r, 0)] -= bp[r] * ki;
+            a[(r, 2 * n)] += bp[r] * ki * self.lag.c();
+        }
+        let p = self.lag.pole_rad_s;
+        a[(2 * n, 2 * n)] = -p;
+        let mut b = DMatrix::zeros(m, 3);
+        for r in 0..2 * n {
+            b[(r, IN_REF)] = bp[r] * ki;
+            b[(r, IN_Y)] = bp[r] * ki * self.lag.d();
+        }
+        b[(2 * n, IN_Y)] = p;
+        b[(n, IN_TAU)] = 1.0 / self.root_inertia_kg_m2();
+        (a, b)
+    }
+
+    /// Row vector picking the differential twist theta_station - theta_1 from x.
+    pub fn differential_output(&self) -> DVector<f64> {
+        let mut c = DVector::zeros(2 * self.rungs() + 1);
+        c[self.station_index] += 1.0;
+        c[0] -= 1.0;
+        c
+    }
+
+    /// The closed loop with an ideal, continuous sensor (y = C_d x): the matrix whose eigenvalues give
+    /// the linearised damping.
+    pub fn ideal_closed_loop(&self) -> DMatrix<f64> {
+        let (a, b) = self.linear_model();
+        let cd = self.differential_output();
+        a + b.column(IN_Y) * cd.transpose()
+    }
+
+    /// Eigenvalues of the ideal closed loop (rad/s), sorted by imaginary part.
+    pub fn closed_loop_eigenvalues(&self) -> Vec<Complex<f64>> {
+        let mut e: Vec<Complex<f64>> = self
+            .ideal_closed_loop()
+            .complex_eigenvalues()
+            .iter()
+            .copied()
+            .collect();
+        e.sort_by(|a, b| a.im.total_cmp(&b.im).then(a.re.total_cmp(&b.re)));
+        e
+    }
+
+    /// The first blade mode of the ideal closed loop: the oscillatory eigenvalue with the smallest
+    /// positive imaginary part.
+    pub fn first_mode(&self) -> Option<Complex<f64>> {
+        self.closed_loop_eigenvalues()
+            .into_iter()
+            .filter(|z| z.im > 1e-4)
+            .min_by(|a, b| a.im.total_cmp(&b.im))
+    }
+
+    /// Damping ratio of the first closed-loop mode, -Re / |lambda|.
+    pub fn first_mode_damping_eig(&self) -> Option<f64> {
+        self.first_mode().map(|z| -z.re / z.norm())
+    }
+
+    /// A real initial state that excites (almost only) the first closed-loop mode: the real part of
+    /// its eigenvector (complex inverse iteration), scaled to `tip_amplitude_rad` at the tip.
+    pub fn first_mode_state(&self, tip_amplitude_rad: f64) -> Result<DVector<f64>, SimError> {
+        let lambda = self.first_mode().ok_or(SimError::NoOscillatoryMode)?;
+        let a = self.ideal_closed_loop().map(|v| Complex::new(v, 0.0));
+        let m = a.nrows();
+        let shifted = a - DMatrix::<Complex<f64>>::identity(m, m) * (lambda * (1.0 + 1e-10));
+        let lu = shifted.lu();
+        let mut v = DVector::from_fn(m, |i, _| Complex::new(1.0 + 0.01 * i as f64, 0.0));
+        for _ in 0..3 {
+            v = lu.solve(&v).ok_or(SimError::NoOscillatoryMode)?;
+            let norm = v.norm();
+            v /= Complex::new(norm, 0.0);
+        }
+        let tip = self.rungs() - 1;
+        // Rotate the phase so the tip's component is real and positive, then take the real part.
+        let phase = v[tip] / v[tip].norm();
+        let real = v.map(|z| (z / phase).re);
+        Ok(real * (tip_amplitude_rad / (v[tip].norm())))
+    }
+}
+
+/// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: (Phi, Gamma).
+pub fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut aug = DMatrix::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    let e = aug.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+/// Sub-steps of a step in which the friction enters or leaves saturation.
+const FINE: usize = 16;
+
+/// The exact discretisations for one step length: with the viscous friction, and without it.
+struct Discrete {
+    h: f64,
+    phi: DMatrix<f64>,
+    gamma: DMatrix<f64>,
+    phi_sat: DMatrix<f64>,
+    gamma_sat: DMatrix<f64>,
+}
+
+impl Discrete {
+    fn new(system: &ClosedLoop, h: f64, with_saturated: bool) -> Self {
+        let (a, b) = system.linear_model_with(true);
+        let (phi, gamma) = discretise(&a, &b, h);
+        let (phi_sat, gamma_sat) = if with_saturated {
+            let (a, b) = system.linear_model_with(false);
+            discretise(&a, &b, h)
+        } else {
+            (phi.clone(), gamma.clone())
+        };
+        Self {
+            h,
+            phi,
+            gamma,
+            phi_sat,
+            gamma_sat,
+        }
+    }
+}
+
+/// Options of one run.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Integration step (s).
+    pub step_s: f64,
+    /// Sensor sample rate (Hz); 0 samples every step.
+    pub sample_rate_hz: f64,
+    /// Measurement delay (s).
+    pub delay_s: f64,
+}
+
+impl RunOptions {
+    /// The scenario's `[simulation]` and `[sensing]` settings.
+    pub fn from_scenario(s: &Scenario) -> Self {
+        Self {
+            duration_s: s.simulation.duration_s,
+            step_s: s.simulation.step_s,
+            sample_rate_hz: s.sensing.sample_rate_hz,
+            delay_s: s.sensing.delay_s,
+        }
+    }
+}
+
+/// Run the closed loop from `x0` (None: at rest) following `reference`, sensing with `sensor`.
+/// `progress` is called with the completed fraction now and then.
+pub fn run(
+    system: &ClosedLoop,
+    reference: &Reference,
+    sensor: &mut dyn DifferentialTwistSensor,
+    opts: &RunOptions,
+    x0: Option<&DVector<f64>>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(Record, SensorStats), SimError> {
+    let n = system.rungs();
+    let h = opts.step_s;
+    let substeps = system
+        .actuator
+        .max_substep_s(system.root_inertia_kg_m2())
+        .map_or(1, |dt| (h / dt).ceil().max(1.0) as usize);
+    let hs = h / substeps as f64;
+    // Two exact discretisations: with the viscous friction (friction below its limit, or LuGre,
+    // whose viscous term is linear too) and without it (friction saturated: a constant torque).
+    let saturation_limit = match system.actuator.friction {
+        FrictionModel::SaturatedViscous { limit_nm } => Some(limit_nm),
+        FrictionModel::LuGre(_) => None,
+    };
+    let coarse = Discrete::new(system, hs, saturation_limit.is_some());
+    let fine = Discrete::new(system, hs / FINE as f64, saturation_limit.is_some());
+    let root_viscous = system.actuator.root_viscous_nm_s_per_rad;
+    let mut x = x0.cloned().unwrap_or_else(|| DVector::zeros(2 * n + 1));
+    let steps = (opts.duration_s / h).round() as usize;
+    let sample_every = if opts.sample_rate_hz > 0.0 {
+        ((1.0 / opts.sample_rate_hz) / h).round().max(1.0) as usize
+    } else {
+        1
+    };
+    let ladder = &system.ladder;
+    let k = ladder.stiffness();
+    let c = ladder.damping();
+    let act = &system.actuator;
+    let ki = system.inner_gain_a_per_rad;
+    let mut fstate = FrictionState::default();
+    let mut pending: VecDeque<(f64, Option<f64>)> = VecDeque::new();
+    let mut stats = SensorStats::default();
+    let mut rec = Record::default();
+    // The held measurement starts at the true value of the initial state.
+    let mut y_hold = x[system.station_index] - x[0];
+    let mut w = DVector::zeros(3);
+    let mut tmp = DVector::zeros(2 * n + 1);
+    let report_every = (steps / 100).max(1);
+    for step in 0..=steps {
+        let t = step as f64 * h;
+        if step % sample_every == 0 {
+            let snapshot = BladeSnapshot {
+                rung_angle_rad: &x.as_slice()[..n],
+                rung_rate_rad_s: &x.as_slice()[n..2 * n],
+                rung_span_m: &ladder.rung_span_m,
+                station_index: system.station_index,
+            };
+            let m = sensor.measure(t, &snapshot);
+            stats.samples += 1;
+            pending.push_back((t + opts.delay_s, m.differential_twist_rad));
+        }
+        while pending.front().is_some_and(|(due, _)| *due <= t + 1e-9) {
+            if let Some((_, value)) = pending.pop_front() {
+                match value {
+                    Some(v) if v.is_finite() => y_hold = v,
+                    _ => stats.invalid += 1,
+                }
+            }
+        }
+        // Record the state at t.
+        let theta_ref = reference.theta_ref(t);
+        let theta_cmd = theta_ref + system.lag.d() * y_hold + system.lag.c() * x[2 * n];
+        let current = ki * (theta_cmd - x[0]);
+        let v = x[n];
+        let friction = act.friction_torque_nm(v, &fstate);
+        let motor = act.root_torque_per_amp() * current;
+        let blade_load =
+            k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1];
+        let accel = (motor - friction - blade_load) / system.root_inertia_kg_m2();
+        let voltage = act.voltage_v(current, v);
+        rec.t_s.push(t);
+        rec.theta_ref.push(theta_ref);
+        rec.theta_1.push(x[0]);
+        rec.theta_station.push(x[system.station_index]);
+        rec.theta_tip.push(x[n - 1]);
+        rec.diff_true.push(x[system.station_index] - x[0]);
+        rec.diff_measured.push(y_hold);
+        rec.current_a.push(current);
+        rec.voltage_v.push(voltage);
+        rec.power_w.push(voltage * current);
+        rec.friction_nm.push(friction);
+        rec.root_torque_nm
+            .push(motor - friction - act.reflected_inertia_kg_m2 * accel);
+        if step == steps {
+            break;
+        }
+        for sub in 0..substeps {
+            let ts = t + sub as f64 * hs;
+            let v = x[n];
+            let regime =
+                |v: f64| saturation_limit.filter(|limit| (root_viscous * v).abs() > *limit);
+            let start_regime = regime(v);
+            let trial = |x: &DVector<f64>,
+                         out: &mut DVector<f64>,
+                         w: &mut DVector<f64>,
+                         d: &Discrete,
+                         t0: f64,
+                         v: f64| {
+                w[IN_REF] = reference.theta_ref(t0 + 0.5 * d.h);
+                w[IN_Y] = y_hold;
+                let (p, g) = match regime(v) {
+                    Some(limit) => {
+                        w[IN_TAU] = -limit * v.signum();
+                        (&d.phi_sat, &d.gamma_sat)
+                    }
+                    None => {
+                        w[IN_TAU] = -act.nonlinear_friction_nm(v, &fstate);
+                        (&d.phi, &d.gamma)
+                    }
+                };
+                p.mul_to(x, out);
+                out.gemv(1.0, g, w, 1.0);
+            };
+            trial(&x, &mut tmp, &mut w, &coarse, ts, v);
+            if saturation_limit.is_some() && regime(tmp[n]) != start_regime {
+                // The friction entered or left saturation during the step: redo it in fine sub-steps,
+                // each in its own regime, so the switch is located to h / FINE.
+                let mut xf = x.clone();
+                let mut tf = DVector::zeros(xf.len());
+                for k in 0..FINE {
+                    let vk = xf[n];
+                    trial(&xf, &mut tf, &mut w, &fine, ts + k as f64 * fine.h, vk);
+                    std::mem::swap(&mut xf, &mut tf);
+                }
+                tmp.copy_from(&xf);
+            }
+            std::mem::swap(&mut x, &mut tmp);
+            act.advance_friction(&mut fstate, v, hs);
+        }
+        if !x[0].is_finite() || !x[n - 1].is_finite() {
+            return Err(SimError::Diverged { t_s: t });
+        }
+        if step % report_every == 0 {
+            progress(step as f64 / steps as f64);
+        }
+    }
+    progress(1.0);
+    Ok((rec, stats))
+}
+
+/// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it).
+pub fn loop_is_linear(system: &ClosedLoop, sensor_name: &str, opts: &RunOptions) -> bool {
+    sensor_name == "ideal"
+        && opts.sample_rate_hz == 0.0
+        && opts.delay_s == 0.0
+        && matches!(
+            system.actuator.friction,
+            FrictionModel::SaturatedViscous { .. }
+        )
+}
+
+/// The summary figures of a maneuver run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Steady-state amplitude of theta_ref - theta_1 over the last reference period (rad).
+    pub root_tracking_error_rad: f64,
+    /// Mean electrical power V I (W), Eq. 3.6.
+    pub avg_power_w: f64,
+    /// Largest |friction torque| at the root (N m).
+    pub peak_friction_torque_nm: f64,
+    /// Largest |torque on the blade| at the root (N m).
+    pub peak_root_torque_nm: f64,
+}
+
+/// Summarise a maneuver record.
+pub fn summarise(rec: &Record, reference: &Reference) -> RunSummary {
+    let t_end = rec.t_s.last().copied().unwrap_or(0.0);
+    let window_start = (t_end - reference.period_s()).max(0.0);
+    let err: Vec<f64> = rec
+        .t_s
+        .iter()
+        .zip(rec.theta_ref.iter().zip(&rec.theta_1))
+        .filter(|(t, _)| **t >= window_start)
+        .map(|(_, (r, y))| r - y)
+        .collect();
+    let (lo, hi) = err
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), e| {
+            (lo.min(*e), hi.max(*e))
+        });
+    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    RunSummary {
+        root_tracking_error_rad: if err.is_empty() { 0.0 } else { 0.5 * (hi - lo) },
+        avg_power_w: rec.power_w.iter().sum::<f64>() / rec.power_w.len().max(1) as f64,
+        peak_friction_torque_nm: peak(&rec.friction_nm),
+        peak_root_torque_nm: peak(&rec.root_torque_nm),
+    }
+}
