@@ -16,6 +16,7 @@
 //! | maneuvers, inner and outer loops, sensor models | [`control`] | Figs. 3.4, 3.11, 3.16 |
 //! | the closed-loop simulation | [`sim`] | Section 3.2-3.3 |
 //! | resolution, projected edges, loop analysis | [`analysis`] | ch. 3-4 |
+//! | synthetic frames with ground truth | [`render`] | ch. 4 |
 //! | frame measurement (the OpenCV adapter lives here) | [`measure`] | ch. 4 |
 //! | visualisation (the rerun adapter lives here) | [`viz`] | - |
 //!
@@ -31,6 +32,7 @@ pub mod camera;
 pub mod control;
 pub mod geometry;
 pub mod measure;
+pub mod render;
 pub mod scenario;
 pub mod sim;
 pub mod viz;

@@ -128,6 +128,51 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render a synthetic NanoCam frame (16-bit PNG of 10-bit values) with its ground truth.
+    Render {
+        /// Twist amplitude of a static profile (deg).
+        #[arg(
+            long,
+            value_name = "DEG",
+            allow_negative_numbers = true,
+            default_value_t = 0.0
+        )]
+        twist_deg: f64,
+        /// Static twist profile.
+        #[arg(long, value_enum, default_value_t = TwistProfile::Collective)]
+        profile: TwistProfile,
+        /// Rung angles of the dynamics model instead of a profile: JSON {"rung_angle_rad": [...]},
+        /// one value per rung of blade.elements + 1.
+        #[arg(long, value_name = "FILE.json", conflicts_with = "twist_deg")]
+        state: Option<PathBuf>,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Render without noise (the rounded noiseless signal).
+        #[arg(long)]
+        no_noise: bool,
+        /// Output frame (16-bit PNG).
+        #[arg(long, value_name = "FRAME.png")]
+        out: PathBuf,
+        /// Ground-truth JSON (default: FRAME.json beside the frame).
+        #[arg(long, value_name = "FRAME.json")]
+        truth: Option<PathBuf>,
+        /// Also write an 8-bit preview PNG.
+        #[arg(long, value_name = "FILE.png")]
+        preview: Option<PathBuf>,
+    },
+    /// Generate a dataset of frames over a documented range of states and noise levels.
+    Dataset {
+        /// Number of frames.
+        #[arg(long)]
+        count: usize,
+        /// Output directory (must not exist or be empty).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Base seed (frame k uses seed + k).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
     Simulate {
         /// The outer loop's differential-twist sensor.
@@ -205,6 +250,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
             rrd.as_deref(),
         ),
+        Command::Render {
+            twist_deg,
+            profile,
+            state,
+            seed,
+            no_noise,
+            out,
+            truth,
+            preview,
+        } => cmd_render(
+            cli.config.as_deref(),
+            twist_deg,
+            profile,
+            state.as_deref(),
+            seed,
+            no_noise,
+            &out,
+            truth.as_deref(),
+            preview.as_deref(),
+        ),
+        Command::Dataset { count, out, seed } => {
+            cmd_dataset(cli.config.as_deref(), count, &out, seed)
+        }
         Command::Analyze {
             loop_kind,
             json,
@@ -501,4 +569,160 @@ fn cmd_analyze(
         print!("{}", report.to_table());
     }
     Ok(())
+}
+
+/// The `--state` file.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateFile {
+    rung_angle_rad: Vec<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_render(
+    config: Option<&Path>,
+    twist_deg: f64,
+    profile: TwistProfile,
+    state: Option<&Path>,
+    seed: u64,
+    no_noise: bool,
+    out: &Path,
+    truth: Option<&Path>,
+    preview: Option<&Path>,
+) -> anyhow::Result<()> {
+    use heliotwist::render::{dataset::write_frame, render_frame, truth::FrameTruth};
+    let scenario = Scenario::load_or_default(config)?;
+    let camera = scenario.mounted_camera()?;
+    let (blade, source) = match state {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                UsageError(format!("cannot read state file {}: {e}", path.display()))
+            })?;
+            let parsed: StateFile = serde_json::from_str(&text)
+                .map_err(|e| UsageError(format!("state file {}: {e}", path.display())))?;
+            let ladder = LadderModel::new(&scenario.blade_params());
+            if parsed.rung_angle_rad.len() != ladder.rungs() {
+                return Err(UsageError(format!(
+                    "state file {}: rung_angle_rad has {} values; the scenario's blade has {} rungs (blade.elements + 1)",
+                    path.display(),
+                    parsed.rung_angle_rad.len(),
+                    ladder.rungs()
+                ))
+                .into());
+            }
+            let blade = DeformedBlade::from_rung_angles(
+                scenario.geometry.elements,
+                scenario.blade.chord_m,
+                scenario.coning(),
+                &ladder.rung_span_m,
+                &parsed.rung_angle_rad,
+            )
+            .map_err(|e| UsageError(format!("state file {}: {e}", path.display())))?;
+            (blade, "state".to_string())
+        }
+        None => {
+            if !twist_deg.is_finite() || twist_deg.abs() > 90.0 {
+                return Err(UsageError(format!(
+                    "--twist-deg {twist_deg}: allowed a finite twist from -90 to 90 deg"
+                ))
+                .into());
+            }
+            let blade = DeformedBlade::from_profile(
+                scenario.geometry.elements,
+                scenario.blade.chord_m,
+                scenario.coning(),
+                profile,
+                twist_deg.to_radians(),
+            );
+            (
+                blade,
+                format!("profile:{profile:?}:{twist_deg}").to_lowercase(),
+            )
+        }
+    };
+    if out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.eq_ignore_ascii_case("png"))
+        != Some(true)
+    {
+        return Err(UsageError(format!(
+            "--out {}: the frame must be a .png file",
+            out.display()
+        ))
+        .into());
+    }
+    let truth_path = truth
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| out.with_extension("json"));
+    for p in [Some(out), Some(truth_path.as_path()), preview]
+        .into_iter()
+        .flatten()
+    {
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            return Err(UsageError(format!(
+                "{}: directory {} does not exist",
+                p.display(),
+                dir.display()
+            ))
+            .into());
+        }
+    }
+    let scene = scenario.scene(camera.model.bit_depth, !no_noise);
+    let station = scenario.station_m();
+    let frame = render_frame(&camera, &blade, &scene, station, seed);
+    let image_name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let t = FrameTruth::new(&camera, &blade, &scene, station, seed, &image_name, &source);
+    write_frame(&frame, &t, out, &truth_path).map_err(|e| UsageError(e.to_string()))?;
+    if let Some(p) = preview {
+        heliotwist::render::preview(&frame, scene.sensor.max_dn)
+            .save(p)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!(
+        "wrote {} and {} (station {:.2} m, true differential twist {:.4} deg)",
+        out.display(),
+        truth_path.display(),
+        station,
+        t.station.true_differential_twist_deg
+    );
+    Ok(())
+}
+
+fn cmd_dataset(config: Option<&Path>, count: usize, out: &Path, seed: u64) -> anyhow::Result<()> {
+    use heliotwist::render::dataset::{generate, DatasetError};
+    if count == 0 {
+        return Err(UsageError("--count must be at least 1".into()).into());
+    }
+    let scenario = Scenario::load_or_default(config)?;
+    let bar = indicatif::ProgressBar::new(count as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} frames (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let result = generate(&scenario, count, out, seed, &|done| {
+        bar.set_position(done as u64)
+    });
+    bar.finish_and_clear();
+    match result {
+        Ok(m) => {
+            println!(
+                "wrote {} frames, their truth files and manifest.json to {}",
+                m.frames.len(),
+                out.display()
+            );
+            Ok(())
+        }
+        Err(e @ DatasetError::Exists(_)) => Err(UsageError(e.to_string()).into()),
+        Err(e) => Err(e.into()),
+    }
 }

@@ -60,6 +60,8 @@ pub struct Scenario {
     pub camera: CameraSection,
     /// The deformed blade the camera sees.
     pub geometry: GeometrySection,
+    /// The synthetic frames' scene and sensor.
+    pub render: RenderSection,
     /// Simulation settings.
     pub simulation: SimulationSection,
     /// Directory that relative paths in the scenario are resolved against (the scenario file's
@@ -201,6 +203,52 @@ pub struct CameraSection {
     pub tilt_deg: f64,
 }
 
+/// `[render]`: the radiometric scene and the sensor model of synthetic frames.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    /// Exposure (ms).
+    pub exposure_ms: f64,
+    /// Membrane signal per ms of exposure (DN/ms): a diffuse fraction of the aluminised film.
+    pub membrane_dn_per_ms: f64,
+    /// Edge tape and batten signal per ms (DN/ms).
+    pub tape_dn_per_ms: f64,
+    /// Reflective tape along each edge, width along the chord (m); 0 for none.
+    pub edge_tape_width_m: f64,
+    /// Batten of tape across the chord at the sensing station, width along the span (m); 0 for none.
+    pub batten_width_m: f64,
+    /// Stars in the frame.
+    pub stars: usize,
+    /// Peak signal of a star (DN).
+    pub star_dn: f64,
+    /// Gaussian PSF sigma (px).
+    pub psf_sigma_px: f64,
+    /// Conversion gain (e-/DN); shot-noise variance is signal / gain.
+    pub gain_e_per_dn: f64,
+    /// Read noise (DN rms).
+    pub read_noise_dn: f64,
+    /// Dark offset (DN).
+    pub dark_offset_dn: f64,
+}
+
+impl Default for RenderSection {
+    fn default() -> Self {
+        Self {
+            exposure_ms: 10.0,
+            membrane_dn_per_ms: 58.0,
+            tape_dn_per_ms: 88.0,
+            edge_tape_width_m: 0.02,
+            batten_width_m: 0.05,
+            stars: 0,
+            star_dn: 400.0,
+            psf_sigma_px: 0.5,
+            gain_e_per_dn: 10.0,
+            read_noise_dn: 2.0,
+            dark_offset_dn: 20.0,
+        }
+    }
+}
+
 /// `[geometry]`: the deformed 3D blade (Eqs. 4.1-4.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -333,6 +381,7 @@ impl Default for Scenario {
             sensing: SensingSection::default(),
             camera: CameraSection::default(),
             geometry: GeometrySection::default(),
+            render: RenderSection::default(),
             simulation: SimulationSection::default(),
             base_dir: PathBuf::from("."),
         }
@@ -587,6 +636,32 @@ impl Scenario {
         }
         check_non_negative("geometry.solar_pressure_pa", g.solar_pressure_pa)?;
 
+        let r = &self.render;
+        check_positive("render.exposure_ms", r.exposure_ms)?;
+        check_non_negative("render.membrane_dn_per_ms", r.membrane_dn_per_ms)?;
+        check_non_negative("render.tape_dn_per_ms", r.tape_dn_per_ms)?;
+        check_non_negative("render.edge_tape_width_m", r.edge_tape_width_m)?;
+        if r.edge_tape_width_m > self.blade.chord_m / 2.0 {
+            return Err(ScenarioError::invalid(
+                "render.edge_tape_width_m",
+                r.edge_tape_width_m,
+                &format!("0 to half the chord ({} m)", self.blade.chord_m / 2.0),
+            ));
+        }
+        check_non_negative("render.batten_width_m", r.batten_width_m)?;
+        check_non_negative("render.star_dn", r.star_dn)?;
+        check_non_negative("render.psf_sigma_px", r.psf_sigma_px)?;
+        if r.psf_sigma_px > 10.0 {
+            return Err(ScenarioError::invalid(
+                "render.psf_sigma_px",
+                r.psf_sigma_px,
+                "0 to 10 px",
+            ));
+        }
+        check_positive("render.gain_e_per_dn", r.gain_e_per_dn)?;
+        check_non_negative("render.read_noise_dn", r.read_noise_dn)?;
+        check_non_negative("render.dark_offset_dn", r.dark_offset_dn)?;
+
         let sim = &self.simulation;
         check_positive("simulation.duration_s", sim.duration_s)?;
         check_positive("simulation.step_s", sim.step_s)?;
@@ -674,6 +749,28 @@ impl Scenario {
                 tilt_rad: self.camera.tilt_deg.to_radians(),
             },
         })
+    }
+
+    /// The synthetic frames' scene for a camera of `bit_depth` bits, with or without noise.
+    pub fn scene(&self, bit_depth: u32, noise: bool) -> crate::render::Scene {
+        let r = &self.render;
+        crate::render::Scene {
+            exposure_ms: r.exposure_ms,
+            membrane_dn_per_ms: r.membrane_dn_per_ms,
+            tape_dn_per_ms: r.tape_dn_per_ms,
+            edge_tape_width_m: r.edge_tape_width_m,
+            batten_width_m: r.batten_width_m,
+            stars: r.stars,
+            star_dn: r.star_dn,
+            psf_sigma_px: r.psf_sigma_px,
+            sensor: crate::render::noise::SensorNoise {
+                gain_e_per_dn: r.gain_e_per_dn,
+                read_noise_dn: r.read_noise_dn,
+                dark_offset_dn: r.dark_offset_dn,
+                max_dn: ((1u32 << bit_depth.min(16)) - 1) as u16,
+            },
+            noise,
+        }
     }
 
     /// The coning of Eq. 4.1 for this blade and solar pressure.

@@ -459,3 +459,124 @@ fn bad_control_values_exit_2() {
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn render_writes_frame_and_truth() {
+    let dir = tempfile::tempdir().expect("dir");
+    let png = dir.path().join("f.png");
+    let out = heliotwist()
+        .args([
+            "render",
+            "--twist-deg",
+            "15",
+            "--profile",
+            "cyclic",
+            "--seed",
+            "3",
+            "--out",
+        ])
+        .arg(&png)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = image::open(&png).expect("png").into_luma16();
+    assert_eq!(img.dimensions(), (2048, 1536));
+    assert!(img.as_raw().iter().all(|&v| v <= 1023), "10-bit values");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("f.json")).expect("truth"))
+            .expect("JSON");
+    assert_eq!(truth["format"], "heliotwist-frame-truth/1");
+    assert_eq!(truth["seed"], 3);
+}
+
+/// Bad input: a missing directory, zero or negative exposure, a state file of the wrong length.
+/// Each exits 2 and leaves nothing behind.
+#[test]
+fn render_bad_input_writes_nothing() {
+    let dir = tempfile::tempdir().expect("dir");
+    let png = dir.path().join("f.png");
+    let state = dir.path().join("state.json");
+    std::fs::write(&state, r#"{"rung_angle_rad": [0.0, 0.1, 0.2]}"#).expect("write");
+    let cases: Vec<(Option<&str>, Vec<String>, &str)> = vec![
+        (
+            None,
+            vec!["--out".into(), "/nonexistent/dir/f.png".into()],
+            "does not exist",
+        ),
+        (
+            Some("[render]\nexposure_ms = 0.0\n"),
+            vec!["--out".into(), png.display().to_string()],
+            "render.exposure_ms",
+        ),
+        (
+            Some("[render]\nexposure_ms = -5.0\n"),
+            vec!["--out".into(), png.display().to_string()],
+            "render.exposure_ms",
+        ),
+        (
+            None,
+            vec![
+                "--state".into(),
+                state.display().to_string(),
+                "--out".into(),
+                png.display().to_string(),
+            ],
+            "3 values",
+        ),
+    ];
+    for (config, args, needle) in cases {
+        let mut cmd = heliotwist();
+        let f;
+        if let Some(text) = config {
+            f = scenario_file(text);
+            cmd.arg("--config").arg(f.path());
+        }
+        let out = cmd.arg("render").args(&args).output().expect("runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{needle}: {err}");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        assert_eq!(left.len(), 1, "only the state file should exist: {left:?}");
+    }
+}
+
+#[test]
+fn dataset_writes_manifest_and_refuses_to_overwrite() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out_dir = dir.path().join("ds");
+    let out = heliotwist()
+        .args(["dataset", "--count", "3", "--seed", "10", "--out"])
+        .arg(&out_dir)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("manifest.json")).expect("manifest"),
+    )
+    .expect("JSON");
+    let frames = manifest["frames"].as_array().expect("frames");
+    assert_eq!(frames.len(), 3);
+    for f in frames {
+        assert!(out_dir.join(f["image"].as_str().expect("name")).exists());
+        let a = f["amplitude_deg"].as_f64().expect("number");
+        assert!((-45.0..=45.0).contains(&a));
+    }
+    let again = heliotwist()
+        .args(["dataset", "--count", "1", "--out"])
+        .arg(&out_dir)
+        .output()
+        .expect("runs");
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("not empty"));
+}

@@ -1,0 +1,271 @@
+//! `heliotwist dataset`: many frames over a documented range of states and noise levels, with their
+//! truth files and a manifest, rendered on all cores.
+//!
+//! Frame k (seeded by `seed + k`) draws: the profile in turn (collective, cyclic, uniform); a twist
+//! amplitude uniform in [-45, 45] deg; the solar pressure uniform in [0, 9.08e-6] Pa (flat to the
+//! physical 1 AU coning); the read noise uniform in [1, 4] DN and the exposure uniform in [5, 15] ms
+//! (membrane 290 to 870 DN). Everything else is the scenario's.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::noise::Rng;
+use super::truth::FrameTruth;
+use super::{render_frame, Frame};
+use crate::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
+use crate::scenario::Scenario;
+
+/// One frame's entry in `manifest.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ManifestEntry {
+    /// Image file.
+    pub image: String,
+    /// Truth file.
+    pub truth: String,
+    /// Profile.
+    pub profile: String,
+    /// Twist amplitude (deg).
+    pub amplitude_deg: f64,
+    /// True differential twist at the station (deg).
+    pub true_differential_twist_deg: f64,
+    /// Solar pressure (Pa).
+    pub solar_pressure_pa: f64,
+    /// Read noise (DN).
+    pub read_noise_dn: f64,
+    /// Exposure (ms).
+    pub exposure_ms: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The manifest.
+#[derive(Debug, Clone, Serialize)]
+pub struct Manifest {
+    /// Format tag.
+    pub format: String,
+    /// Base seed.
+    pub seed: u64,
+    /// The frames.
+    pub frames: Vec<ManifestEntry>,
+}
+
+/// Why a dataset could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// The output directory exists and is not empty.
+    #[error(
+        "{0} exists and is not empty: choose a new directory (datasets are never overwritten)"
+    )]
+    Exists(PathBuf),
+    /// A file could not be written.
+    #[error("writing {path}: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The scenario's camera could not be loaded.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+}
+
+/// Draw frame k's parameters and render it.
+pub fn dataset_frame(
+    scenario: &Scenario,
+    seed: u64,
+) -> Result<(Frame, FrameTruth, ManifestEntry), DatasetError> {
+    let mut rng = Rng::new(seed ^ 0xD1B5_4A32_D192_ED03);
+    let profile = match seed % 3 {
+        0 => TwistProfile::Collective,
+        1 => TwistProfile::Cyclic,
+        _ => TwistProfile::Uniform,
+    };
+    let amplitude_deg = -45.0 + 90.0 * rng.uniform();
+    let mut s = scenario.clone();
+    s.geometry.solar_pressure_pa = PHYSICAL_SOLAR_PRESSURE_1AU_PA * rng.uniform();
+    s.render.read_noise_dn = 1.0 + 3.0 * rng.uniform();
+    s.render.exposure_ms = 5.0 + 10.0 * rng.uniform();
+    let camera = s.mounted_camera()?;
+    let scene = s.scene(camera.model.bit_depth, true);
+    let blade = DeformedBlade::from_profile(
+        s.geometry.elements,
+        s.blade.chord_m,
+        s.coning(),
+        profile,
+        amplitude_deg.to_radians(),
+    );
+    let station = s.station_m();
+    let frame = render_frame(&camera, &blade, &scene, station, seed);
+    let name = format!("frame-{seed:06}");
+    let profile_name = format!("{profile:?}").to_lowercase();
+    let truth = FrameTruth::new(
+        &camera,
+        &blade,
+        &scene,
+        station,
+        seed,
+        &format!("{name}.png"),
+        &format!("profile:{profile_name}:{amplitude_deg}"),
+    );
+    let entry = ManifestEntry {
+        image: format!("{name}.png"),
+        truth: format!("{name}.json"),
+        profile: profile_name,
+        amplitude_deg,
+        true_differential_twist_deg: truth.station.true_differential_twist_deg,
+        solar_pressure_pa: s.geometry.solar_pressure_pa,
+        read_noise_dn: s.render.read_noise_dn,
+        exposure_ms: s.render.exposure_ms,
+        seed,
+    };
+    Ok((frame, truth, entry))
+}
+
+/// Write a frame and its truth atomically (temporary files renamed into place).
+pub fn write_frame(
+    frame: &Frame,
+    truth: &FrameTruth,
+    png: &Path,
+    json: &Path,
+) -> Result<(), DatasetError> {
+    let err = |path: &Path, message: String| DatasetError::Write {
+        path: path.to_path_buf(),
+        message,
+    };
+    let tmp_png = png.with_extension("png.partial");
+    frame
+        .save_with_format(&tmp_png, image::ImageFormat::Png)
+        .map_err(|e| err(png, e.to_string()))?;
+    let text = serde_json::to_string_pretty(truth).map_err(|e| err(json, e.to_string()))?;
+    let tmp_json = json.with_extension("json.partial");
+    std::fs::write(&tmp_json, text).map_err(|e| err(json, e.to_string()))?;
+    std::fs::rename(&tmp_png, png).map_err(|e| err(png, e.to_string()))?;
+    std::fs::rename(&tmp_json, json).map_err(|e| err(json, e.to_string()))?;
+    Ok(())
+}
+
+/// Generate `count` frames into `dir` (created; must not exist or be empty), on all cores.
+/// `progress` receives the number of frames done.
+pub fn generate(
+    scenario: &Scenario,
+    count: usize,
+    dir: &Path,
+    seed: u64,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Manifest, DatasetError> {
+    if dir.exists()
+        && std::fs::read_dir(dir)
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(true)
+    {
+        return Err(DatasetError::Exists(dir.to_path_buf()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| DatasetError::Write {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let done = AtomicUsize::new(0);
+    let entries: Vec<ManifestEntry> = (0..count as u64)
+        .into_par_iter()
+        .map(|k| {
+            let (frame, truth, entry) = dataset_frame(scenario, seed + k)?;
+            write_frame(
+                &frame,
+                &truth,
+                &dir.join(&entry.image),
+                &dir.join(&entry.truth),
+            )?;
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            Ok(entry)
+        })
+        .collect::<Result<_, DatasetError>>()?;
+    let manifest = Manifest {
+        format: "heliotwist-dataset/1".to_string(),
+        seed,
+        frames: entries,
+    };
+    let path = dir.join("manifest.json");
+    let text = serde_json::to_string_pretty(&manifest).map_err(|e| DatasetError::Write {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(&path, text).map_err(|e| DatasetError::Write {
+        path,
+        message: e.to_string(),
+    })?;
+    Ok(manifest)
+}
+
+/// One committed sample frame of `synthetic-data/`.
+#[derive(Debug, Clone)]
+pub struct SampleCase {
+    /// File stem.
+    pub name: String,
+    /// Profile.
+    pub profile: TwistProfile,
+    /// Amplitude (deg).
+    pub amplitude_deg: f64,
+    /// With noise.
+    pub noise: bool,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The sample in `synthetic-data/`: two noiseless frames (flat; 20 deg collective) and one noisy
+/// frame (-30 deg cyclic, seed 7), all on the default scenario.
+pub fn sample_cases() -> Vec<SampleCase> {
+    vec![
+        SampleCase {
+            name: "flat-noiseless".into(),
+            profile: TwistProfile::Uniform,
+            amplitude_deg: 0.0,
+            noise: false,
+            seed: 1,
+        },
+        SampleCase {
+            name: "collective-20deg-noiseless".into(),
+            profile: TwistProfile::Collective,
+            amplitude_deg: 20.0,
+            noise: false,
+            seed: 1,
+        },
+        SampleCase {
+            name: "cyclic-minus30deg-seed7".into(),
+            profile: TwistProfile::Cyclic,
+            amplitude_deg: -30.0,
+            noise: true,
+            seed: 7,
+        },
+    ]
+}
+
+/// Render one sample case on the default scenario.
+pub fn render_sample(case: &SampleCase) -> Result<(Frame, FrameTruth), DatasetError> {
+    let s = Scenario::default();
+    let camera = s.mounted_camera()?;
+    let scene = s.scene(camera.model.bit_depth, case.noise);
+    let blade = DeformedBlade::from_profile(
+        s.geometry.elements,
+        s.blade.chord_m,
+        s.coning(),
+        case.profile,
+        case.amplitude_deg.to_radians(),
+    );
+    let station = s.station_m();
+    let frame = render_frame(&camera, &blade, &scene, station, case.seed);
+    let profile = format!("{:?}", case.profile).to_lowercase();
+    let truth = FrameTruth::new(
+        &camera,
+        &blade,
+        &scene,
+        station,
+        case.seed,
+        &format!("{}.png", case.name),
+        &format!("profile:{profile}:{}", case.amplitude_deg),
+    );
+    Ok((frame, truth))
+}

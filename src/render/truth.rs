@@ -1,0 +1,147 @@
+//! The ground truth written beside every frame (`FRAME.json`), documented in
+//! `synthetic-data/README.md`. Naming follows BOP where it fits (`cam_K`, `cam_R_m2c`/`cam_t_m2c`
+//! become `cam_K`, `cam_R_b2c`, `cam_t_b2c_m`: blade frame to camera frame, metres rather than BOP's
+//! millimetres).
+
+use serde::{Deserialize, Serialize};
+
+use super::Scene;
+use crate::camera::MountedCamera;
+use crate::geometry::DeformedBlade;
+
+/// Format tag of the truth files.
+pub const TRUTH_FORMAT: &str = "heliotwist-frame-truth/1";
+
+/// The sensing station in a frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StationTruth {
+    /// Span position (m).
+    pub span_m: f64,
+    /// True differential twist theta_station - theta_1 (rad).
+    pub true_differential_twist_rad: f64,
+    /// The same in degrees.
+    pub true_differential_twist_deg: f64,
+    /// True leading-edge pixel (u, v) at the station; null when it is outside the frame.
+    pub leading_edge_px: Option<[f64; 2]>,
+    /// True trailing-edge pixel (u, v); null when outside.
+    pub trailing_edge_px: Option<[f64; 2]>,
+}
+
+/// Ground truth of one frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameTruth {
+    /// Always [`TRUTH_FORMAT`].
+    pub format: String,
+    /// Image file name (relative to this file).
+    pub image: String,
+    /// Width (px).
+    pub width_px: u32,
+    /// Height (px).
+    pub height_px: u32,
+    /// Bit depth of the values in the 16-bit PNG.
+    pub bit_depth: u32,
+    /// Intrinsic matrix K, row-major (px).
+    #[serde(rename = "cam_K")]
+    pub cam_k: [f64; 9],
+    /// OpenCV distortion (k1, k2, p1, p2, k3).
+    pub distortion: [f64; 5],
+    /// Rotation blade frame -> camera frame, row-major.
+    #[serde(rename = "cam_R_b2c")]
+    pub cam_r_b2c: [f64; 9],
+    /// Translation blade -> camera (m): point_in_camera = R point_in_blade + t.
+    pub cam_t_b2c_m: [f64; 3],
+    /// Camera centre in the blade frame (m).
+    pub camera_in_blade_m: [f64; 3],
+    /// Camera tilt toward the blade (deg).
+    pub camera_tilt_deg: f64,
+    /// Blade span (m).
+    pub span_m: f64,
+    /// Chord (m).
+    pub chord_m: f64,
+    /// Span position of every geometry rung (m).
+    pub rung_span_m: Vec<f64>,
+    /// Differential twist of every geometry rung (rad).
+    pub rung_twist_rad: Vec<f64>,
+    /// Solar pressure of the coning (Pa).
+    pub solar_pressure_pa: f64,
+    /// Coning tip deflection (m).
+    pub coning_tip_deflection_m: f64,
+    /// The sensing station.
+    pub station: StationTruth,
+    /// The scene and sensor settings used.
+    pub scene: Scene,
+    /// Noise seed.
+    pub seed: u64,
+    /// How the twist was given: "profile:<name>:<amplitude_deg>" or "state".
+    pub twist_source: String,
+}
+
+impl FrameTruth {
+    /// Build the truth of a frame.
+    pub fn new(
+        camera: &MountedCamera,
+        blade: &DeformedBlade,
+        scene: &Scene,
+        station_m: f64,
+        seed: u64,
+        image: &str,
+        twist_source: &str,
+    ) -> Self {
+        let k = camera.model.k_matrix();
+        let r = camera.mount.camera_from_blade_rotation();
+        let iso = camera.mount.camera_from_blade();
+        let t = iso.translation.vector;
+        let c = camera.mount.camera_in_blade();
+        let d = camera.model.distortion;
+        let (le, te) = blade.edges_at(station_m);
+        let px = |p| {
+            camera
+                .pixel_from_blade(&p)
+                .ok()
+                .map(|q: nalgebra::Point2<f64>| [q.x, q.y])
+        };
+        let twist = blade.twist_at(station_m);
+        let m9 = |m: &nalgebra::Matrix3<f64>| {
+            [
+                m[(0, 0)],
+                m[(0, 1)],
+                m[(0, 2)],
+                m[(1, 0)],
+                m[(1, 1)],
+                m[(1, 2)],
+                m[(2, 0)],
+                m[(2, 1)],
+                m[(2, 2)],
+            ]
+        };
+        Self {
+            format: TRUTH_FORMAT.to_string(),
+            image: image.to_string(),
+            width_px: camera.model.width_px,
+            height_px: camera.model.height_px,
+            bit_depth: camera.model.bit_depth,
+            cam_k: m9(&k),
+            distortion: [d.k1, d.k2, d.p1, d.p2, d.k3],
+            cam_r_b2c: m9(r.matrix()),
+            cam_t_b2c_m: [t.x, t.y, t.z],
+            camera_in_blade_m: [c.x, c.y, c.z],
+            camera_tilt_deg: camera.mount.tilt_rad.to_degrees(),
+            span_m: blade.coning.span_m,
+            chord_m: blade.chord_m,
+            rung_span_m: blade.rung_span_m.clone(),
+            rung_twist_rad: blade.twist_rad.clone(),
+            solar_pressure_pa: blade.coning.solar_pressure_pa,
+            coning_tip_deflection_m: blade.coning.tip_deflection_m(),
+            station: StationTruth {
+                span_m: station_m,
+                true_differential_twist_rad: twist,
+                true_differential_twist_deg: twist.to_degrees(),
+                leading_edge_px: px(le),
+                trailing_edge_px: px(te),
+            },
+            scene: *scene,
+            seed,
+            twist_source: twist_source.to_string(),
+        }
+    }
+}

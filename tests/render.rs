@@ -1,0 +1,207 @@
+//! Synthetic frames against independent values: exact edge placement, the noise model's moments,
+//! determinism, the truth file against OpenCV's projection, bad input, and golden images in
+//! `synthetic-data/` (`REGENERATE=1 cargo test --release --test render` rewrites them).
+
+use std::path::Path;
+
+use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::measure::cv::project_points_px;
+use heliotwist::render::noise::{Rng, SensorNoise};
+use heliotwist::render::raster::Coverage;
+use heliotwist::render::truth::FrameTruth;
+use heliotwist::render::{blur, render_frame, Frame};
+use heliotwist::scenario::Scenario;
+use nalgebra::{Isometry3, Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// A straight edge at a known sub-pixel position, rasterised with exact coverage and blurred by the
+/// 0.5 px PSF: along every row, sum_i f_i over a window equals (window end - edge position) for an
+/// area-sampled step, and the symmetric PSF preserves the sum, so the edge is recovered from the
+/// noiseless profile. Required: 0.01 px; measured: < 1e-9 px.
+#[test]
+fn straight_edge_recovered_to_a_hundredth_of_a_pixel() {
+    let (w, h) = (40usize, 30usize);
+    for (x_edge, slope) in [(17.3, 0.0), (20.125, 0.05), (11.77, -0.2)] {
+        // Half-plane x > x_edge + slope * (y - 15), as a big quadrilateral.
+        let x_at = |y: f64| x_edge + slope * (y - 15.0);
+        let poly = [
+            Point2::new(x_at(-50.0), -50.0),
+            Point2::new(200.0, -50.0),
+            Point2::new(200.0, 100.0),
+            Point2::new(x_at(100.0), 100.0),
+        ];
+        let mut c = Coverage::new(0, 0, w, h);
+        c.add_polygon(&poly);
+        let profile = blur(&c.resolve(), w, h, 0.5, 2);
+        for row in 5..25 {
+            // Columns 3..37 hold the whole transition; pixel c spans [c - 0.5, c + 0.5].
+            let (c0, c1) = (3usize, 37usize);
+            let sum: f64 = (c0..c1).map(|c| profile[row * w + c]).sum();
+            let recovered = (c1 as f64 - 0.5) - sum;
+            let truth = x_at(row as f64);
+            assert!(
+                (recovered - truth).abs() < 0.01,
+                "row {row}: {recovered} vs {truth}"
+            );
+        }
+    }
+}
+
+/// The sensor model's moments: a pixel at signal S has mean dark + S and variance S / gain + read^2
+/// + 1/12 (rounding, Sheppard's correction). 200 000 draws: mean within 0.05 DN, variance within 2 %.
+#[test]
+fn noise_mean_and_variance_match_the_model() {
+    let s = SensorNoise {
+        gain_e_per_dn: 10.0,
+        read_noise_dn: 2.0,
+        dark_offset_dn: 20.0,
+        max_dn: 1023,
+    };
+    let mut rng = Rng::new(99);
+    for signal in [0.0, 580.0, 880.0] {
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| s.sample(signal, &mut rng) as f64).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        let model_var = signal / 10.0 + 4.0 + 1.0 / 12.0;
+        assert!(
+            (mean - (20.0 + signal)).abs() < 0.05,
+            "S={signal}: mean {mean}"
+        );
+        assert!(
+            (var / model_var - 1.0).abs() < 0.02,
+            "S={signal}: var {var} vs {model_var}"
+        );
+    }
+}
+
+fn default_frame(seed: u64, twist_deg: f64) -> (Frame, FrameTruth) {
+    let s = Scenario::default();
+    let camera = s.mounted_camera().expect("camera");
+    let scene = s.scene(10, true);
+    let blade = DeformedBlade::from_profile(
+        51,
+        0.75,
+        s.coning(),
+        TwistProfile::Collective,
+        twist_deg.to_radians(),
+    );
+    let frame = render_frame(&camera, &blade, &scene, s.station_m(), seed);
+    let truth = FrameTruth::new(
+        &camera,
+        &blade,
+        &scene,
+        s.station_m(),
+        seed,
+        "f.png",
+        "test",
+    );
+    (frame, truth)
+}
+
+/// The sky of a rendered frame (the top 500 rows, far from the blade) has the dark level's moments:
+/// mean 20 DN, variance 4 + 1/12 DN^2, within 1 %.
+#[test]
+fn rendered_sky_has_the_dark_moments() {
+    let (frame, _) = default_frame(5, 10.0);
+    let px: Vec<f64> = frame.as_raw()[..2048 * 500]
+        .iter()
+        .map(|&v| v as f64)
+        .collect();
+    let n = px.len() as f64;
+    let mean = px.iter().sum::<f64>() / n;
+    let var = px.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    assert!((mean - 20.0).abs() < 0.01, "{mean}");
+    assert!((var / (4.0 + 1.0 / 12.0) - 1.0).abs() < 0.01, "{var}");
+}
+
+#[test]
+fn same_seed_same_bytes() {
+    let (a, _) = default_frame(42, 20.0);
+    let (b, _) = default_frame(42, 20.0);
+    let (c, _) = default_frame(43, 20.0);
+    assert_eq!(a.as_raw(), b.as_raw());
+    assert_ne!(a.as_raw(), c.as_raw());
+}
+
+/// The truth file's station pixels, re-projected by OpenCV from the truth file's own K, R and t,
+/// agree to 1e-6 px: the file is self-consistent for a user who never touches heliotwist's code.
+#[test]
+fn truth_agrees_with_opencv_projection() {
+    let (_, truth) = default_frame(1, 30.0);
+    let s = Scenario::default();
+    let blade = DeformedBlade::from_profile(
+        51,
+        0.75,
+        s.coning(),
+        TwistProfile::Collective,
+        30f64.to_radians(),
+    );
+    let (le, te) = blade.edges_at(truth.station.span_m);
+    let r = Matrix3::from_row_slice(&truth.cam_r_b2c);
+    let t = Vector3::from_row_slice(&truth.cam_t_b2c_m);
+    let pose = Isometry3::from_parts(
+        Translation3::from(t),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+    );
+    let mut cam = s.mounted_camera().expect("camera").model;
+    cam.fx = truth.cam_k[0];
+    cam.fy = truth.cam_k[4];
+    cam.cx = truth.cam_k[2];
+    cam.cy = truth.cam_k[5];
+    let px = project_points_px(&[le, te], &pose, &cam).expect("opencv");
+    let le_t = truth.station.leading_edge_px.expect("in view");
+    let te_t = truth.station.trailing_edge_px.expect("in view");
+    assert!((px[0] - Point2::new(le_t[0], le_t[1])).norm() < 1e-6);
+    assert!((px[1] - Point2::new(te_t[0], te_t[1])).norm() < 1e-6);
+    // And the truth's differential twist is the collective profile 30 (2 xi - xi^2), linear between
+    // the 51-element geometry's rungs 13 and 14 (50.98 m and 54.90 m), which bracket 52.63 m.
+    let f = |r: f64| {
+        let xi = r / 200.0;
+        30.0 * (2.0 * xi - xi * xi)
+    };
+    let (r0, r1) = (13.0 * 200.0 / 51.0, 14.0 * 200.0 / 51.0);
+    let t = (truth.station.span_m - r0) / (r1 - r0);
+    let expected = f(r0) + t * (f(r1) - f(r0));
+    assert!((truth.station.true_differential_twist_deg - expected).abs() < 1e-9);
+}
+
+/// Golden images: fresh renders of the committed sample (synthetic-data/) agree within 1 DN at every
+/// pixel (floating-point order can move a rounding by one count) and exactly at 99.99 % of them.
+#[test]
+fn golden_images_match_synthetic_data() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("synthetic-data");
+    let cases = heliotwist::render::dataset::sample_cases();
+    let regenerate = std::env::var("REGENERATE").is_ok_and(|v| v == "1");
+    for case in &cases {
+        let (frame, truth) = heliotwist::render::dataset::render_sample(case).expect("renders");
+        let png = dir.join(&case.name).with_extension("png");
+        let json = dir.join(&case.name).with_extension("json");
+        if regenerate {
+            heliotwist::render::dataset::write_frame(&frame, &truth, &png, &json).expect("write");
+            continue;
+        }
+        let golden = image::open(&png)
+            .expect("golden frame (REGENERATE=1 to create)")
+            .into_luma16();
+        assert_eq!(golden.dimensions(), frame.dimensions());
+        let mut differ = 0usize;
+        for (a, b) in golden.as_raw().iter().zip(frame.as_raw()) {
+            let d = (*a as i32 - *b as i32).abs();
+            assert!(d <= 1, "{}: pixel differs by {d} DN", case.name);
+            differ += (d > 0) as usize;
+        }
+        assert!(
+            differ * 10_000 <= frame.as_raw().len(),
+            "{}: {differ} pixels differ",
+            case.name
+        );
+        let golden_truth: FrameTruth =
+            serde_json::from_str(&std::fs::read_to_string(&json).expect("truth")).expect("parses");
+        assert!(
+            (golden_truth.station.true_differential_twist_rad
+                - truth.station.true_differential_twist_rad)
+                .abs()
+                < 1e-12
+        );
+    }
+}
