@@ -77,6 +77,13 @@ enum Command {
             allow_negative_numbers = true
         )]
         stations: Option<Vec<f64>>,
+        /// Also measure: render and measure --count frames (twist -45..45 deg, collective and
+        /// cyclic, random coning, default noise) at the scenario's station and report the RMS error.
+        #[arg(long)]
+        measured: bool,
+        /// Frames for --measured.
+        #[arg(long, default_value_t = 200)]
+        count: usize,
         /// Camera model file (overrides camera.model).
         #[arg(long, value_name = "FILE")]
         camera: Option<PathBuf>,
@@ -160,6 +167,17 @@ enum Command {
         /// Also write an 8-bit preview PNG.
         #[arg(long, value_name = "FILE.png")]
         preview: Option<PathBuf>,
+    },
+    /// Measure the differential twist at the sensing station in a frame.
+    Measure {
+        /// The frame (16-bit PNG of the sensor's values).
+        frame: PathBuf,
+        /// Its ground truth, to report the error.
+        #[arg(long, value_name = "FRAME.json")]
+        truth: Option<PathBuf>,
+        /// Print JSON instead of a summary.
+        #[arg(long)]
+        json: bool,
     },
     /// Generate a dataset of frames over a documented range of states and noise levels.
     Dataset {
@@ -273,6 +291,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dataset { count, out, seed } => {
             cmd_dataset(cli.config.as_deref(), count, &out, seed)
         }
+        Command::Measure { frame, truth, json } => {
+            cmd_measure(cli.config.as_deref(), &frame, truth.as_deref(), json)
+        }
         Command::Analyze {
             loop_kind,
             json,
@@ -306,12 +327,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Resolution {
             station,
             stations,
+            measured,
+            count,
             camera,
             json,
         } => cmd_resolution(
             cli.config.as_deref(),
             station,
             stations,
+            measured.then_some(count),
             camera.as_deref(),
             json,
         ),
@@ -415,6 +439,7 @@ fn cmd_resolution(
     config: Option<&Path>,
     station: Option<f64>,
     stations: Option<Vec<f64>>,
+    measured: Option<usize>,
     camera: Option<&Path>,
     json: bool,
 ) -> anyhow::Result<()> {
@@ -430,10 +455,32 @@ fn cmd_resolution(
     };
     let report = resolution_report(&cam, scenario.blade.chord_m, scenario.coning(), &stations)
         .map_err(|e| UsageError(e.to_string()))?;
+    let mc = match measured {
+        Some(0) => return Err(UsageError("--count must be at least 1".into()).into()),
+        Some(n) => Some(heliotwist::analysis::accuracy::monte_carlo(
+            &scenario,
+            n,
+            1,
+            heliotwist::analysis::accuracy::PriorMode::None,
+        )?),
+        None => None,
+    };
     if json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let mut v = serde_json::to_value(&report)?;
+        if let (Some(m), Some(obj)) = (&mc, v.as_object_mut()) {
+            obj.insert("measured_rms_deg".into(), m.measured_rms_deg.into());
+            obj.insert("measured_bias_deg".into(), m.measured_bias_deg.into());
+            obj.insert("measured".into(), serde_json::to_value(m)?);
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print!("{}", report.to_table());
+        if let Some(m) = &mc {
+            println!(
+                "\nMeasured on {} rendered frames ({} valid): RMS error {:.4} deg, bias {:+.4} deg, max {:.4} deg; one-pixel figure {:.4} deg.",
+                m.count, m.valid, m.measured_rms_deg, m.measured_bias_deg, m.max_abs_error_deg, report.primary.twist_resolution_deg
+            );
+        }
     }
     Ok(())
 }
@@ -725,4 +772,79 @@ fn cmd_dataset(config: Option<&Path>, count: usize, out: &Path, seed: u64) -> an
         Err(e @ DatasetError::Exists(_)) => Err(UsageError(e.to_string()).into()),
         Err(e) => Err(e.into()),
     }
+}
+
+/// `measure --json` output.
+#[derive(serde::Serialize)]
+struct MeasureOutput<'a> {
+    valid: bool,
+    differential_twist_deg: Option<f64>,
+    station_m: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    true_differential_twist_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error_deg: Option<f64>,
+    reason: Option<String>,
+    estimate: &'a heliotwist::measure::TwistEstimate,
+}
+
+fn cmd_measure(
+    config: Option<&Path>,
+    frame_path: &Path,
+    truth: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    use heliotwist::measure::Measurer;
+    let scenario = Scenario::load_or_default(config)?;
+    let measurer = Measurer::from_scenario(&scenario)?;
+    let frame =
+        heliotwist::measure::read_frame(frame_path).map_err(|e| UsageError(e.to_string()))?;
+    let truth = match truth {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| UsageError(format!("cannot read truth file {}: {e}", p.display())))?;
+            let t: heliotwist::render::truth::FrameTruth = serde_json::from_str(&text)
+                .map_err(|e| UsageError(format!("truth file {}: {e}", p.display())))?;
+            Some(t)
+        }
+        None => None,
+    };
+    let est = measurer.measure(&frame, None);
+    let deg = est.differential_twist_rad.map(f64::to_degrees);
+    let true_deg = truth
+        .as_ref()
+        .map(|t| t.station.true_differential_twist_deg);
+    let error_deg = match (deg, true_deg) {
+        (Some(a), Some(b)) => Some(a - b),
+        _ => None,
+    };
+    let out = MeasureOutput {
+        valid: est.valid,
+        differential_twist_deg: deg,
+        station_m: measurer.station_m,
+        true_differential_twist_deg: true_deg,
+        error_deg,
+        reason: est.reason.as_ref().map(|r| r.to_string()),
+        estimate: &est,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        match deg {
+            Some(d) => println!(
+                "differential twist at {:.2} m: {:.4} deg ({} edge points, residual {:.3} px, contrast {:.0} DN{})",
+                measurer.station_m,
+                d,
+                est.quality.edge_points,
+                est.quality.fit_residual_px,
+                est.quality.contrast_dn,
+                if est.quality.fallback_used { ", after a full search" } else { "" }
+            ),
+            None => println!("invalid: {}", out.reason.as_deref().unwrap_or("unknown")),
+        }
+        if let (Some(t), Some(e)) = (true_deg, error_deg) {
+            println!("truth {t:.4} deg, error {e:+.4} deg");
+        }
+    }
+    Ok(())
 }

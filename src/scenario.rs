@@ -237,7 +237,7 @@ impl Default for RenderSection {
             exposure_ms: 10.0,
             membrane_dn_per_ms: 58.0,
             tape_dn_per_ms: 88.0,
-            edge_tape_width_m: 0.02,
+            edge_tape_width_m: 0.0,
             batten_width_m: 0.05,
             stars: 0,
             star_dn: 400.0,

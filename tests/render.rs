@@ -114,6 +114,29 @@ fn rendered_sky_has_the_dark_moments() {
     assert!((var / (4.0 + 1.0 / 12.0) - 1.0).abs() < 0.01, "{var}");
 }
 
+/// The blade is where the truth says: mid-chord at the station the frame reads the membrane (580 DN
+/// above the 20 DN dark level, within 5 noise sigma), and 4 px outside each edge it reads sky.
+#[test]
+fn blade_appears_where_the_truth_says() {
+    let (frame, truth) = default_frame(3, 10.0);
+    let le = truth.station.leading_edge_px.expect("in view");
+    let te = truth.station.trailing_edge_px.expect("in view");
+    let at = |u: f64, v: f64| frame.get_pixel(u.round() as u32, v.round() as u32).0[0] as f64;
+    let mid = at(0.5 * (le[0] + te[0]), 0.5 * (le[1] + te[1]) + 6.0);
+    assert!(
+        (mid - 600.0).abs() < 5.0 * (58.0f64 + 4.0).sqrt(),
+        "membrane {mid}"
+    );
+    let dir = [le[0] - te[0], le[1] - te[1]];
+    let n = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
+    let outside_le = at(le[0] + 4.0 * dir[0] / n, le[1] + 4.0 * dir[1] / n);
+    let outside_te = at(te[0] - 4.0 * dir[0] / n, te[1] - 4.0 * dir[1] / n);
+    assert!(
+        outside_le < 35.0 && outside_te < 35.0,
+        "sky {outside_le} {outside_te}"
+    );
+}
+
 #[test]
 fn same_seed_same_bytes() {
     let (a, _) = default_frame(42, 20.0);

@@ -60,6 +60,17 @@ impl Coning {
         self.scale_m() * ((self.span_m + r_m) / self.span_m).ln()
     }
 
+    /// The blade-frame point at span `r_m`, chordwise coordinate `s_m` (+c/2 leading edge), of a
+    /// section twisted by `theta_rad` about the coned span axis (Eq. 4.2 applied locally).
+    pub fn section_point(&self, r_m: f64, s_m: f64, theta_rad: f64) -> Point3<f64> {
+        let w = self.deflection_m(r_m);
+        let slope = self.slope_rad(r_m);
+        // Centreline (0, r, -w); tangent (0, 1, -w'); normal toward the camera side (0, w', 1).
+        let normal = Vector3::new(0.0, slope, 1.0).normalize();
+        let (sin_t, cos_t) = theta_rad.sin_cos();
+        Point3::new(0.0, r_m, -w) + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
+    }
+
     /// Deflection at the tip (m).
     pub fn tip_deflection_m(&self) -> f64 {
         self.deflection_m(self.span_m)
@@ -198,13 +209,7 @@ impl DeformedBlade {
 
     /// The blade-frame point at span `r_m` and chordwise coordinate `s_m` (+c/2 leading edge).
     pub fn point_in_blade(&self, r_m: f64, s_m: f64) -> Point3<f64> {
-        let theta = self.twist_at(r_m);
-        let w = self.coning.deflection_m(r_m);
-        let slope = self.coning.slope_rad(r_m);
-        // Centreline (0, r, -w); tangent (0, 1, -w'); normal toward the camera side (0, w', 1).
-        let normal = Vector3::new(0.0, slope, 1.0).normalize();
-        let (sin_t, cos_t) = theta.sin_cos();
-        Point3::new(0.0, r_m, -w) + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
+        self.coning.section_point(r_m, s_m, self.twist_at(r_m))
     }
 
     /// Leading- and trailing-edge points of the section at span `r_m`.

@@ -6,6 +6,7 @@
 
 use nalgebra::{Isometry3, Point2, Point3, Vector2};
 use opencv::core::{Mat, Point2d, Point2f, Point3d, Vec4f, Vector};
+use opencv::prelude::*;
 
 use crate::camera::CameraModel;
 
@@ -111,6 +112,127 @@ pub fn project_points_px(
     Ok(image.iter().map(|p| Point2::new(p.x, p.y)).collect())
 }
 
+/// The gradient magnitude of a window of a 16-bit frame (3x3 Sobel in x and y, f32).
+#[derive(Debug, Clone)]
+pub struct GradientWindow {
+    /// First column of the window in the frame.
+    pub x0: usize,
+    /// First row.
+    pub y0: usize,
+    /// Width (px).
+    pub width: usize,
+    /// Height (px).
+    pub height: usize,
+    /// Row-major |grad I| (DN per px).
+    pub magnitude: Vec<f32>,
+}
+
+impl GradientWindow {
+    /// Bilinear sample at frame coordinates (u, v); 0 outside.
+    pub fn sample(&self, u: f64, v: f64) -> f64 {
+        let (x, y) = (u - self.x0 as f64, v - self.y0 as f64);
+        if x < 0.0 || y < 0.0 || x > (self.width - 1) as f64 || y > (self.height - 1) as f64 {
+            return 0.0;
+        }
+        let (xi, yi) = (x.floor() as usize, y.floor() as usize);
+        let (xi, yi) = (xi.min(self.width - 2), yi.min(self.height - 2));
+        let (fx, fy) = (x - xi as f64, y - yi as f64);
+        let at = |c: usize, r: usize| self.magnitude[r * self.width + c] as f64;
+        (1.0 - fy) * ((1.0 - fx) * at(xi, yi) + fx * at(xi + 1, yi))
+            + fy * ((1.0 - fx) * at(xi, yi + 1) + fx * at(xi + 1, yi + 1))
+    }
+}
+
+/// Sobel gradient magnitude of the window (x0, y0, width, height) of a row-major 16-bit frame,
+/// computed by OpenCV on a view of the caller's buffer (no copy of the frame), then smoothed by a
+/// Gaussian of `smooth_sigma_px` (0: none) so a coarse search cannot step over a thin edge.
+pub fn sobel_magnitude(
+    frame: &[u16],
+    frame_width: usize,
+    frame_height: usize,
+    window: (usize, usize, usize, usize),
+    smooth_sigma_px: f64,
+) -> Result<GradientWindow, CvError> {
+    let err = |e| CvError::from_cv("Sobel", e);
+    let (x0, y0, w, h) = window;
+    if w < 3
+        || h < 3
+        || x0 + w > frame_width
+        || y0 + h > frame_height
+        || frame.len() != frame_width * frame_height
+    {
+        return Err(CvError {
+            operation: "Sobel",
+            message: format!(
+                "window {window:?} does not fit a {frame_width} x {frame_height} frame"
+            ),
+        });
+    }
+    let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
+        .map_err(err)?;
+    let roi = Mat::roi(
+        &full,
+        opencv::core::Rect::new(x0 as i32, y0 as i32, w as i32, h as i32),
+    )
+    .map_err(err)?;
+    let mut gx = Mat::default();
+    let mut gy = Mat::default();
+    let border = opencv::core::BORDER_REPLICATE;
+    opencv::imgproc::sobel(
+        &roi,
+        &mut gx,
+        opencv::core::CV_32F,
+        1,
+        0,
+        3,
+        1.0,
+        0.0,
+        border,
+    )
+    .map_err(err)?;
+    opencv::imgproc::sobel(
+        &roi,
+        &mut gy,
+        opencv::core::CV_32F,
+        0,
+        1,
+        3,
+        1.0,
+        0.0,
+        border,
+    )
+    .map_err(err)?;
+    let mut mag = Mat::default();
+    opencv::core::magnitude(&gx, &gy, &mut mag).map_err(err)?;
+    if smooth_sigma_px > 0.0 {
+        let mut smooth = Mat::default();
+        opencv::imgproc::gaussian_blur(
+            &mag,
+            &mut smooth,
+            opencv::core::Size::new(0, 0),
+            smooth_sigma_px,
+            smooth_sigma_px,
+            border,
+        )
+        .map_err(|e| CvError::from_cv("GaussianBlur", e))?;
+        mag = smooth;
+    }
+    // Sobel's 3x3 kernel weighs the central difference by 8 (1-2-1 smoothing x 2 px baseline).
+    let magnitude = mag
+        .data_typed::<f32>()
+        .map_err(err)?
+        .iter()
+        .map(|m| m / 8.0)
+        .collect();
+    Ok(GradientWindow {
+        x0,
+        y0,
+        width: w,
+        height: h,
+        magnitude,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -145,6 +267,24 @@ mod tests {
         let diff = diff.min(std::f64::consts::PI - diff);
         assert!(diff < 1e-5, "angle {ours} vs {angle}");
         assert!(line.distance_px(&Point2::new(mx, my)).abs() < 1e-4);
+    }
+
+    /// Sobel of a vertical step of 100 DN: the magnitude is 100 DN/px (per unit baseline, after
+    /// removing Sobel's factor 8) at the two columns beside the step, 50 on the step itself.
+    #[test]
+    fn sobel_of_a_step() {
+        let (w, h) = (16, 8);
+        let frame: Vec<u16> = (0..w * h)
+            .map(|i| if i % w >= 8 { 120 } else { 20 })
+            .collect();
+        let g = sobel_magnitude(&frame, w, h, (2, 2, 12, 4), 0.0).expect("sobel");
+        let row = &g.magnitude[g.width..2 * g.width];
+        // Window column c is frame column c + 2; the step lies between frame columns 7 and 8.
+        assert!(
+            (row[5] - 50.0).abs() < 1e-4 && (row[6] - 50.0).abs() < 1e-4,
+            "{row:?}"
+        );
+        assert!(row[2].abs() < 1e-4 && row[9].abs() < 1e-4);
     }
 
     #[test]

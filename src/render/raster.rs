@@ -79,9 +79,9 @@ impl Coverage {
                 a.x * b.y - b.x * a.y
             })
             .sum();
-        // The accumulation counts area swept by edges going down (+y) on the left as positive;
-        // with y down, that is a positive shoelace sum.
-        self.add_weighted(vertices, weight * twice_area.signum());
+        // The accumulation yields -1 inside a polygon with a positive shoelace sum (clockwise on
+        // screen, y down) and +1 inside a counter-clockwise one.
+        self.add_weighted(vertices, -weight * twice_area.signum());
     }
 
     fn add_weighted(&mut self, vertices: &[Point2<f64>], weight: f64) {
@@ -275,6 +275,40 @@ mod tests {
         let cov = c.resolve();
         for idx in [0, 1, 4, 5] {
             assert!((cov[idx] - 0.25).abs() < 1e-12, "pixel {idx}: {}", cov[idx]);
+        }
+    }
+
+    /// Weighted superposition: a polygon of either orientation adds +weight inside it, and a smaller
+    /// polygon inside adds on top (as the batten on the membrane).
+    #[test]
+    fn weighted_polygons_superpose() {
+        let square = |a: f64, b: f64| {
+            vec![
+                Point2::new(a, a),
+                Point2::new(b, a),
+                Point2::new(b, b),
+                Point2::new(a, b),
+            ]
+        };
+        for reverse in [false, true] {
+            let mut outer = square(0.5, 8.5);
+            if reverse {
+                outer.reverse();
+            }
+            let mut c = Coverage::new(0, 0, 10, 10);
+            c.add_polygon_weighted(&outer, 580.0);
+            c.add_polygon_weighted(&square(2.5, 4.5), 300.0);
+            let (c0, dep) = c.row_deposits(3).expect("row 3 covered");
+            let mut acc = 0.0;
+            let row: Vec<f64> = dep
+                .iter()
+                .map(|d| {
+                    acc += d;
+                    acc
+                })
+                .collect();
+            assert!((row[1 - c0] - 580.0).abs() < 1e-9, "{row:?}");
+            assert!((row[3 - c0] - 880.0).abs() < 1e-9, "{row:?}");
         }
     }
 

@@ -1,0 +1,36 @@
+//! Measuring one default frame (20 deg collective, default noise): with the last estimate as the
+//! prior (the region-of-interest path a tracking loop takes), and with no prior (the whole-region
+//! search first). Run: `cargo bench --bench measure`.
+#![allow(missing_docs)] // criterion's macros generate undocumented public functions
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::measure::Measurer;
+use heliotwist::render::render_frame;
+use heliotwist::scenario::Scenario;
+
+fn measure(c: &mut Criterion) {
+    let s = Scenario::default();
+    let camera = s.mounted_camera().expect("camera");
+    let blade = DeformedBlade::from_profile(
+        51,
+        0.75,
+        s.coning(),
+        TwistProfile::Collective,
+        20f64.to_radians(),
+    );
+    let frame = render_frame(&camera, &blade, &s.scene(10, true), s.station_m(), 9);
+    let m = Measurer::from_scenario(&s).expect("measurer");
+    let prior = m.measure(&frame, None).as_prior().expect("valid");
+    c.bench_function("measure_with_prior_roi", |b| {
+        b.iter(|| black_box(m.measure(&frame, Some(prior))))
+    });
+    c.bench_function("measure_without_prior_search", |b| {
+        b.iter(|| black_box(m.measure(&frame, None)))
+    });
+}
+
+criterion_group!(benches, measure);
+criterion_main!(benches);

@@ -1,0 +1,140 @@
+//! The measured resolution: a Monte Carlo of freshly rendered frames over twist (-45 to 45 deg),
+//! collective- and cyclic-like profiles and random coning, each measured and compared with its
+//! truth (`heliotwist resolution --measured`).
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
+use crate::measure::{Measurer, Prior};
+use crate::render::noise::Rng;
+use crate::render::{Frame, Renderer};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// How the prior is chosen for each frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorMode {
+    /// No prior: the pipeline starts from no twist and the scenario's coning, and searches.
+    None,
+    /// The truth perturbed by up to 2 deg and 2 % of the coning: a tracking loop's situation.
+    NearTruth,
+}
+
+/// One frame's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trial {
+    /// True differential twist (deg).
+    pub true_deg: f64,
+    /// Estimate (deg), if valid.
+    pub estimate_deg: Option<f64>,
+    /// Whether the fallback search ran.
+    pub fallback: bool,
+    /// Why the frame was invalid.
+    pub reason: Option<String>,
+    /// Fit residual (px).
+    pub residual_px: f64,
+    /// Edge points used.
+    pub edge_points: usize,
+}
+
+/// Monte Carlo summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AccuracyReport {
+    /// Frames rendered.
+    pub count: usize,
+    /// Frames measured valid.
+    pub valid: usize,
+    /// RMS of estimate - truth over the valid frames (deg).
+    pub measured_rms_deg: f64,
+    /// Mean of estimate - truth (deg).
+    pub measured_bias_deg: f64,
+    /// Largest |estimate - truth| (deg).
+    pub max_abs_error_deg: f64,
+    /// Frames that needed the fallback search.
+    pub fallbacks: usize,
+    /// How priors were chosen.
+    pub prior: PriorMode,
+    /// Every trial.
+    #[serde(skip)]
+    pub trials: Vec<Trial>,
+}
+
+/// Render and measure `count` frames (seeded by `seed + k`), on all cores.
+pub fn monte_carlo(
+    scenario: &Scenario,
+    count: usize,
+    seed: u64,
+    prior: PriorMode,
+) -> Result<AccuracyReport, ScenarioError> {
+    let measurer = Measurer::from_scenario(scenario)?;
+    let camera = scenario.mounted_camera()?;
+    let scene = scenario.scene(camera.model.bit_depth, true);
+    let station = scenario.station_m();
+    let trials: Vec<Trial> = (0..count as u64)
+        .into_par_iter()
+        .map_init(
+            || {
+                (
+                    Renderer::new(),
+                    Frame::new(camera.model.width_px, camera.model.height_px),
+                )
+            },
+            |(renderer, frame), k| {
+                let mut rng = Rng::new((seed + k) ^ 0xA076_1D64_78BD_642F);
+                let profile = if k % 2 == 0 {
+                    TwistProfile::Collective
+                } else {
+                    TwistProfile::Cyclic
+                };
+                let amplitude = (-45.0 + 90.0 * rng.uniform()).to_radians();
+                let pressure = PHYSICAL_SOLAR_PRESSURE_1AU_PA * rng.uniform();
+                let coning = crate::geometry::Coning {
+                    solar_pressure_pa: pressure,
+                    ..scenario.coning()
+                };
+                let blade = DeformedBlade::from_profile(
+                    scenario.geometry.elements,
+                    scenario.blade.chord_m,
+                    coning,
+                    profile,
+                    amplitude,
+                );
+                renderer.render_into(&camera, &blade, &scene, station, seed + k, frame);
+                let truth = blade.twist_at(station);
+                let p = match prior {
+                    PriorMode::None => None,
+                    PriorMode::NearTruth => Some(Prior {
+                        differential_twist_rad: truth
+                            + (2.0 * rng.uniform() - 1.0) * 2f64.to_radians(),
+                        solar_pressure_pa: pressure * (0.98 + 0.04 * rng.uniform()),
+                    }),
+                };
+                let est = measurer.measure(frame, p);
+                Trial {
+                    true_deg: truth.to_degrees(),
+                    estimate_deg: est.differential_twist_rad.map(f64::to_degrees),
+                    fallback: est.quality.fallback_used,
+                    reason: est.reason.as_ref().map(|r| r.to_string()),
+                    residual_px: est.quality.fit_residual_px,
+                    edge_points: est.quality.edge_points,
+                }
+            },
+        )
+        .collect();
+    let errors: Vec<f64> = trials
+        .iter()
+        .filter_map(|t| t.estimate_deg.map(|e| e - t.true_deg))
+        .collect();
+    let n = errors.len().max(1) as f64;
+    Ok(AccuracyReport {
+        count,
+        valid: errors.len(),
+        measured_rms_deg: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+        measured_bias_deg: errors.iter().sum::<f64>() / n,
+        max_abs_error_deg: errors.iter().fold(0.0, |m, e| m.max(e.abs())),
+        fallbacks: trials.iter().filter(|t| t.fallback).count(),
+        prior,
+        trials,
+    })
+}

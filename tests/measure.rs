@@ -1,0 +1,140 @@
+//! The measurement pipeline on rendered frames with known truth: accuracy (a smaller sample than
+//! `heliotwist resolution --measured`), response to 0.01 deg steps, and every invalid case.
+
+use heliotwist::analysis::accuracy::{monte_carlo, PriorMode};
+use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::measure::{InvalidReason, Measurer, Prior};
+use heliotwist::render::{render_frame, Frame};
+use heliotwist::scenario::Scenario;
+
+/// Issue 5's targets on 24 frames (twist -45..45 deg, collective and cyclic, random coning, default
+/// noise, no prior so every frame also exercises the search): RMS <= 0.02 deg, |bias| < 0.005 deg.
+/// Measured on 200 frames (`cargo run --release --example measure_accuracy -- 200`): RMS 0.0062,
+/// bias +0.0003 deg; the 24-frame mean has a standard error of 0.0013 deg.
+#[test]
+fn accuracy_targets_on_rendered_frames() {
+    let r = monte_carlo(&Scenario::default(), 24, 500, PriorMode::None).expect("scenario");
+    assert_eq!(r.valid, r.count, "all frames measurable");
+    assert!(r.measured_rms_deg <= 0.02, "RMS {}", r.measured_rms_deg);
+    assert!(
+        r.measured_bias_deg.abs() < 0.005,
+        "bias {}",
+        r.measured_bias_deg
+    );
+}
+
+fn frame_with(theta_deg: f64, seed: u64, noise: bool) -> (Frame, f64) {
+    let s = Scenario::default();
+    let cam = s.mounted_camera().expect("camera");
+    let blade = DeformedBlade::from_profile(
+        51,
+        0.75,
+        s.coning(),
+        TwistProfile::Uniform,
+        (theta_deg * 200.0 / s.station_m()).to_radians(),
+    );
+    let truth = blade.twist_at(s.station_m());
+    (
+        render_frame(&cam, &blade, &s.scene(10, noise), s.station_m(), seed),
+        truth,
+    )
+}
+
+/// Steps of 0.01 deg (0.014 px at the edges) from 2.00 to 2.10 deg: the noiseless estimates rise
+/// monotonically, each step reads 0.01 deg to within 0.004 deg (no pixel locking), and the absolute
+/// error stays under 0.008 deg (measured: 0.004 deg, the edge-peak estimator's systematic part).
+#[test]
+fn monotone_unbiased_response_to_small_steps() {
+    let m = Measurer::from_scenario(&Scenario::default()).expect("measurer");
+    let mut last = f64::NEG_INFINITY;
+    for k in 0..=10 {
+        let (frame, truth) = frame_with(2.0 + 0.01 * k as f64, 1, false);
+        let prior = Prior {
+            differential_twist_rad: truth,
+            solar_pressure_pa: 9.23e-7,
+        };
+        let est = m
+            .measure(&frame, Some(prior))
+            .differential_twist_rad
+            .expect("valid")
+            .to_degrees();
+        assert!(est > last, "not monotone at step {k}: {est} after {last}");
+        if k > 0 {
+            assert!(
+                (est - last - 0.01).abs() < 0.004,
+                "step {k}: {} deg",
+                est - last
+            );
+        }
+        assert!(
+            (est - truth.to_degrees()).abs() < 0.008,
+            "step {k}: {est} vs {}",
+            truth.to_degrees()
+        );
+        last = est;
+    }
+}
+
+fn reason_of(frame: &Frame) -> Option<InvalidReason> {
+    let m = Measurer::from_scenario(&Scenario::default()).expect("measurer");
+    let est = m.measure(frame, None);
+    assert_eq!(est.valid, est.reason.is_none());
+    assert!(
+        est.differential_twist_rad.is_none() || est.valid,
+        "no number without validity"
+    );
+    est.reason
+}
+
+#[test]
+fn blank_saturated_wrong_size_and_bit_depth_are_invalid() {
+    let blank = Frame::from_pixel(2048, 1536, image::Luma([20]));
+    assert_eq!(reason_of(&blank), Some(InvalidReason::NoEdges));
+    let saturated = Frame::from_pixel(2048, 1536, image::Luma([1023]));
+    assert!(matches!(
+        reason_of(&saturated),
+        Some(InvalidReason::Saturated { .. }) | Some(InvalidReason::NoEdges)
+    ));
+    let small = Frame::from_pixel(640, 480, image::Luma([20]));
+    assert!(matches!(
+        reason_of(&small),
+        Some(InvalidReason::WrongSize { width: 640, .. })
+    ));
+    let (mut frame, _) = frame_with(5.0, 2, true);
+    for p in frame.pixels_mut() {
+        p.0[0] = p.0[0].saturating_mul(64); // a 10-bit frame scaled to 16 bits
+    }
+    assert!(matches!(
+        reason_of(&frame),
+        Some(InvalidReason::WrongBitDepth { .. })
+    ));
+}
+
+/// The blade out of view (the camera tilted away) and edges too weak (the membrane at 3 DN above
+/// the sky in the noise) are invalid, never a confident number.
+#[test]
+fn out_of_view_and_weak_edges_are_invalid() {
+    let mut s = Scenario::default();
+    let blade = DeformedBlade::from_profile(51, 0.75, s.coning(), TwistProfile::Uniform, 0.1);
+    let mut cam = s.mounted_camera().expect("camera");
+    cam.mount.tilt_rad = -0.2;
+    let frame = render_frame(&cam, &blade, &s.scene(10, true), s.station_m(), 3);
+    assert!(reason_of(&frame).is_some(), "out of view must be invalid");
+    s.render.membrane_dn_per_ms = 0.3;
+    let cam = s.mounted_camera().expect("camera");
+    let frame = render_frame(&cam, &blade, &s.scene(10, true), s.station_m(), 4);
+    assert!(reason_of(&frame).is_some(), "weak edges must be invalid");
+}
+
+#[test]
+fn corrupt_and_colour_files_are_clear_errors() {
+    let dir = tempfile::tempdir().expect("dir");
+    let bad = dir.path().join("bad.png");
+    std::fs::write(&bad, b"\x89PNG\r\n\x1a\nnot really").expect("write");
+    let e = heliotwist::measure::read_frame(&bad).expect_err("corrupt");
+    assert!(e.to_string().contains("bad.png"));
+    let rgb = dir.path().join("rgb.png");
+    image::RgbImage::new(8, 8).save(&rgb).expect("save");
+    let e = heliotwist::measure::read_frame(&rgb).expect_err("colour");
+    assert!(e.to_string().contains("single-channel"));
+}
