@@ -10,8 +10,9 @@ OUT ?= out
 setup:
 	@bash scripts/setup.sh
 
-# The main job: the most complete pipeline that exists so far: the blade's modes and the camera's
-# resolution along the span, with the camera's view of a 45 deg collective twist.
+# The main job: the most complete pipeline that exists so far: the blade's modes, the closed loops
+# with ideal and quantised sensing, the camera's resolution, and a rendered frame measured by the
+# OpenCV pipeline (image sensing in the loop is the next issue).
 demo: setup
 	$(CARGO) build --release --bin heliotwist
 	@mkdir -p $(OUT)
@@ -21,7 +22,14 @@ demo: setup
 	./target/release/heliotwist resolution --stations 10,20,52.63,100,150,200
 	./target/release/heliotwist resolution --json > $(OUT)/resolution.json
 	./target/release/heliotwist project --twist-deg 45 --profile collective --plot $(OUT)/camera-view-45deg.png --json > $(OUT)/project-45deg.json
-	@echo "demo: wrote $(OUT)/modes.json, $(OUT)/modes.rrd, $(OUT)/resolution.json, $(OUT)/project-45deg.json, $(OUT)/camera-view-45deg.png"
+	./target/release/heliotwist simulate --inner-only
+	./target/release/heliotwist simulate --plot $(OUT)/plots-ideal --json > $(OUT)/simulate-ideal.json
+	./target/release/heliotwist simulate --sensor quantized --json > $(OUT)/simulate-quantized.json
+	./target/release/heliotwist analyze --loop outer --plot $(OUT)/plots-loops > $(OUT)/analyze-outer.txt
+	./target/release/heliotwist render --twist-deg 20 --profile collective --seed 1 --out $(OUT)/frame.png --preview $(OUT)/frame-preview.png
+	./target/release/heliotwist measure $(OUT)/frame.png --truth $(OUT)/frame.json
+	./target/release/heliotwist resolution --measured --count 200 | tail -1
+	@echo "demo: results in $(OUT)/ (modes, resolution, simulations, loop plots, a frame, its truth and its measurement)"
 
 lint: setup
 	$(CARGO) fmt --all -- --check
