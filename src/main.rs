@@ -11,10 +11,11 @@ use heliotwist::analysis::project::project_blade;
 use heliotwist::analysis::resolution::resolution_report;
 use heliotwist::blade::report::ModesReport;
 use heliotwist::blade::LadderModel;
-use heliotwist::control::{DifferentialTwistSensor, IdealSensor, QuantizedSensor};
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
 use heliotwist::scenario::{Scenario, ScenarioError, DEFAULT_SCENARIO_TOML};
-use heliotwist::sim::report::simulate_scenario;
+use heliotwist::sim::report::{
+    simulate_with, ImageRecords, SensorChoice, SimulationRecords, SimulationReport,
+};
 use heliotwist::sim::ClosedLoop;
 use heliotwist::viz::rerun_adapter::Recorder;
 
@@ -211,6 +212,31 @@ enum Command {
         /// Write time-history plots (PNG and SVG) into this directory.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
+        /// Image sensor: probability that a frame is lost (0 to 1); the loop holds the last value.
+        #[arg(long, value_name = "P", default_value_t = 0.0)]
+        drop_frames: f64,
+        /// Image sensor: seed of the first frame.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write a rerun recording (3D blade and camera, the camera's frames and edges, time series).
+        #[arg(long, value_name = "FILE.rrd")]
+        rrd: Option<PathBuf>,
+        /// Stream to a rerun viewer instead (needs `rerun` on the PATH: pip install rerun-sdk==0.36.3).
+        #[arg(long, conflicts_with = "rrd")]
+        spawn: bool,
+        /// Log a full camera frame (and the 3D blade) every N camera samples.
+        #[arg(long, value_name = "N", default_value_t = 300)]
+        rrd_frame_every: u64,
+    },
+    /// The end-to-end demo: the closed loop with ideal, quantised and image sensing, a summary,
+    /// the JSON, the plots and a rerun recording in one folder.
+    Demo {
+        /// Output folder (created).
+        #[arg(long, value_name = "DIR", default_value = "out")]
+        out: PathBuf,
+        /// Simulated maneuver time (s) (default: simulation.duration_s).
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
     },
 }
 
@@ -224,6 +250,8 @@ enum SensorKind {
     Ideal,
     /// Rounded to sensing.quantizer_step_deg (0.71 deg).
     Quantized,
+    /// Rendered NanoCam frames measured by the OpenCV pipeline, at sensing.camera_rate_hz.
+    Image,
 }
 
 /// An error the user can fix in their input: exit status 2.
@@ -315,15 +343,28 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
             csv,
             plot,
+            drop_frames,
+            seed,
+            rrd,
+            spawn,
+            rrd_frame_every,
         } => cmd_simulate(
             cli.config.as_deref(),
-            sensor,
-            duration,
-            inner_only,
-            json,
-            csv.as_deref(),
-            plot.as_deref(),
+            SimulateArgs {
+                sensor,
+                duration,
+                inner_only,
+                json,
+                csv,
+                plot,
+                drop_frames,
+                seed,
+                rrd,
+                spawn,
+                rrd_frame_every,
+            },
         ),
+        Command::Demo { out, duration } => cmd_demo(cli.config.as_deref(), &out, duration),
         Command::Resolution {
             station,
             stations,
@@ -526,52 +567,226 @@ fn cmd_project(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn cmd_simulate(
-    config: Option<&Path>,
+/// `simulate`'s options.
+struct SimulateArgs {
     sensor: SensorKind,
     duration: Option<f64>,
     inner_only: bool,
     json: bool,
-    csv: Option<&Path>,
-    plot: Option<&Path>,
-) -> anyhow::Result<()> {
+    csv: Option<PathBuf>,
+    plot: Option<PathBuf>,
+    drop_frames: f64,
+    seed: u64,
+    rrd: Option<PathBuf>,
+    spawn: bool,
+    rrd_frame_every: u64,
+}
+
+fn sensor_choice(kind: SensorKind, seed: u64, drop_frames: f64) -> SensorChoice {
+    match kind {
+        SensorKind::Ideal => SensorChoice::Ideal,
+        SensorKind::Quantized => SensorChoice::Quantized,
+        SensorKind::Image => SensorChoice::Image {
+            seed,
+            drop_probability: drop_frames,
+        },
+    }
+}
+
+/// Run one simulation, optionally recording it to rerun.
+fn run_and_record(
+    scenario: &Scenario,
+    choice: SensorChoice,
+    recorder: Option<&Recorder>,
+    frame_every: u64,
+    show_progress: bool,
+) -> anyhow::Result<(SimulationReport, SimulationRecords, ImageRecords)> {
+    if let Some(rec) = recorder {
+        rec.send_blueprint()?;
+        rec.log_camera(&scenario.mounted_camera()?)?;
+    }
+    let camera = scenario.mounted_camera()?;
+    let ladder = LadderModel::new(&scenario.blade_params());
+    let station = scenario.station_m();
+    let mut log_error: Option<heliotwist::viz::rerun_adapter::VizError> = None;
+    let hook: Option<heliotwist::sim::image_sensor::FrameHook<'_>> = recorder.map(|rec| {
+        let camera = camera.clone();
+        let spans = ladder.rung_span_m.clone();
+        let err = &mut log_error;
+        Box::new(
+            move |record: &heliotwist::sim::image_sensor::FrameRecord,
+                  frame: &heliotwist::render::Frame,
+                  _est: &heliotwist::measure::TwistEstimate| {
+                if !record.index.is_multiple_of(frame_every.max(1)) || err.is_some() {
+                    return;
+                }
+                let blade = DeformedBlade::from_rung_angles(
+                    scenario.geometry.elements,
+                    scenario.blade.chord_m,
+                    scenario.coning(),
+                    &spans,
+                    &record.rung_angle_rad,
+                );
+                let result = rec
+                    .log_frame(record.t_s, frame)
+                    .and_then(|_| rec.log_edges(record))
+                    .and_then(|_| match &blade {
+                        Ok(b) => rec.log_blade(record.t_s, &camera, b, station),
+                        Err(_) => Ok(()),
+                    });
+                if let Err(e) = result {
+                    *err = Some(e);
+                }
+            },
+        ) as heliotwist::sim::image_sensor::FrameHook<'_>
+    });
+    let bar = progress_bar(show_progress);
+    let result = simulate_with(
+        scenario,
+        choice,
+        scenario.simulation.duration_s,
+        hook,
+        &mut |f| bar.set_position((f * 1000.0) as u64),
+    );
+    bar.finish_and_clear();
+    let (report, records, images) = result?;
+    if let Some(e) = log_error {
+        return Err(e.into());
+    }
+    if let Some(rec) = recorder {
+        rec.log_time_series(&records.maneuver, 1.0)?;
+        rec.log_measurements(&images.maneuver)?;
+    }
+    Ok((report, records, images))
+}
+
+fn cmd_simulate(config: Option<&Path>, a: SimulateArgs) -> anyhow::Result<()> {
+    let mut scenario = Scenario::load_or_default(config)?;
+    if let Some(d) = a.duration {
+        scenario.simulation.duration_s = d;
+        scenario.validate()?;
+    }
+    if a.inner_only {
+        scenario.controller.outer_gain = 0.0;
+    }
+    if !(0.0..=1.0).contains(&a.drop_frames) {
+        return Err(UsageError(format!(
+            "--drop-frames {}: allowed a probability from 0 to 1",
+            a.drop_frames
+        ))
+        .into());
+    }
+    if a.drop_frames > 0.0 && a.sensor != SensorKind::Image {
+        return Err(UsageError("--drop-frames applies to --sensor image only".into()).into());
+    }
+    let recorder = match (&a.rrd, a.spawn) {
+        (Some(path), _) => Some(Recorder::to_file(path)?),
+        (None, true) => Some(Recorder::spawn()?),
+        (None, false) => None,
+    };
+    let choice = sensor_choice(a.sensor, a.seed, a.drop_frames);
+    let (report, records, _) = run_and_record(
+        &scenario,
+        choice,
+        recorder.as_ref(),
+        a.rrd_frame_every,
+        !a.json,
+    )?;
+    if let Some(rec) = recorder {
+        rec.finish()?;
+    }
+    if let Some(path) = &a.csv {
+        heliotwist::viz::plot::write_record_csv(&records.maneuver, 1.0, path)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(dir) = &a.plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        heliotwist::viz::plot::time_history_plots(&records, &report.sensor, dir)?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_table());
+    }
+    Ok(())
+}
+
+fn cmd_demo(config: Option<&Path>, out: &Path, duration: Option<f64>) -> anyhow::Result<()> {
     let mut scenario = Scenario::load_or_default(config)?;
     if let Some(d) = duration {
         scenario.simulation.duration_s = d;
         scenario.validate()?;
     }
-    if inner_only {
-        scenario.controller.outer_gain = 0.0;
-    }
-    let step = scenario.sensing.quantizer_step_deg.to_radians();
-    let mut make_sensor = || -> Box<dyn DifferentialTwistSensor> {
-        match sensor {
-            SensorKind::Ideal => Box::new(IdealSensor),
-            SensorKind::Quantized => Box::new(QuantizedSensor { step_rad: step }),
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let rrd = out.join("heliotwist.rrd");
+    let mut reports = Vec::new();
+    let t0 = std::time::Instant::now();
+    for (name, kind) in [
+        ("ideal", SensorKind::Ideal),
+        ("quantized", SensorKind::Quantized),
+        ("image", SensorKind::Image),
+    ] {
+        eprintln!("demo: closed loop with the {name} sensor ...");
+        let recorder = if kind == SensorKind::Image {
+            Some(Recorder::to_file(&rrd)?)
+        } else {
+            None
+        };
+        let (report, records, _) = run_and_record(
+            &scenario,
+            sensor_choice(kind, 1, 0.0),
+            recorder.as_ref(),
+            300,
+            true,
+        )?;
+        if let Some(rec) = recorder {
+            rec.finish()?;
         }
-    };
-    let bar = progress_bar(!json);
-    let (report, records) = simulate_scenario(
-        &scenario,
-        &mut make_sensor,
-        scenario.simulation.duration_s,
-        &mut |f| bar.set_position((f * 1000.0) as u64),
-    )?;
-    bar.finish_and_clear();
-    if let Some(path) = csv {
-        heliotwist::viz::plot::write_record_csv(&records.maneuver, 1.0, path)
-            .with_context(|| format!("writing {}", path.display()))?;
+        let dir = out.join(format!("plots-{name}"));
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        heliotwist::viz::plot::time_history_plots(&records, name, &dir)?;
+        reports.push(report);
     }
-    if let Some(dir) = plot {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        heliotwist::viz::plot::time_history_plots(&records, &report.sensor, dir)?;
+    let summary = serde_json::json!({
+        "duration_s": scenario.simulation.duration_s,
+        "runs": reports,
+        "wall_time_s": t0.elapsed().as_secs_f64(),
+    });
+    let json_path = out.join("summary.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    println!("heliotwist demo: {:.0} s of the thesis's half-p maneuver, then a free decay, for each sensor", scenario.simulation.duration_s);
+    println!("sensor     | first-mode damping (free decay) | (eigenvalues) | root tracking error | measurement RMS | frames (invalid) | ms/frame render+measure");
+    for r in &reports {
+        let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.4} %", 100.0 * z));
+        let (rms, frames, ms) = match r.image {
+            Some(i) => (
+                format!("{:.4} deg", i.measurement_rms_error_deg),
+                format!("{} ({})", i.frames, i.invalid_frames),
+                format!(
+                    "{:.2} + {:.2}",
+                    i.render_ms_per_frame, i.measure_ms_per_frame
+                ),
+            ),
+            None => ("-".into(), "-".into(), "-".into()),
+        };
+        println!(
+            "{:<10} | {:>31} | {:>13} | {:>15.4} rad | {:>15} | {:>16} | {}",
+            r.sensor,
+            pct(r.first_mode_damping_ratio),
+            pct(r.first_mode_damping_ratio_eig),
+            r.summary.root_tracking_error_rad,
+            rms,
+            frames,
+            ms
+        );
     }
-    if json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        print!("{}", report.to_table());
-    }
+    println!(
+        "wrote {}, {} and plots-*/ (view the recording: pip install rerun-sdk==0.36.3; rerun {})",
+        json_path.display(),
+        rrd.display(),
+        rrd.display()
+    );
     Ok(())
 }
 

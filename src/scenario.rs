@@ -189,6 +189,8 @@ pub struct SensingSection {
     pub sample_rate_hz: f64,
     /// Transport delay of the measurement (s).
     pub delay_s: f64,
+    /// Frame rate of the image sensor (Hz): each frame is rendered and measured.
+    pub camera_rate_hz: f64,
 }
 
 /// `[camera]`: the camera model file and its mount at the root (Eqs. 4.3-4.4).
@@ -337,6 +339,7 @@ impl Default for SensingSection {
             quantizer_step_deg: 0.71,
             sample_rate_hz: 0.0,
             delay_s: 0.0,
+            camera_rate_hz: 1.0,
         }
     }
 }
@@ -610,6 +613,7 @@ impl Scenario {
         )?;
         check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
         check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
+        check_positive("sensing.camera_rate_hz", self.sensing.camera_rate_hz)?;
         if self.camera.model.trim().is_empty() {
             return Err(ScenarioError::invalid(
                 "camera.model",

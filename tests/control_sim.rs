@@ -3,19 +3,20 @@
 //! headline results.
 
 use heliotwist::analysis::loops::{analyze_loop, LoopKind};
-use heliotwist::control::{DifferentialTwistSensor, IdealSensor, QuantizedSensor, Reference};
+use heliotwist::control::{IdealSensor, Reference};
 use heliotwist::scenario::Scenario;
-use heliotwist::sim::report::simulate_scenario;
+use heliotwist::sim::report::{simulate_with, SensorChoice};
 use heliotwist::sim::{run, summarise, ClosedLoop, RunOptions};
 
-fn ideal() -> Box<dyn DifferentialTwistSensor> {
-    Box::new(IdealSensor)
-}
-
-fn quantized() -> Box<dyn DifferentialTwistSensor> {
-    Box::new(QuantizedSensor {
-        step_rad: 0.71f64.to_radians(),
-    })
+fn sim(s: &Scenario, quantised: bool) -> heliotwist::sim::report::SimulationReport {
+    let choice = if quantised {
+        SensorChoice::Quantized
+    } else {
+        SensorChoice::Ideal
+    };
+    simulate_with(s, choice, 400.0, None, &mut |_| {})
+        .expect("runs")
+        .0
 }
 
 fn shortened() -> Scenario {
@@ -110,7 +111,7 @@ fn eigen_and_free_decay_damping_agree() {
     for outer in [0.0, 0.4] {
         let mut s = shortened();
         s.controller.outer_gain = outer;
-        let (report, _) = simulate_scenario(&s, &mut ideal, 400.0, &mut |_| {}).expect("runs");
+        let report = sim(&s, false);
         let (fd, eig) = (
             report.first_mode_damping_ratio.expect("fit"),
             report.first_mode_damping_ratio_eig.expect("linear"),
@@ -129,10 +130,10 @@ fn eigen_and_free_decay_damping_agree() {
 fn outer_loop_adds_damping_and_quantiser_keeps_it() {
     let mut s = shortened();
     s.controller.outer_gain = 0.0;
-    let (inner, _) = simulate_scenario(&s, &mut ideal, 400.0, &mut |_| {}).expect("runs");
+    let inner = sim(&s, false);
     let s = shortened();
-    let (outer, _) = simulate_scenario(&s, &mut ideal, 400.0, &mut |_| {}).expect("runs");
-    let (quant, _) = simulate_scenario(&s, &mut quantized, 400.0, &mut |_| {}).expect("runs");
+    let outer = sim(&s, false);
+    let quant = sim(&s, true);
     let z_in = inner.first_mode_damping_ratio.expect("fit");
     let z_out = outer.first_mode_damping_ratio.expect("fit");
     let z_q = quant.first_mode_damping_ratio.expect("fit");

@@ -21,6 +21,7 @@
 //! `sensing.delay_s`, and held; an invalid measurement holds the last valid one and is counted.
 
 pub mod damping;
+pub mod image_sensor;
 pub mod report;
 
 use std::collections::VecDeque;
@@ -34,7 +35,7 @@ use crate::control::{BladeSnapshot, DifferentialTwistSensor, LagCompensator, Ref
 use crate::scenario::Scenario;
 
 /// Why a simulation cannot run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// The closed loop has no lightly damped oscillatory mode to excite in a free-decay run.
     #[error("the closed loop has no oscillatory mode to excite")]
@@ -45,6 +46,9 @@ pub enum SimError {
         /// When.
         t_s: f64,
     },
+    /// The sensor could not be set up from the scenario.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
 }
 
 /// Index of each input in `w`.
@@ -94,6 +98,9 @@ pub struct Record {
     pub friction_nm: Vec<f64>,
     /// Torque the root applies to the blade (N m).
     pub root_torque_nm: Vec<f64>,
+    /// Wall time of the run, sensor included (s).
+    #[serde(skip)]
+    pub wall_s: f64,
 }
 
 /// Counters of a run.
@@ -334,6 +341,7 @@ pub fn run(
     x0: Option<&DVector<f64>>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(Record, SensorStats), SimError> {
+    let started = std::time::Instant::now();
     let n = system.rungs();
     let h = opts.step_s;
     let substeps = system
@@ -470,6 +478,7 @@ pub fn run(
         }
     }
     progress(1.0);
+    rec.wall_s = started.elapsed().as_secs_f64();
     Ok((rec, stats))
 }
 

@@ -37,6 +37,129 @@ pub struct SimulationReport {
     pub free_decay: Option<EnvelopeFit>,
     /// Sensor counters over the maneuver run.
     pub sensor_stats: SensorStats,
+    /// Image sensing figures (maneuver and free decay together), with the image sensor only.
+    #[serde(flatten)]
+    pub image: Option<ImageSummary>,
+}
+
+/// Image-in-the-loop figures: frames, invalid frames, measurement error and per-stage time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ImageSummary {
+    /// Camera samples (frames) in both runs.
+    pub frames: usize,
+    /// Frames without a valid measurement (the loop held the last valid value).
+    pub invalid_frames: usize,
+    /// Of those, lost to the injected frame drop.
+    pub dropped_frames: usize,
+    /// RMS of the estimate against the true differential twist over the valid frames (deg).
+    pub measurement_rms_error_deg: f64,
+    /// Mean time to render a frame (ms).
+    pub render_ms_per_frame: f64,
+    /// Mean time to measure a frame (ms).
+    pub measure_ms_per_frame: f64,
+    /// Mean time of the control (integration) per frame: the runs' wall time less render and
+    /// measure (ms). The maneuver and the free decay run in parallel, so the wall clock is shorter.
+    pub control_ms_per_frame: f64,
+}
+
+/// Which sensor closes the outer loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SensorChoice {
+    /// The true differential twist.
+    Ideal,
+    /// Quantised to `sensing.quantizer_step_deg`.
+    Quantized,
+    /// Rendered and measured frames at `sensing.camera_rate_hz`.
+    Image {
+        /// Seed of frame 0 (frame k uses seed + k; the free decay's frames continue after).
+        seed: u64,
+        /// Probability that a frame is lost.
+        drop_probability: f64,
+    },
+}
+
+/// The frames of an image-sensing run.
+#[derive(Debug, Clone, Default)]
+pub struct ImageRecords {
+    /// Maneuver frames.
+    pub maneuver: Vec<super::image_sensor::FrameRecord>,
+    /// Free-decay frames.
+    pub free_decay: Vec<super::image_sensor::FrameRecord>,
+}
+
+/// Run the scenario with a sensor choice. `hook` (image sensor only) sees every rendered frame of
+/// the maneuver run, e.g. to log some to rerun.
+pub fn simulate_with(
+    scenario: &Scenario,
+    choice: SensorChoice,
+    duration_s: f64,
+    hook: Option<super::image_sensor::FrameHook<'_>>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(SimulationReport, SimulationRecords, ImageRecords), SimError> {
+    use super::image_sensor::ImageSensor;
+    use crate::control::{IdealSensor, QuantizedSensor};
+    match choice {
+        SensorChoice::Ideal => {
+            let (r, rec) = simulate_scenario(
+                scenario,
+                &mut IdealSensor,
+                &mut IdealSensor,
+                duration_s,
+                progress,
+            )?;
+            Ok((r, rec, ImageRecords::default()))
+        }
+        SensorChoice::Quantized => {
+            let step = scenario.sensing.quantizer_step_deg.to_radians();
+            let (mut a, mut b) = (
+                QuantizedSensor { step_rad: step },
+                QuantizedSensor { step_rad: step },
+            );
+            let (r, rec) = simulate_scenario(scenario, &mut a, &mut b, duration_s, progress)?;
+            Ok((r, rec, ImageRecords::default()))
+        }
+        SensorChoice::Image {
+            seed,
+            drop_probability,
+        } => {
+            let mut s = scenario.clone();
+            s.sensing.sample_rate_hz = s.sensing.camera_rate_hz;
+            let mut a = ImageSensor::new(&s, seed, drop_probability)?;
+            if let Some(h) = hook {
+                a = a.with_hook(h);
+            }
+            let frames_a = (duration_s * s.sensing.camera_rate_hz).ceil() as u64 + 1;
+            let mut b = ImageSensor::new(&s, seed + frames_a, drop_probability)?;
+            let (mut r, rec) = simulate_scenario(&s, &mut a, &mut b, duration_s, progress)?;
+            let wall = rec.maneuver.wall_s + rec.free_decay.wall_s;
+            let (sa, sb) = (a.stats(), b.stats());
+            let frames = sa.frames + sb.frames;
+            let rendered = (frames - sa.dropped_frames - sb.dropped_frames).max(1) as f64;
+            let render_s = a.times.render_s + b.times.render_s;
+            let measure_s = a.times.measure_s + b.times.measure_s;
+            let valid_a = (sa.frames - sa.invalid_frames) as f64;
+            let valid_b = (sb.frames - sb.invalid_frames) as f64;
+            let rms = ((sa.measurement_rms_error_deg.powi(2) * valid_a
+                + sb.measurement_rms_error_deg.powi(2) * valid_b)
+                / (valid_a + valid_b).max(1.0))
+            .sqrt();
+            r.image = Some(ImageSummary {
+                frames,
+                invalid_frames: sa.invalid_frames + sb.invalid_frames,
+                dropped_frames: sa.dropped_frames + sb.dropped_frames,
+                measurement_rms_error_deg: rms,
+                render_ms_per_frame: 1e3 * render_s / rendered,
+                measure_ms_per_frame: 1e3 * measure_s / rendered,
+                control_ms_per_frame: 1e3 * (wall - render_s - measure_s).max(0.0)
+                    / frames.max(1) as f64,
+            });
+            let images = ImageRecords {
+                maneuver: std::mem::take(&mut a.records),
+                free_decay: std::mem::take(&mut b.records),
+            };
+            Ok((r, rec, images))
+        }
+    }
 }
 
 /// The maneuver run's record, for CSV and plots, and the free-decay record.
@@ -47,11 +170,13 @@ pub struct SimulationRecords {
     pub free_decay: Record,
 }
 
-/// Run the scenario's maneuver for `duration_s`, then a free decay from the first closed-loop mode,
-/// both with sensors made by `make_sensor`.
+/// Run the scenario's maneuver for `duration_s` with `maneuver_sensor`, and a free decay from the
+/// first closed-loop mode with `decay_sensor` (a second sensor of the same kind, so each run starts
+/// fresh). `progress` follows the maneuver run.
 pub fn simulate_scenario(
     scenario: &Scenario,
-    make_sensor: &mut dyn FnMut() -> Box<dyn DifferentialTwistSensor>,
+    maneuver_sensor: &mut dyn DifferentialTwistSensor,
+    decay_sensor: &mut (dyn DifferentialTwistSensor + Send),
     duration_s: f64,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(SimulationReport, SimulationRecords), SimError> {
@@ -64,18 +189,7 @@ pub fn simulate_scenario(
         duration_s: scenario.simulation.free_decay_duration_s,
         ..opts
     };
-    let total = opts.duration_s + decay_opts.duration_s;
-    let mut sensor = make_sensor();
-    let name = sensor.name().to_string();
-    let (maneuver, stats) = run(
-        &system,
-        &reference,
-        sensor.as_mut(),
-        &opts,
-        None,
-        &mut |f| progress(f * opts.duration_s / total),
-    )?;
-    let summary = summarise(&maneuver, &reference);
+    let name = maneuver_sensor.name().to_string();
     let x0 = system.first_mode_state(
         scenario
             .simulation
@@ -87,15 +201,28 @@ pub fn simulate_scenario(
         amplitude_rad: 0.0,
         ..reference
     };
-    let mut decay_sensor = make_sensor();
-    let (free_decay, _) = run(
-        &system,
-        &hold,
-        decay_sensor.as_mut(),
-        &decay_opts,
-        Some(&x0),
-        &mut |f| progress((opts.duration_s + f * decay_opts.duration_s) / total),
-    )?;
+    // The maneuver and the free decay are independent runs: the decay runs on a second thread
+    // (same numbers as running them in turn; each has its own sensor and seeds).
+    let (maneuver_result, decay_result) = std::thread::scope(|scope| {
+        let decay = scope.spawn(|| {
+            run(
+                &system,
+                &hold,
+                decay_sensor,
+                &decay_opts,
+                Some(&x0),
+                &mut |_| {},
+            )
+        });
+        let maneuver = run(&system, &reference, maneuver_sensor, &opts, None, progress);
+        (maneuver, decay.join())
+    });
+    let (maneuver, stats) = maneuver_result?;
+    let (free_decay, _) = match decay_result {
+        Ok(r) => r?,
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
+    let summary = summarise(&maneuver, &reference);
     let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip);
     let eig = loop_is_linear(&system, &name, &opts)
         .then(|| system.first_mode_damping_eig())
@@ -112,6 +239,7 @@ pub fn simulate_scenario(
             first_mode_freq_per_rev: fit.map(|f| f.damped_freq_rad_s / spin),
             free_decay: fit,
             sensor_stats: stats,
+            image: None,
         },
         SimulationRecords {
             maneuver,
@@ -124,7 +252,13 @@ impl SimulationReport {
     /// A readable summary.
     pub fn to_table(&self) -> String {
         let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.5} %", 100.0 * z));
-        format!(
+        let image = self.image.map_or(String::new(), |i| {
+            format!(
+                "image sensing: {} frames, {} invalid ({} dropped), measurement RMS error {:.4} deg; per frame: render {:.2} ms, measure {:.2} ms, control {:.2} ms\n",
+                i.frames, i.invalid_frames, i.dropped_frames, i.measurement_rms_error_deg, i.render_ms_per_frame, i.measure_ms_per_frame, i.control_ms_per_frame
+            )
+        });
+        image + &format!(
             "sensor: {} ({} loop), {:.0} s simulated, step {} s\n\
              root tracking error (steady amplitude of theta_ref - theta_1): {:.4} rad\n\
              first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\

@@ -8,6 +8,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::blade::Mode;
+use crate::camera::MountedCamera;
+use crate::geometry::DeformedBlade;
+use crate::render::Frame;
+use crate::sim::image_sensor::FrameRecord;
+use crate::sim::Record;
+
+/// Timeline of simulated time (s).
+pub const SIM_TIME: &str = "sim_time";
 
 /// Application id of every heliotwist recording.
 pub const APP_ID: &str = "heliotwist";
@@ -107,12 +115,265 @@ impl Recorder {
         Ok(())
     }
 
+    /// Record to a viewer spawned from the `rerun` binary on the PATH (`pip install rerun-sdk==0.36.3`).
+    pub fn spawn() -> Result<Self, VizError> {
+        let rec = rerun::RecordingStreamBuilder::new(APP_ID)
+            .spawn()
+            .map_err(|e| VizError::Open {
+                target: "viewer (is `rerun` installed? pip install rerun-sdk==0.36.3)".to_string(),
+                message: e.to_string(),
+            })?;
+        Ok(Self { rec })
+    }
+
+    fn log<A: rerun::AsComponents + ?Sized>(&self, path: &str, a: &A) -> Result<(), VizError> {
+        self.rec
+            .log(path, a)
+            .map_err(|e| VizError::Log(e.to_string()))
+    }
+
+    fn log_static<A: rerun::AsComponents + ?Sized>(
+        &self,
+        path: &str,
+        a: &A,
+    ) -> Result<(), VizError> {
+        self.rec
+            .log_static(path, a)
+            .map_err(|e| VizError::Log(e.to_string()))
+    }
+
+    /// The layout: the 3D blade and camera, the camera's image with edge points, and the time series.
+    pub fn send_blueprint(&self) -> Result<(), VizError> {
+        use rerun::blueprint::{
+            Blueprint, Horizontal, Spatial2DView, Spatial3DView, TimeSeriesView, Vertical,
+        };
+        let bp = Blueprint::new(Vertical::new([
+            Horizontal::new([
+                Spatial3DView::new("blade and camera")
+                    .with_origin("/world")
+                    .into(),
+                Spatial2DView::new("camera image")
+                    .with_origin("/world/camera/image")
+                    .into(),
+            ])
+            .into(),
+            Horizontal::new([
+                TimeSeriesView::new("twist")
+                    .with_origin("/timeseries/twist")
+                    .into(),
+                TimeSeriesView::new("differential twist: measured vs true")
+                    .with_origin("/timeseries/differential")
+                    .into(),
+            ])
+            .into(),
+        ]));
+        bp.send(&self.rec, rerun::blueprint::BlueprintActivation::default())
+            .map_err(|e| VizError::Log(e.to_string()))
+    }
+
+    /// The camera at the root: its pose in the blade frame and its pinhole (OpenCV axes), static.
+    pub fn log_camera(&self, camera: &MountedCamera) -> Result<(), VizError> {
+        let r = camera.mount.camera_from_blade_rotation().inverse();
+        let m = r.matrix();
+        let cols = [
+            [m[(0, 0)] as f32, m[(1, 0)] as f32, m[(2, 0)] as f32],
+            [m[(0, 1)] as f32, m[(1, 1)] as f32, m[(2, 1)] as f32],
+            [m[(0, 2)] as f32, m[(1, 2)] as f32, m[(2, 2)] as f32],
+        ];
+        let c = camera.mount.camera_in_blade();
+        self.log_static(
+            "world/camera",
+            &rerun::Transform3D::from_translation_mat3x3(
+                [c.x as f32, c.y as f32, c.z as f32],
+                rerun::datatypes::Mat3x3::from(cols),
+            ),
+        )?;
+        let k = &camera.model;
+        self.log_static(
+            "world/camera/image",
+            &rerun::Pinhole::from_focal_length_and_resolution(
+                [k.fx as f32, k.fy as f32],
+                [k.width_px as f32, k.height_px as f32],
+            )
+            .with_principal_point([k.cx as f32 + 0.5, k.cy as f32 + 0.5])
+            .with_camera_xyz(rerun::components::ViewCoordinates::RDF)
+            .with_image_plane_distance(5.0),
+        )
+    }
+
+    /// The blade at one instant: its surface coloured by differential twist (blue -20 deg, white 0,
+    /// red +20 deg), the rungs, the sensing rung, and rays from the camera to the station's edges.
+    pub fn log_blade(
+        &self,
+        t_s: f64,
+        camera: &MountedCamera,
+        blade: &DeformedBlade,
+        station_m: f64,
+    ) -> Result<(), VizError> {
+        self.rec.set_duration_secs(SIM_TIME, t_s);
+        let half = blade.chord_m / 2.0;
+        let span = blade.coning.span_m;
+        let n = 100;
+        let mut positions = Vec::with_capacity(2 * (n + 1));
+        let mut colours = Vec::with_capacity(2 * (n + 1));
+        for i in 0..=n {
+            let r = span * i as f64 / n as f64;
+            let twist = blade.twist_at(r).to_degrees();
+            let colour = twist_colour(twist);
+            for s in [half, -half] {
+                let p = blade.point_in_blade(r, s);
+                positions.push([p.x as f32, p.y as f32, p.z as f32]);
+                colours.push(colour);
+            }
+        }
+        let triangles: Vec<[u32; 3]> = (0..n as u32)
+            .flat_map(|i| {
+                [
+                    [2 * i, 2 * i + 1, 2 * i + 2],
+                    [2 * i + 1, 2 * i + 3, 2 * i + 2],
+                ]
+            })
+            .collect();
+        self.log(
+            "world/blade/surface",
+            &rerun::Mesh3D::new(positions)
+                .with_triangle_indices(triangles)
+                .with_vertex_colors(colours),
+        )?;
+        let rungs: Vec<Vec<[f32; 3]>> = blade
+            .rung_span_m
+            .iter()
+            .map(|&r| {
+                let (a, b) = blade.edges_at(r);
+                vec![
+                    [a.x as f32, a.y as f32, a.z as f32],
+                    [b.x as f32, b.y as f32, b.z as f32],
+                ]
+            })
+            .collect();
+        self.log(
+            "world/blade/rungs",
+            &rerun::LineStrips3D::new(rungs).with_colors([rerun::Color::from_rgb(160, 160, 160)]),
+        )?;
+        let (le, te) = blade.edges_at(station_m);
+        let p = |q: nalgebra::Point3<f64>| [q.x as f32, q.y as f32, q.z as f32];
+        self.log(
+            "world/blade/station",
+            &rerun::LineStrips3D::new([[p(le), p(te)]])
+                .with_colors([rerun::Color::from_rgb(255, 40, 40)])
+                .with_radii([0.02])
+                .with_labels(["sensing station"]),
+        )?;
+        let c = p(camera.mount.camera_in_blade());
+        self.log(
+            "world/rays",
+            &rerun::LineStrips3D::new([[c, p(le)], [c, p(te)]])
+                .with_colors([rerun::Color::from_rgb(255, 200, 0)]),
+        )
+    }
+
+    /// A camera frame (PNG-encoded 16-bit) at time `t_s`.
+    pub fn log_frame(&self, t_s: f64, frame: &Frame) -> Result<(), VizError> {
+        self.rec.set_duration_secs(SIM_TIME, t_s);
+        let mut png = Vec::new();
+        frame
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| VizError::Log(e.to_string()))?;
+        self.log(
+            "world/camera/image/frame",
+            &rerun::EncodedImage::from_file_contents(png),
+        )
+    }
+
+    /// Detected and true station edge points of a frame record.
+    pub fn log_edges(&self, frame: &FrameRecord) -> Result<(), VizError> {
+        self.rec.set_duration_secs(SIM_TIME, frame.t_s);
+        let detected: Vec<[f32; 2]> = frame
+            .edge_points_px
+            .iter()
+            .map(|p| [p[0] as f32 + 0.5, p[1] as f32 + 0.5])
+            .collect();
+        self.log(
+            "world/camera/image/detected_edges",
+            &rerun::Points2D::new(detected)
+                .with_colors([rerun::Color::from_rgb(0, 220, 255)])
+                .with_radii([0.6]),
+        )?;
+        if let Some([a, b]) = frame.true_edges_px {
+            self.log(
+                "world/camera/image/true_edges",
+                &rerun::Points2D::new([
+                    [a[0] as f32 + 0.5, a[1] as f32 + 0.5],
+                    [b[0] as f32 + 0.5, b[1] as f32 + 0.5],
+                ])
+                .with_colors([rerun::Color::from_rgb(255, 40, 40)])
+                .with_radii([3.0]),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The time series of a run, every `every_s` seconds: theta_ref, theta_1, theta_station,
+    /// theta_tip (deg) and the true and fed-back differential twist (deg).
+    pub fn log_time_series(&self, record: &Record, every_s: f64) -> Result<(), VizError> {
+        let dt = if record.t_s.len() > 1 {
+            record.t_s[1] - record.t_s[0]
+        } else {
+            1.0
+        };
+        let every = ((every_s / dt).round() as usize).max(1);
+        let deg = 180.0 / std::f64::consts::PI;
+        for i in (0..record.t_s.len()).step_by(every) {
+            self.rec.set_duration_secs(SIM_TIME, record.t_s[i]);
+            for (name, v) in [
+                ("twist/theta_ref", record.theta_ref[i]),
+                ("twist/theta_1", record.theta_1[i]),
+                ("twist/theta_station", record.theta_station[i]),
+                ("twist/theta_tip", record.theta_tip[i]),
+                ("differential/true", record.diff_true[i]),
+                ("differential/fed_back", record.diff_measured[i]),
+            ] {
+                self.log(
+                    &format!("timeseries/{name}"),
+                    &rerun::Scalars::new([v * deg]),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The image sensor's estimates (deg) at each valid frame, beside the truth.
+    pub fn log_measurements(&self, frames: &[FrameRecord]) -> Result<(), VizError> {
+        let deg = 180.0 / std::f64::consts::PI;
+        for f in frames {
+            if let Some(e) = f.estimate_rad {
+                self.rec.set_duration_secs(SIM_TIME, f.t_s);
+                self.log(
+                    "timeseries/differential/measured",
+                    &rerun::Scalars::new([e * deg]),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
     /// Flush everything to the sink and close the recording.
     pub fn finish(self) -> Result<(), VizError> {
         self.rec
             .flush_blocking()
             .map_err(|e| VizError::Log(e.to_string()))
     }
+}
+
+/// Blue (-20 deg) through white (0) to red (+20 deg).
+fn twist_colour(twist_deg: f64) -> rerun::Color {
+    let t = (twist_deg / 20.0).clamp(-1.0, 1.0);
+    let (r, g, b) = if t >= 0.0 {
+        (1.0, 1.0 - t, 1.0 - t)
+    } else {
+        (1.0 + t, 1.0 + t, 1.0)
+    };
+    rerun::Color::from_rgb((255.0 * r) as u8, (255.0 * g) as u8, (255.0 * b) as u8)
 }
 
 /// What an `.rrd` recording holds, as decoded by rerun.
@@ -124,6 +385,16 @@ pub struct RrdSummary {
     pub chunks_per_entity: BTreeMap<String, usize>,
     /// Application ids found in the store infos.
     pub app_ids: Vec<String>,
+    /// Blueprint stores announced in the file.
+    pub blueprint_stores: usize,
+    /// Data chunks in blueprint stores.
+    pub blueprint_chunks: usize,
+    /// Blueprint activation commands (a complete layout sent for the viewer to use).
+    pub blueprint_activations: usize,
+    /// Views in the blueprint (`/view/<id>` entities).
+    pub blueprint_views: usize,
+    /// Every store seen, as "Kind:id".
+    pub stores: Vec<String>,
 }
 
 /// Decode `.rrd` bytes with rerun's decoder and summarise them.
@@ -140,22 +411,36 @@ pub fn summarize_rrd_bytes(bytes: &[u8], path: &Path) -> Result<RrdSummary, VizE
     for msg in decoder {
         let msg = msg.map_err(|e| read_err(e.to_string()))?;
         summary.messages += 1;
+        let store = format!("{:?}:{:?}", msg.store_id().kind(), msg.store_id());
+        if !summary.stores.contains(&store) {
+            summary.stores.push(store);
+        }
         match &msg {
             LogMsg::SetStoreInfo(info) => {
+                if info.info.store_id.kind() == rerun::StoreKind::Blueprint {
+                    summary.blueprint_stores += 1;
+                    continue;
+                }
                 let app = info.info.application_id().to_string();
                 if !summary.app_ids.contains(&app) {
                     summary.app_ids.push(app);
                 }
             }
-            LogMsg::ArrowMsg(_, arrow) => {
+            LogMsg::ArrowMsg(store, arrow) => {
                 let chunk = rerun::log::Chunk::from_arrow_msg(arrow)
                     .map_err(|e| read_err(e.to_string()))?;
-                *summary
-                    .chunks_per_entity
-                    .entry(chunk.entity_path().to_string())
-                    .or_default() += 1;
+                let path = chunk.entity_path().to_string();
+                if store.kind() == rerun::StoreKind::Blueprint {
+                    summary.blueprint_chunks += 1;
+                    let parts: Vec<&str> = path.trim_start_matches('/').split('/').collect();
+                    if let ["view", _] = parts.as_slice() {
+                        summary.blueprint_views += 1;
+                    }
+                    continue;
+                }
+                *summary.chunks_per_entity.entry(path).or_default() += 1;
             }
-            LogMsg::BlueprintActivationCommand(_) => {}
+            LogMsg::BlueprintActivationCommand(_) => summary.blueprint_activations += 1,
         }
     }
     Ok(summary)

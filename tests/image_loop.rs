@@ -1,0 +1,162 @@
+//! The closed loop with image sensing (shortened runs so the suite stays fast): it is stable and
+//! adds damping, it survives frame loss, it is deterministic, and its rerun recording reads back.
+
+use heliotwist::scenario::Scenario;
+use heliotwist::sim::report::{simulate_with, SensorChoice};
+
+/// 60 s of maneuver and a 1200 s free decay: 1262 frames rendered and measured.
+fn short() -> Scenario {
+    let mut s = Scenario::default();
+    s.simulation.duration_s = 60.0;
+    s.simulation.free_decay_duration_s = 1200.0;
+    s
+}
+
+fn damping(s: &Scenario, choice: SensorChoice) -> (f64, heliotwist::sim::report::SimulationReport) {
+    let (r, _, _) =
+        simulate_with(s, choice, s.simulation.duration_s, None, &mut |_| {}).expect("runs");
+    (r.first_mode_damping_ratio.expect("free-decay fit"), r)
+}
+
+/// Image sensing adds damping: at least half of what the ideal sensor adds over the inner loop
+/// alone (issue 7). Measured: image 0.0899 % vs ideal 0.0903 % (6000 s decay).
+#[test]
+fn image_loop_is_stable_and_adds_damping() {
+    let s = short();
+    let mut inner = s.clone();
+    inner.controller.outer_gain = 0.0;
+    let (z_inner, _) = damping(&inner, SensorChoice::Ideal);
+    let (z_ideal, _) = damping(&s, SensorChoice::Ideal);
+    let (z_image, r) = damping(
+        &s,
+        SensorChoice::Image {
+            seed: 3,
+            drop_probability: 0.0,
+        },
+    );
+    assert!(
+        z_image - z_inner >= 0.5 * (z_ideal - z_inner),
+        "image {z_image}, ideal {z_ideal}, inner {z_inner}"
+    );
+    let img = r.image.expect("image figures");
+    assert_eq!(img.frames, 61 + 1201);
+    assert_eq!(img.invalid_frames, 0);
+    assert!(
+        img.measurement_rms_error_deg < 0.02,
+        "{}",
+        img.measurement_rms_error_deg
+    );
+}
+
+/// 10 % random frame loss: the loop holds the last value, stays stable and still damps.
+#[test]
+fn image_loop_survives_frame_loss() {
+    let s = short();
+    let (z, r) = damping(
+        &s,
+        SensorChoice::Image {
+            seed: 4,
+            drop_probability: 0.1,
+        },
+    );
+    let img = r.image.expect("image figures");
+    assert!(
+        img.dropped_frames > 60 && img.dropped_frames < 200,
+        "{} dropped",
+        img.dropped_frames
+    );
+    assert!(z > 30.0 * 9e-6, "damping {z} with frame loss");
+}
+
+/// The same seed gives the same run, number for number (the free decay runs on its own thread).
+#[test]
+fn image_loop_is_deterministic() {
+    let mut s = short();
+    s.simulation.free_decay_duration_s = 100.0;
+    s.simulation.duration_s = 40.0;
+    let run = || {
+        simulate_with(
+            &s,
+            SensorChoice::Image {
+                seed: 9,
+                drop_probability: 0.05,
+            },
+            40.0,
+            None,
+            &mut |_| {},
+        )
+        .expect("runs")
+    };
+    let (a, ra, ia) = run();
+    let (b, rb, ib) = run();
+    assert_eq!(ra.maneuver.theta_tip, rb.maneuver.theta_tip);
+    assert_eq!(ra.free_decay.theta_tip, rb.free_decay.theta_tip);
+    let est = |v: &[heliotwist::sim::image_sensor::FrameRecord]| {
+        v.iter().map(|f| f.estimate_rad).collect::<Vec<_>>()
+    };
+    assert_eq!(est(&ia.maneuver), est(&ib.maneuver));
+    assert_eq!(a.summary, b.summary);
+}
+
+/// `simulate --sensor image --rrd`: the recording decodes with rerun's own decoder and holds the
+/// 3D blade and camera, the frames with detected and true edges, the time series and a blueprint.
+#[test]
+fn image_loop_rrd_reads_back() {
+    let dir = tempfile::tempdir().expect("dir");
+    let cfg = dir.path().join("s.toml");
+    std::fs::write(&cfg, "[simulation]\nfree_decay_duration_s = 60.0\n").expect("write");
+    let rrd = dir.path().join("run.rrd");
+    let out = assert_cmd::Command::cargo_bin("heliotwist")
+        .expect("binary")
+        .arg("--config")
+        .arg(&cfg)
+        .args([
+            "simulate",
+            "--sensor",
+            "image",
+            "--duration",
+            "30",
+            "--rrd-frame-every",
+            "10",
+            "--rrd",
+        ])
+        .arg(&rrd)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = heliotwist::viz::rerun_adapter::read_rrd(&rrd).expect("decodes");
+    let has = |e: &str| summary.chunks_per_entity.contains_key(e);
+    for e in [
+        "/world/camera",
+        "/world/camera/image",
+        "/world/camera/image/frame",
+        "/world/camera/image/detected_edges",
+        "/world/camera/image/true_edges",
+        "/world/blade/surface",
+        "/world/blade/rungs",
+        "/world/blade/station",
+        "/world/rays",
+        "/timeseries/twist/theta_ref",
+        "/timeseries/twist/theta_1",
+        "/timeseries/twist/theta_station",
+        "/timeseries/twist/theta_tip",
+        "/timeseries/differential/true",
+        "/timeseries/differential/measured",
+    ] {
+        assert!(
+            has(e),
+            "{e} missing: {:?}",
+            summary.chunks_per_entity.keys().collect::<Vec<_>>()
+        );
+    }
+    assert_eq!(summary.blueprint_activations, 1, "one blueprint, activated");
+    assert_eq!(
+        summary.blueprint_views, 4,
+        "3D, image and two time-series views"
+    );
+    assert_eq!(summary.app_ids, vec!["heliotwist".to_string()]);
+}
