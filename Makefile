@@ -10,26 +10,12 @@ OUT ?= out
 setup:
 	@bash scripts/setup.sh
 
-# The main job: the most complete pipeline that exists so far: the blade's modes, the closed loops
-# with ideal and quantised sensing, the camera's resolution, and a rendered frame measured by the
-# OpenCV pipeline (image sensing in the loop is the next issue).
+# The main job: the end-to-end closed loop on the thesis's scenario with ideal, quantised and image
+# sensing (every camera frame rendered and measured), a summary, summary.json, plots and a rerun
+# recording in $(OUT)/.
 demo: setup
 	$(CARGO) build --release --bin heliotwist
-	@mkdir -p $(OUT)
-	./target/release/heliotwist modes
-	./target/release/heliotwist modes --json > $(OUT)/modes.json
-	./target/release/heliotwist modes --count 4 --rrd $(OUT)/modes.rrd > /dev/null
-	./target/release/heliotwist resolution --stations 10,20,52.63,100,150,200
-	./target/release/heliotwist resolution --json > $(OUT)/resolution.json
-	./target/release/heliotwist project --twist-deg 45 --profile collective --plot $(OUT)/camera-view-45deg.png --json > $(OUT)/project-45deg.json
-	./target/release/heliotwist simulate --inner-only
-	./target/release/heliotwist simulate --plot $(OUT)/plots-ideal --json > $(OUT)/simulate-ideal.json
-	./target/release/heliotwist simulate --sensor quantized --json > $(OUT)/simulate-quantized.json
-	./target/release/heliotwist analyze --loop outer --plot $(OUT)/plots-loops > $(OUT)/analyze-outer.txt
-	./target/release/heliotwist render --twist-deg 20 --profile collective --seed 1 --out $(OUT)/frame.png --preview $(OUT)/frame-preview.png
-	./target/release/heliotwist measure $(OUT)/frame.png --truth $(OUT)/frame.json
-	./target/release/heliotwist resolution --measured --count 200 | tail -1
-	@echo "demo: results in $(OUT)/ (modes, resolution, simulations, loop plots, a frame, its truth and its measurement)"
+	./target/release/heliotwist demo --out $(OUT)
 
 lint: setup
 	$(CARGO) fmt --all -- --check
