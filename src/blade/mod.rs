@@ -279,18 +279,12 @@ impl LadderModel {
         kinetic + potential
     }
 
-    /// The state-space model with the given 1-based sensing rung (default 6, i.e. 52.63 m for N = 19).
-    pub fn state_space(&self, station_rung: usize) -> Result<StateSpace, BladeError> {
+    /// The state matrix `[[0, I], [-M^-1 K, -M^-1 C]]` of the ladder with rung inertias `inertia_kg_m2`
+    /// (the blade's own, or with an actuator's reflected inertia added at the root).
+    pub fn state_matrix(&self, inertia_kg_m2: &[f64]) -> DMatrix<f64> {
         let n = self.rungs();
-        if station_rung < 2 || station_rung > n {
-            return Err(BladeError::StationOutOfRange {
-                rung: station_rung,
-                elements: n - 1,
-            });
-        }
-        let k = self.stiffness();
-        let c = self.damping();
-        let j = &self.rung_inertia_kg_m2;
+        assert_eq!(inertia_kg_m2.len(), n, "one inertia per rung");
+        let (k, c, j) = (self.stiffness(), self.damping(), inertia_kg_m2);
         let mut a = DMatrix::zeros(2 * n, 2 * n);
         for i in 0..n {
             a[(i, n + i)] = 1.0;
@@ -303,6 +297,20 @@ impl LadderModel {
                 a[(n + i + 1, n + i)] = -c.off[i] / j[i + 1];
             }
         }
+        a
+    }
+
+    /// The state-space model with the given 1-based sensing rung (default 6, i.e. 52.63 m for N = 19).
+    pub fn state_space(&self, station_rung: usize) -> Result<StateSpace, BladeError> {
+        let n = self.rungs();
+        if station_rung < 2 || station_rung > n {
+            return Err(BladeError::StationOutOfRange {
+                rung: station_rung,
+                elements: n - 1,
+            });
+        }
+        let j = &self.rung_inertia_kg_m2;
+        let a = self.state_matrix(j);
         let mut b = DMatrix::zeros(2 * n, 1);
         b[(n, 0)] = 1.0 / j[0];
         let mut cm = DMatrix::zeros(4, 2 * n);

@@ -143,22 +143,9 @@ impl ClosedLoop {
     /// the friction is saturated at its kinetic limit and so does not depend on the velocity).
     fn plant_with(&self, root_viscous: bool) -> (DMatrix<f64>, DVector<f64>) {
         let n = self.rungs();
-        let k = self.ladder.stiffness();
-        let c = self.ladder.damping();
         let mut j = self.ladder.rung_inertia_kg_m2.clone();
         j[0] += self.actuator.reflected_inertia_kg_m2;
-        let mut a = DMatrix::zeros(2 * n, 2 * n);
-        for i in 0..n {
-            a[(i, n + i)] = 1.0;
-            a[(n + i, i)] = -k.diag[i] / j[i];
-            a[(n + i, n + i)] = -c.diag[i] / j[i];
-            if i + 1 < n {
-                a[(n + i, i + 1)] = -k.off[i] / j[i];
-                a[(n + i + 1, i)] = -k.off[i] / j[i + 1];
-                a[(n + i, n + i + 1)] = -c.off[i] / j[i];
-                a[(n + i + 1, n + i)] = -c.off[i] / j[i + 1];
-            }
-        }
+        let mut a = self.ladder.state_matrix(&j);
         if root_viscous {
             a[(n, n)] -= self.actuator.root_viscous_nm_s_per_rad / j[0];
         }
