@@ -606,6 +606,7 @@ fn run_and_record(
         rec.log_camera(&scenario.mounted_camera()?)?;
     }
     let camera = scenario.mounted_camera()?;
+    let max_dn = ((1u32 << camera.model.bit_depth.min(16)) - 1) as u16;
     let ladder = LadderModel::new(&scenario.blade_params());
     let station = scenario.station_m();
     let mut log_error: Option<heliotwist::viz::rerun_adapter::VizError> = None;
@@ -628,7 +629,7 @@ fn run_and_record(
                     &record.rung_angle_rad,
                 );
                 let result = rec
-                    .log_frame(record.t_s, frame)
+                    .log_frame(record.t_s, frame, max_dn)
                     .and_then(|_| rec.log_edges(record))
                     .and_then(|_| match &blade {
                         Ok(b) => rec.log_blade(record.t_s, &camera, b, station),

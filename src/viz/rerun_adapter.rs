@@ -272,11 +272,13 @@ impl Recorder {
         )
     }
 
-    /// A camera frame (PNG-encoded 16-bit) at time `t_s`.
-    pub fn log_frame(&self, t_s: f64, frame: &Frame) -> Result<(), VizError> {
+    /// A camera frame at time `t_s`, as an 8-bit PNG scaled from the sensor's `max_dn` to 255 (the
+    /// viewer would show 10-bit values in a 16-bit image as nearly black). The measured frame itself
+    /// is the 16-bit one; this is its display copy.
+    pub fn log_frame(&self, t_s: f64, frame: &Frame, max_dn: u16) -> Result<(), VizError> {
         self.rec.set_duration_secs(SIM_TIME, t_s);
         let mut png = Vec::new();
-        frame
+        crate::render::preview(frame, max_dn)
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .map_err(|e| VizError::Log(e.to_string()))?;
         self.log(
