@@ -1,4 +1,5 @@
-//! Per-frame errors of the twist pipeline, noisy and noiseless, to see what limits accuracy.
+//! Per-frame errors of the twist pipeline, noisy and noiseless, over profiles, amplitudes and coning,
+//! to see what limits accuracy. `TAPE=0.02` renders 2 cm edge tape; `NOTAPE=1` forces none.
 //! Run: `cargo run --release --example measure_errors`
 use heliotwist::geometry::{Coning, DeformedBlade, TwistProfile};
 use heliotwist::measure::{Measurer, Prior};
