@@ -179,6 +179,9 @@ enum Command {
         /// Print JSON instead of a summary.
         #[arg(long)]
         json: bool,
+        /// Write a rerun recording of the frame with the detected (and, with --truth, true) edges.
+        #[arg(long, value_name = "FILE.rrd")]
+        rrd: Option<PathBuf>,
     },
     /// Generate a dataset of frames over a documented range of states and noise levels.
     Dataset {
@@ -319,9 +322,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dataset { count, out, seed } => {
             cmd_dataset(cli.config.as_deref(), count, &out, seed)
         }
-        Command::Measure { frame, truth, json } => {
-            cmd_measure(cli.config.as_deref(), &frame, truth.as_deref(), json)
-        }
+        Command::Measure {
+            frame,
+            truth,
+            json,
+            rrd,
+        } => cmd_measure(
+            cli.config.as_deref(),
+            &frame,
+            truth.as_deref(),
+            json,
+            rrd.as_deref(),
+        ),
         Command::Analyze {
             loop_kind,
             json,
@@ -1009,6 +1021,7 @@ fn cmd_measure(
     frame_path: &Path,
     truth: Option<&Path>,
     json: bool,
+    rrd: Option<&Path>,
 ) -> anyhow::Result<()> {
     use heliotwist::measure::Measurer;
     let scenario = Scenario::load_or_default(config)?;
@@ -1026,6 +1039,32 @@ fn cmd_measure(
         None => None,
     };
     let est = measurer.measure(&frame, None);
+    if let Some(path) = rrd {
+        let rec = Recorder::to_file(path)?;
+        rec.log_camera(&measurer.camera)?;
+        let record = heliotwist::sim::image_sensor::FrameRecord {
+            t_s: 0.0,
+            index: 0,
+            dropped: false,
+            true_rad: truth
+                .as_ref()
+                .map_or(f64::NAN, |t| t.station.true_differential_twist_rad),
+            estimate_rad: est.differential_twist_rad,
+            edge_points_px: est
+                .leading_edge_points_px
+                .iter()
+                .chain(&est.trailing_edge_points_px)
+                .copied()
+                .collect(),
+            true_edges_px: truth
+                .as_ref()
+                .and_then(|t| Some([t.station.leading_edge_px?, t.station.trailing_edge_px?])),
+            rung_angle_rad: Vec::new(),
+        };
+        rec.log_frame(0.0, &frame, measurer.max_dn)?;
+        rec.log_edges(&record)?;
+        rec.finish()?;
+    }
     let deg = est.differential_twist_rad.map(f64::to_degrees);
     let true_deg = truth
         .as_ref()

@@ -580,3 +580,69 @@ fn dataset_writes_manifest_and_refuses_to_overwrite() {
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("not empty"));
 }
+
+/// `measure --json` with a truth file gives the documented keys and an error far below the
+/// one-pixel 0.71 deg; `--rrd` writes the frame with the detected and true edges.
+#[test]
+fn measure_json_keys_error_and_rrd() {
+    let dir = tempfile::tempdir().expect("dir");
+    let png = dir.path().join("f.png");
+    let out = heliotwist()
+        .args([
+            "render",
+            "--twist-deg",
+            "-12",
+            "--profile",
+            "cyclic",
+            "--seed",
+            "5",
+            "--out",
+        ])
+        .arg(&png)
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let rrd = dir.path().join("m.rrd");
+    let out = heliotwist()
+        .arg("measure")
+        .arg(&png)
+        .arg("--truth")
+        .arg(dir.path().join("f.json"))
+        .arg("--json")
+        .arg("--rrd")
+        .arg(&rrd)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["valid"], true);
+    for key in [
+        "differential_twist_deg",
+        "station_m",
+        "true_differential_twist_deg",
+        "error_deg",
+    ] {
+        assert!(v[key].is_number(), "{key}");
+    }
+    assert!(v["error_deg"].as_f64().expect("number").abs() < 0.05);
+    let summary = heliotwist::viz::rerun_adapter::read_rrd(&rrd).expect("decodes");
+    for e in [
+        "/world/camera/image/frame",
+        "/world/camera/image/detected_edges",
+        "/world/camera/image/true_edges",
+    ] {
+        assert!(summary.chunks_per_entity.contains_key(e), "{e}");
+    }
+    let bad = dir.path().join("bad.png");
+    std::fs::write(&bad, b"garbage").expect("write");
+    let out = heliotwist()
+        .arg("measure")
+        .arg(&bad)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+}
