@@ -196,41 +196,7 @@ enum Command {
         seed: u64,
     },
     /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
-    Simulate {
-        /// The outer loop's differential-twist sensor.
-        #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
-        sensor: SensorKind,
-        /// Simulated maneuver time in s (default: simulation.duration_s, 6000 s).
-        #[arg(long, value_name = "S")]
-        duration: Option<f64>,
-        /// Switch the outer loop off (inner position loop only).
-        #[arg(long)]
-        inner_only: bool,
-        /// Print JSON instead of a summary.
-        #[arg(long)]
-        json: bool,
-        /// Write the maneuver's time histories as CSV (one row per second).
-        #[arg(long, value_name = "FILE.csv")]
-        csv: Option<PathBuf>,
-        /// Write time-history plots (PNG and SVG) into this directory.
-        #[arg(long, value_name = "DIR")]
-        plot: Option<PathBuf>,
-        /// Image sensor: probability that a frame is lost (0 to 1); the loop holds the last value.
-        #[arg(long, value_name = "P", default_value_t = 0.0)]
-        drop_frames: f64,
-        /// Image sensor: seed of the first frame.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Write a rerun recording (3D blade and camera, the camera's frames and edges, time series).
-        #[arg(long, value_name = "FILE.rrd")]
-        rrd: Option<PathBuf>,
-        /// Stream to a rerun viewer instead (needs `rerun` on the PATH: pip install rerun-sdk==0.36.3).
-        #[arg(long, conflicts_with = "rrd")]
-        spawn: bool,
-        /// Log a full camera frame (and the 3D blade) every N camera samples.
-        #[arg(long, value_name = "N", default_value_t = 300)]
-        rrd_frame_every: u64,
-    },
+    Simulate(SimulateArgs),
     /// The end-to-end demo: the closed loop with ideal, quantised and image sensing, a summary,
     /// the JSON, the plots and a rerun recording in one folder.
     Demo {
@@ -348,34 +314,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
-        Command::Simulate {
-            sensor,
-            duration,
-            inner_only,
-            json,
-            csv,
-            plot,
-            drop_frames,
-            seed,
-            rrd,
-            spawn,
-            rrd_frame_every,
-        } => cmd_simulate(
-            cli.config.as_deref(),
-            SimulateArgs {
-                sensor,
-                duration,
-                inner_only,
-                json,
-                csv,
-                plot,
-                drop_frames,
-                seed,
-                rrd,
-                spawn,
-                rrd_frame_every,
-            },
-        ),
+        Command::Simulate(args) => cmd_simulate(cli.config.as_deref(), args),
         Command::Demo { out, duration } => cmd_demo(cli.config.as_deref(), &out, duration),
         Command::Resolution {
             station,
@@ -580,17 +519,40 @@ fn cmd_project(
 }
 
 /// `simulate`'s options.
+#[derive(Debug, clap::Args)]
 struct SimulateArgs {
+    /// The outer loop's differential-twist sensor.
+    #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
     sensor: SensorKind,
+    /// Simulated maneuver time in s (default: simulation.duration_s, 6000 s).
+    #[arg(long, value_name = "S")]
     duration: Option<f64>,
+    /// Switch the outer loop off (inner position loop only).
+    #[arg(long)]
     inner_only: bool,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
     json: bool,
+    /// Write the maneuver's time histories as CSV (one row per second).
+    #[arg(long, value_name = "FILE.csv")]
     csv: Option<PathBuf>,
+    /// Write time-history plots (PNG and SVG) into this directory.
+    #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Image sensor: probability that a frame is lost (0 to 1); the loop holds the last value.
+    #[arg(long, value_name = "P", default_value_t = 0.0)]
     drop_frames: f64,
+    /// Image sensor: seed of the first frame.
+    #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Write a rerun recording (3D blade and camera, the camera's frames and edges, time series).
+    #[arg(long, value_name = "FILE.rrd")]
     rrd: Option<PathBuf>,
+    /// Stream to a rerun viewer instead (needs `rerun` on the PATH: pip install rerun-sdk==0.36.3).
+    #[arg(long, conflicts_with = "rrd")]
     spawn: bool,
+    /// Log a full camera frame (and the 3D blade) every N camera samples.
+    #[arg(long, value_name = "N", default_value_t = 300)]
     rrd_frame_every: u64,
 }
 
