@@ -4,9 +4,10 @@
 //!
 //! * The membrane: a diffuse fraction of the sunlit aluminised film, `membrane_dn_per_ms` times the
 //!   exposure (default 58 DN/ms x 10 ms = 580 DN above the dark level, about 600 DN in the frame).
-//! * Edge markings a real blade could carry: reflective tape `edge_tape_width_m` wide along the
-//!   leading and trailing edges, and a batten of the same tape `batten_width_m` wide across the chord
-//!   at the sensing station.
+//! * Edge markings a real blade could carry: a batten of reflective tape `batten_width_m` wide
+//!   across the chord at the sensing station (default 5 cm), and optionally tape `edge_tape_width_m`
+//!   wide along the leading and trailing edges (default off: at large twist its inner boundary comes
+//!   within a pixel of the edge and biases the edge fit; docs/validation.md).
 //! * A black sky at the dark offset, optional stars (off by default). The Sun is outside the view:
 //!   the camera looks along the span, nearly edge-on to the sail, and the Sun is on the sail's normal
 //!   side; no Sun is rendered.
