@@ -1,5 +1,5 @@
 //! Measured accuracy of the twist pipeline on freshly rendered frames, with and without a prior.
-//! Run: `cargo run --release --example measure_accuracy -- [COUNT]`
+//! Run: `cargo run --release --example measure_accuracy -- [COUNT]` (`RUNG=k` moves the station).
 use heliotwist::analysis::accuracy::{monte_carlo, PriorMode};
 use heliotwist::scenario::Scenario;
 
@@ -8,7 +8,10 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(100);
-    let s = Scenario::default();
+    let mut s = Scenario::default();
+    if let Some(r) = std::env::var("RUNG").ok().and_then(|v| v.parse().ok()) {
+        s.sensing.station_rung = r;
+    }
     for prior in [PriorMode::NearTruth, PriorMode::None] {
         let t = std::time::Instant::now();
         let r = monte_carlo(&s, count, 1000, prior).expect("scenario");

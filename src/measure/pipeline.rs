@@ -36,8 +36,11 @@ use crate::scenario::{Scenario, ScenarioError};
 /// Tuning of the pipeline (pixels of the frame).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MeasureConfig {
-    /// Half-length of the sampled stretch of each edge, along the edge (px).
+    /// Half-length of the sampled stretch of each edge, along the edge (px), at most.
     pub window_half_px: f64,
+    /// Half-length of the sampled stretch in span (m), at most: far from the camera the edge's image
+    /// is short per metre, and beyond about +/-18 m the local quadratic twist model stops holding.
+    pub window_half_span_m: f64,
     /// Spacing of the profiles along the edge (px).
     pub spacing_px: f64,
     /// Half-length of each profile across the edge (px).
@@ -54,6 +57,7 @@ impl Default for MeasureConfig {
     fn default() -> Self {
         Self {
             window_half_px: 30.0,
+            window_half_span_m: 18.0,
             spacing_px: 0.5,
             profile_half_px: 6.0,
             min_contrast_dn: 60.0,
@@ -282,6 +286,19 @@ impl Measurer {
         (px / speed.max(1e-3)).min(self.coning.span_m)
     }
 
+    /// The sampled half-length along an edge (px): `window_half_px`, or less where that would span
+    /// more than `window_half_span_m` of blade.
+    fn window_px(&self, edge: Edge, p: &Params) -> f64 {
+        let px_per_m = self.config.window_half_px
+            / self
+                .span_for_px(edge, p, self.config.window_half_px)
+                .max(1e-9);
+        self.config
+            .window_half_px
+            .min(self.config.window_half_span_m * px_per_m)
+            .max(8.0)
+    }
+
     /// Spans from r_s - half to r_s + half, clamped inside the blade (and in front of the camera).
     fn span_samples(&self, half: f64, n: usize) -> Vec<f64> {
         let lo = (self.station_m - half).max(0.5);
@@ -472,7 +489,8 @@ impl Measurer {
                 normal = -normal;
             }
         }
-        let steps = (cfg.window_half_px / cfg.spacing_px).round() as i64;
+        let window_px = self.window_px(edge, params);
+        let steps = (window_px / cfg.spacing_px).round() as i64;
         let n_prof = (2.0 * cfg.profile_half_px / 0.25).round() as usize + 1;
         let mut profile = vec![0.0; n_prof];
         let mut grad = vec![0.0; n_prof];
@@ -621,8 +639,9 @@ impl Measurer {
             // The curve near the station as a polyline in span covering the sampled window and a
             // margin; each point's distance is to the segment it projects onto (1.5 px segments,
             // straight to 1e-4 px).
-            let half = self.span_for_px(edge, p, self.config.window_half_px + 10.0);
-            let n = ((2.0 * (self.config.window_half_px + 10.0)) / 1.5).ceil() as usize;
+            let window_px = self.window_px(edge, p);
+            let half = self.span_for_px(edge, p, window_px + 10.0);
+            let n = ((2.0 * (window_px + 10.0)) / 1.5).ceil() as usize;
             let spans = self.span_samples(half, n);
             let curve: Option<Vec<Point2<f64>>> =
                 spans.iter().map(|&r| self.edge_px(edge, r, p)).collect();
