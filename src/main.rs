@@ -580,7 +580,7 @@ fn run_and_record(
         rec.log_camera(&scenario.mounted_camera()?)?;
     }
     let camera = scenario.mounted_camera()?;
-    let max_dn = ((1u32 << camera.model.bit_depth.min(16)) - 1) as u16;
+    let max_dn = camera.model.max_dn();
     let ladder = LadderModel::new(&scenario.blade_params());
     let station = scenario.station_m();
     let mut log_error: Option<heliotwist::viz::rerun_adapter::VizError> = None;

@@ -771,7 +771,7 @@ impl Scenario {
                 gain_e_per_dn: r.gain_e_per_dn,
                 read_noise_dn: r.read_noise_dn,
                 dark_offset_dn: r.dark_offset_dn,
-                max_dn: ((1u32 << bit_depth.min(16)) - 1) as u16,
+                max_dn: crate::camera::max_dn_for_bits(bit_depth),
             },
             noise,
         }

@@ -266,6 +266,11 @@ impl CameraModel {
         }
     }
 
+    /// The largest value the sensor outputs, 2^bit_depth - 1 (DN).
+    pub fn max_dn(&self) -> u16 {
+        max_dn_for_bits(self.bit_depth)
+    }
+
     /// The 3x3 intrinsic matrix K (px).
     pub fn k_matrix(&self) -> nalgebra::Matrix3<f64> {
         nalgebra::Matrix3::new(self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0)
@@ -330,6 +335,11 @@ impl CameraModel {
             .undistort((px.x - self.cx) / self.fx, (px.y - self.cy) / self.fy);
         Vector3::new(x, y, 1.0).normalize()
     }
+}
+
+/// The largest value of a `bits`-bit sensor (bits clipped to 16), 2^bits - 1.
+pub fn max_dn_for_bits(bits: u32) -> u16 {
+    ((1u32 << bits.min(16)) - 1) as u16
 }
 
 /// A camera model on its root mount: projects blade-frame points to pixels.

@@ -237,7 +237,7 @@ impl Measurer {
     /// The pipeline for a scenario's camera, blade and station.
     pub fn from_scenario(s: &Scenario) -> Result<Self, ScenarioError> {
         let camera = s.mounted_camera()?;
-        let max_dn = ((1u32 << camera.model.bit_depth.min(16)) - 1) as u16;
+        let max_dn = camera.model.max_dn();
         Ok(Self {
             coning: s.coning(),
             chord_m: s.blade.chord_m,

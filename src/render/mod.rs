@@ -97,18 +97,6 @@ pub struct SignalWindow {
     pub spans: Vec<(usize, usize)>,
 }
 
-impl SignalWindow {
-    /// Signal at frame pixel (u, v); 0 outside the window.
-    pub fn at(&self, u: i64, v: i64) -> f64 {
-        let (c, r) = (u - self.x0, v - self.y0);
-        if c < 0 || r < 0 || c >= self.width as i64 || r >= self.height as i64 {
-            0.0
-        } else {
-            self.signal[r as usize * self.width + c as usize]
-        }
-    }
-}
-
 /// Nearest span sampled for the blade's polygons (m); it projects below the frame.
 const NEAR_SPAN_M: f64 = 2.0;
 /// Samples along each edge curve (uniform in 1/r, in which the projected edge is nearly linear).

@@ -169,8 +169,15 @@ impl Coverage {
     /// The covered fraction of every window pixel, row-major (width x height), in [0, 1].
     pub fn resolve(&self) -> Vec<f64> {
         let mut out = vec![0.0; self.width * self.height];
-        let mut spans = vec![EMPTY; self.height];
-        self.accumulate_into(&mut out, 1.0, &mut spans);
+        for r in 0..self.height {
+            if let Some((c0, deposits)) = self.row_deposits(r) {
+                let mut acc = 0.0;
+                for (c, d) in deposits.iter().enumerate() {
+                    acc += d;
+                    out[r * self.width + c0 + c] = acc.abs().min(1.0);
+                }
+            }
+        }
         out
     }
 
@@ -182,28 +189,6 @@ impl Coverage {
         let (c0, c1) = self.spans[r];
         let c1 = c1.min(self.width);
         (c0 < c1).then(|| (c0, &self.acc[r * stride + c0..r * stride + c1]))
-    }
-
-    /// Add `scale` x coverage to `out` (row-major, width x height), visiting only the columns each
-    /// row's edges touched, and widen `spans` (per row, half-open column ranges) to include them.
-    pub fn accumulate_into(&self, out: &mut [f64], scale: f64, spans: &mut [(usize, usize)]) {
-        let stride = self.width + 2;
-        for (r, &(c0, c1)) in self.spans.iter().enumerate() {
-            if c0 >= c1 {
-                continue;
-            }
-            let c1 = c1.min(self.width);
-            let mut acc = 0.0;
-            let row = &self.acc[r * stride..r * stride + stride];
-            let dst = &mut out[r * self.width..(r + 1) * self.width];
-            for c in c0..c1 {
-                acc += row[c];
-                dst[c] += scale * acc.abs().min(1.0);
-            }
-            let s = &mut spans[r];
-            s.0 = s.0.min(c0);
-            s.1 = s.1.max(c1);
-        }
     }
 }
 
