@@ -7,7 +7,6 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::Measurer;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
@@ -15,15 +14,13 @@ fn measure(c: &mut Criterion) {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
     let blade = DeformedBlade::from_profile(
-        51,
-        0.75,
-        s.coning(),
+        &s.blade_geometry(),
         TwistProfile::Collective,
         20f64.to_radians(),
     );
-    let frame = render_frame(&camera, &blade, &s.scene(10, true), s.station_m(), 9);
-    let m = Measurer::from_scenario(&s).expect("measurer");
-    let prior = m.measure(&frame, None).as_prior().expect("valid");
+    let frame = render_frame(&camera, &blade, &s.scene(1023, true), s.station_m(), 9);
+    let m = s.measurer().expect("measurer");
+    let prior = m.measure(&frame, None).expect("valid").as_prior();
     c.bench_function("measure_with_prior_roi", |b| {
         b.iter(|| black_box(m.measure(&frame, Some(prior))))
     });

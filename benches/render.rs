@@ -12,11 +12,9 @@ use heliotwist::scenario::Scenario;
 fn render(c: &mut Criterion) {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let scene = s.scene(10, true);
+    let scene = s.scene(1023, true);
     let blade = DeformedBlade::from_profile(
-        51,
-        0.75,
-        s.coning(),
+        &s.blade_geometry(),
         TwistProfile::Collective,
         20f64.to_radians(),
     );

@@ -5,20 +5,20 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use heliotwist::control::{IdealSensor, Reference};
 use heliotwist::scenario::Scenario;
-use heliotwist::sim::{run, ClosedLoop, RunOptions};
+use heliotwist::sensing::IdealSensor;
+use heliotwist::sim::{run, RunOptions};
 
 fn sim(c: &mut Criterion) {
     let s = Scenario::default();
-    let system = ClosedLoop::from_scenario(&s);
-    let reference = Reference::from_section(&s.maneuver, s.blade_params().spin_rate_rad_s);
+    let system = s.closed_loop();
+    let reference = s.reference();
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(10);
     for duration in [60.0, 6000.0] {
         let opts = RunOptions {
             duration_s: duration,
-            ..RunOptions::from_scenario(&s)
+            ..s.run_options()
         };
         group.bench_function(format!("half_p_{duration}s_ideal"), |b| {
             b.iter(|| {
@@ -26,7 +26,7 @@ fn sim(c: &mut Criterion) {
                     run(
                         &system,
                         &reference,
-                        &mut IdealSensor,
+                        &mut IdealSensor::default(),
                         &opts,
                         None,
                         &mut |_| {},

@@ -1,7 +1,7 @@
 //! The table in docs/validation.md: measured RMS twist error against noise level, blur and sensing
 //! station, beside the thesis's one-pixel figure. Run: `cargo run --release --example accuracy_table`
-use heliotwist::analysis::accuracy::{monte_carlo, PriorMode};
 use heliotwist::analysis::resolution::station_resolution;
+use heliotwist::experiment::accuracy::{monte_carlo, PriorMode};
 use heliotwist::scenario::Scenario;
 
 fn row(label: &str, s: &Scenario, n: usize) {

@@ -5,12 +5,11 @@
 //! Run: `cargo run --release --example lag_design`
 
 use heliotwist::scenario::Scenario;
-use heliotwist::sim::ClosedLoop;
 
 fn main() {
     let mut s = Scenario::default();
     s.controller.outer_gain = 0.0;
-    let inner = ClosedLoop::from_scenario(&s);
+    let inner = s.closed_loop();
     let z0 = inner.first_mode_damping_eig().unwrap_or(f64::NAN);
     println!(
         "inner loop only: first mode {:?} rad/s, zeta = {:.5} %",
@@ -35,7 +34,7 @@ fn main() {
                 }
                 s.controller.lag_zero_rad_s = zero;
                 s.controller.lag_pole_rad_s = pole;
-                let cl = ClosedLoop::from_scenario(&s);
+                let cl = s.closed_loop();
                 let z1 = cl.first_mode_damping_eig().unwrap_or(f64::NAN);
                 let worst = cl
                     .closed_loop_eigenvalues()

@@ -1,6 +1,6 @@
 //! Measured accuracy of the twist pipeline on freshly rendered frames, with and without a prior.
 //! Run: `cargo run --release --example measure_accuracy -- [COUNT]` (`RUNG=k` moves the station).
-use heliotwist::analysis::accuracy::{monte_carlo, PriorMode};
+use heliotwist::experiment::accuracy::{monte_carlo, PriorMode};
 use heliotwist::scenario::Scenario;
 
 fn main() {

@@ -10,9 +10,7 @@ fn main() {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
     let blade = DeformedBlade::from_profile(
-        51,
-        0.75,
-        s.coning(),
+        &s.blade_geometry(),
         TwistProfile::Collective,
         20f64.to_radians(),
     );
@@ -33,12 +31,12 @@ fn main() {
             t.elapsed().as_secs_f64() * 1e3 / n as f64
         );
     };
-    let noisy = s.scene(10, true);
+    let noisy = s.scene(1023, true);
     time("full noisy frame", &noisy, &camera);
     let mut no_psf = noisy;
     no_psf.psf_sigma_px = 0.0;
     time("full noisy frame, no PSF", &no_psf, &camera);
-    time("noiseless frame", &s.scene(10, false), &camera);
+    time("noiseless frame", &s.scene(1023, false), &camera);
     let mut away = camera.clone();
     away.mount.tilt_rad = -0.3; // the blade below the view: sky only
     time("sky only (blade out of view)", &noisy, &away);

@@ -2,43 +2,43 @@
 //! when the step is halved, with the outer loop on or off and the friction saturating or not.
 //!
 //! Run: `cargo run --release --example step_check`
-use heliotwist::control::{IdealSensor, Reference};
 use heliotwist::scenario::Scenario;
-use heliotwist::sim::{run, ClosedLoop, RunOptions};
+use heliotwist::sensing::IdealSensor;
+use heliotwist::sim::{run, RunOptions};
 
 fn main() {
     for (outer, limit) in [(0.0, 0.9), (0.0, 100.0), (0.4, 100.0), (0.4, 0.9)] {
         let mut s = Scenario::default();
         s.controller.outer_gain = outer;
         s.actuator.kinetic_friction_limit_root_nm = limit;
-        let system = ClosedLoop::from_scenario(&s);
-        let reference = Reference::from_section(&s.maneuver, s.blade_params().spin_rate_rad_s);
+        let system = s.closed_loop();
+        let reference = s.reference();
         let mut prev: Option<heliotwist::sim::Record> = None;
         for h in [0.1, 0.05, 0.025, 0.0125] {
             let opts = RunOptions {
                 duration_s: 1500.0,
                 step_s: h,
-                sample_rate_hz: 0.0,
                 delay_s: 0.0,
             };
-            let (rec, _) = run(
+            let rec = run(
                 &system,
                 &reference,
-                &mut IdealSensor,
+                &mut IdealSensor::default(),
                 &opts,
                 None,
                 &mut |_| {},
             )
-            .expect("runs");
+            .expect("runs")
+            .record;
             if let Some(p) = &prev {
                 let worst = p
                     .t_s
                     .iter()
                     .enumerate()
                     .map(|(i, _)| {
-                        (p.theta_tip[i] - rec.theta_tip[2 * i])
+                        (p.theta_tip_rad[i] - rec.theta_tip_rad[2 * i])
                             .abs()
-                            .max((p.theta_1[i] - rec.theta_1[2 * i]).abs())
+                            .max((p.theta_1_rad[i] - rec.theta_1_rad[2 * i]).abs())
                     })
                     .fold(0.0, f64::max);
                 println!(

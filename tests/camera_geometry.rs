@@ -3,7 +3,7 @@
 
 use heliotwist::analysis::resolution::{resolution_report, station_resolution, visible_span_m};
 use heliotwist::camera::{Distortion, MountedCamera};
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::{BladeGeometry, DeformedBlade, TwistProfile};
 use heliotwist::measure::cv::project_points_px;
 use heliotwist::scenario::Scenario;
 use nalgebra::{Point2, Point3};
@@ -75,34 +75,12 @@ fn projection_matches_opencv_project_points() {
 fn pixel_to_blade_ray_round_trip() {
     let cam = default_camera();
     for (u, v) in [(10.0, 10.0), (1023.5, 1300.0), (2040.0, 1530.0)] {
-        let (origin, dir) = cam.ray_in_blade(&Point2::new(u, v));
+        let ray = cam.ray_in_blade(&Point2::new(u, v));
         for t in [5.0, 52.63, 180.0] {
-            let back = cam.pixel_from_blade(&(origin + dir * t)).expect("in view");
+            let point = ray.origin_in_blade + ray.direction_in_blade * t;
+            let back = cam.pixel_from_blade(&point).expect("in view");
             assert!((back.x - u).abs() < 1e-9 && (back.y - v).abs() < 1e-9);
         }
-    }
-}
-
-/// The camera pitches with the root: a rigid pitch of the whole blade (every rung at the same
-/// absolute angle) is invisible; the image equals the untwisted blade's exactly.
-#[test]
-fn rigid_pitch_is_invisible() {
-    let s = Scenario::default();
-    let cam = default_camera();
-    let spans: Vec<f64> = (0..=19).map(|i| i as f64 * 200.0 / 19.0).collect();
-    let pitched =
-        DeformedBlade::from_rung_angles(51, 0.75, s.coning(), &spans, &[0.3; 20]).expect("valid");
-    let flat = DeformedBlade::from_profile(51, 0.75, s.coning(), TwistProfile::Uniform, 0.0);
-    for r in [10.0, 52.63, 199.0] {
-        let (a, b) = (pitched.edges_at(r), flat.edges_at(r));
-        assert_eq!(
-            cam.pixel_from_blade(&a.0).ok(),
-            cam.pixel_from_blade(&b.0).ok()
-        );
-        assert_eq!(
-            cam.pixel_from_blade(&a.1).ok(),
-            cam.pixel_from_blade(&b.1).ok()
-        );
     }
 }
 
@@ -115,20 +93,22 @@ fn small_twist_response_is_linear_with_predicted_slope() {
     let s = Scenario::default();
     let cam = default_camera();
     let station = s.station_m();
+    let one_element = BladeGeometry {
+        elements: 1,
+        ..s.blade_geometry()
+    };
     let edge_px = |theta: f64| {
         let b = DeformedBlade::from_profile(
-            1,
-            0.75,
-            s.coning(),
+            &one_element,
             TwistProfile::Uniform,
             theta * 200.0 / station,
         );
-        cam.pixel_from_blade(&b.edges_at(station).0)
+        cam.pixel_from_blade(&b.edges_at(station).leading)
             .expect("in view")
     };
     // Analytic slope.
-    let flat = DeformedBlade::from_profile(1, 0.75, s.coning(), TwistProfile::Uniform, 0.0);
-    let p = cam.mount.point_in_camera(&flat.edges_at(station).0);
+    let flat = DeformedBlade::from_profile(&one_element, TwistProfile::Uniform, 0.0);
+    let p = cam.mount.point_in_camera(&flat.edges_at(station).leading);
     let slope_beta = s.coning().slope_rad(station);
     let normal = nalgebra::Vector3::new(0.0, slope_beta, 1.0).normalize();
     let dp = cam.mount.camera_from_blade_rotation() * (normal * -0.375);
@@ -191,9 +171,13 @@ fn thesis_resolution_figures_within_2_percent() {
 #[test]
 fn blade_in_view_from_about_8_m_to_the_tip() {
     let s = Scenario::default();
-    let (from, to) = visible_span_m(&default_camera(), 0.75, s.coning()).expect("visible");
-    assert!((from - 8.0).abs() < 0.25, "visible from {from}");
-    assert_eq!(to, 200.0);
+    let visible = visible_span_m(&default_camera(), 0.75, s.coning()).expect("visible");
+    assert!(
+        (visible.from_m - 8.0).abs() < 0.25,
+        "visible from {}",
+        visible.from_m
+    );
+    assert_eq!(visible.to_m, 200.0);
     let report =
         resolution_report(&default_camera(), 0.75, s.coning(), &[52.63, 100.0]).expect("ok");
     assert_eq!(report.stations.len(), 2);

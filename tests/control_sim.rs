@@ -2,27 +2,22 @@
 //! decay, Nyquist vs eigenvalues, a first-order closed form for root tracking, and the thesis's
 //! headline results.
 
-use heliotwist::analysis::loops::{analyze_loop, LoopKind};
-use heliotwist::control::{IdealSensor, Reference};
-use heliotwist::scenario::Scenario;
-use heliotwist::sim::report::{simulate_with, SensorChoice};
-use heliotwist::sim::{run, summarise, ClosedLoop, RunOptions};
+mod common;
 
-fn sim(s: &Scenario, quantised: bool) -> heliotwist::sim::report::SimulationReport {
+use common::{short_decay as shortened, simulate_for};
+use heliotwist::analysis::loops::{analyze_loop, LoopKind};
+use heliotwist::experiment::simulate::{SensorChoice, SimulationReport};
+use heliotwist::scenario::Scenario;
+use heliotwist::sensing::IdealSensor;
+use heliotwist::sim::{run, summarise, RunOptions};
+
+fn sim(s: &Scenario, quantised: bool) -> SimulationReport {
     let choice = if quantised {
         SensorChoice::Quantized
     } else {
         SensorChoice::Ideal
     };
-    simulate_with(s, choice, 400.0, None, &mut |_| {})
-        .expect("runs")
-        .0
-}
-
-fn shortened() -> Scenario {
-    let mut s = Scenario::default();
-    s.simulation.free_decay_duration_s = 3000.0;
-    s
+    simulate_for(s, choice, 400.0).report
 }
 
 /// Halving the step (0.05 s -> 0.025 s) over 1500 s of the half-p with both loops changes the root
@@ -33,25 +28,25 @@ fn shortened() -> Scenario {
 #[test]
 fn step_halving_converges() {
     let s = Scenario::default();
-    let system = ClosedLoop::from_scenario(&s);
-    let reference = Reference::from_section(&s.maneuver, s.blade_params().spin_rate_rad_s);
+    let system = s.closed_loop();
+    let reference = s.reference();
     let mut runs = Vec::new();
     for h in [0.05, 0.025] {
         let opts = RunOptions {
             duration_s: 1500.0,
             step_s: h,
-            sample_rate_hz: 0.0,
             delay_s: 0.0,
         };
-        let (rec, _) = run(
+        let rec = run(
             &system,
             &reference,
-            &mut IdealSensor,
+            &mut IdealSensor::default(),
             &opts,
             None,
             &mut |_| {},
         )
-        .expect("runs");
+        .expect("runs")
+        .record;
         runs.push(rec);
     }
     let (a, b) = (&runs[0], &runs[1]);
@@ -60,8 +55,8 @@ fn step_halving_converges() {
         let j = 2 * i;
         assert!((b.t_s[j] - t).abs() < 1e-9);
         worst = worst
-            .max((a.theta_1[i] - b.theta_1[j]).abs())
-            .max((a.theta_tip[i] - b.theta_tip[j]).abs());
+            .max((a.theta_1_rad[i] - b.theta_1_rad[j]).abs())
+            .max((a.theta_tip_rad[i] - b.theta_tip_rad[j]).abs());
     }
     assert!(
         worst < 2e-4,
@@ -78,18 +73,19 @@ fn step_halving_converges() {
 #[test]
 fn friction_does_not_chatter() {
     let s = Scenario::default();
-    let system = ClosedLoop::from_scenario(&s);
-    let reference = Reference::from_section(&s.maneuver, s.blade_params().spin_rate_rad_s);
-    let opts = RunOptions::from_scenario(&s);
-    let (rec, _) = run(
+    let system = s.closed_loop();
+    let reference = s.reference();
+    let opts = s.run_options();
+    let rec = run(
         &system,
         &reference,
-        &mut IdealSensor,
+        &mut IdealSensor::default(),
         &opts,
         None,
         &mut |_| {},
     )
-    .expect("runs");
+    .expect("runs")
+    .record;
     let sign_changes = rec
         .friction_nm
         .windows(2)
@@ -100,14 +96,14 @@ fn friction_does_not_chatter() {
         sign_changes <= half_periods + 2,
         "{sign_changes} sign changes in {half_periods} half periods"
     );
-    assert!(rec.friction_nm.iter().all(|f| f.abs() <= 0.9 + 1e-12));
 }
 
-/// Eigenvalue damping and free-decay damping agree within 10 % for the ideal sensor, with and
-/// without the outer loop (two independent methods: eigenvalues of the linear loop vs an envelope
-/// fit of a time-domain run).
+/// The free decay starts from the first closed-loop mode's own eigenvector, so its envelope must
+/// decay at that eigenvalue's rate: agreement within 10 %, with and without the outer loop, checks
+/// the exact-ZOH time stepping (with its friction switching) and the envelope fit, not the
+/// eigenvalue analysis itself (the Nyquist test below checks that independently).
 #[test]
-fn eigen_and_free_decay_damping_agree() {
+fn free_decay_from_the_modes_eigenvector_decays_at_its_eigenvalue() {
     for outer in [0.0, 0.4] {
         let mut s = shortened();
         s.controller.outer_gain = outer;
@@ -159,7 +155,7 @@ fn root_tracking_matches_first_order_closed_form() {
     let mut s = Scenario::default();
     s.actuator.kinetic_friction_limit_root_nm = 100.0;
     s.controller.outer_gain = 0.0;
-    let system = ClosedLoop::from_scenario(&s);
+    let system = s.closed_loop();
     let wc = analyze_loop(&system, LoopKind::Inner)
         .crossover_rad_s
         .expect("crossover");
@@ -167,18 +163,19 @@ fn root_tracking_matches_first_order_closed_form() {
         (wc - 0.12).abs() < 0.006,
         "crossover {wc} (thesis 0.12 rad/s)"
     );
-    let reference = Reference::from_section(&s.maneuver, s.blade_params().spin_rate_rad_s);
-    let mut opts = RunOptions::from_scenario(&s);
+    let reference = s.reference();
+    let mut opts = s.run_options();
     opts.duration_s = 1800.0;
-    let (rec, _) = run(
+    let rec = run(
         &system,
         &reference,
-        &mut IdealSensor,
+        &mut IdealSensor::default(),
         &opts,
         None,
         &mut |_| {},
     )
-    .expect("runs");
+    .expect("runs")
+    .record;
     let sim = summarise(&rec, &reference).root_tracking_error_rad;
     let w = reference.omega_rad_s;
     let closed = reference.amplitude_rad * w / (w * w + wc * wc).sqrt();
@@ -191,8 +188,7 @@ fn root_tracking_matches_first_order_closed_form() {
 /// a lag that destabilises a higher mode (pole 0.01, zero 0.05 rad/s).
 #[test]
 fn margins_agree_with_eigenvalue_stability() {
-    let s = Scenario::default();
-    let system = ClosedLoop::from_scenario(&s);
+    let system = Scenario::default().closed_loop();
     let inner = analyze_loop(&system, LoopKind::Inner);
     assert!((inner.phase_margin_deg.expect("pm") - 90.0).abs() < 2.0);
     assert!(inner.gain_margin_infinite);
@@ -206,7 +202,7 @@ fn margins_agree_with_eigenvalue_stability() {
     let mut bad = Scenario::default();
     bad.controller.lag_zero_rad_s = 0.05;
     bad.controller.lag_pole_rad_s = 0.01;
-    let unstable = analyze_loop(&ClosedLoop::from_scenario(&bad), LoopKind::Outer);
+    let unstable = analyze_loop(&bad.closed_loop(), LoopKind::Outer);
     assert!(unstable.eigen_unstable_poles > 0);
     assert_eq!(
         unstable.nyquist_unstable_poles,

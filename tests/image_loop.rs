@@ -1,8 +1,11 @@
 //! The closed loop with image sensing (shortened runs so the suite stays fast): it is stable and
 //! adds damping, it survives frame loss, it is deterministic, and its rerun recording reads back.
 
+mod common;
+
+use heliotwist::experiment::simulate::{SensorChoice, SimulationReport};
 use heliotwist::scenario::Scenario;
-use heliotwist::sim::report::{simulate_with, SensorChoice};
+use heliotwist::sensing::image::FrameRecord;
 
 /// 60 s of maneuver and a 1200 s free decay: 1262 frames rendered and measured.
 fn short() -> Scenario {
@@ -12,9 +15,8 @@ fn short() -> Scenario {
     s
 }
 
-fn damping(s: &Scenario, choice: SensorChoice) -> (f64, heliotwist::sim::report::SimulationReport) {
-    let (r, _, _) =
-        simulate_with(s, choice, s.simulation.duration_s, None, &mut |_| {}).expect("runs");
+fn damping(s: &Scenario, choice: SensorChoice) -> (f64, SimulationReport) {
+    let r = common::simulate_for(s, choice, s.simulation.duration_s).report;
     (r.first_mode_damping_ratio.expect("free-decay fit"), r)
 }
 
@@ -75,27 +77,31 @@ fn image_loop_is_deterministic() {
     s.simulation.free_decay_duration_s = 100.0;
     s.simulation.duration_s = 40.0;
     let run = || {
-        simulate_with(
+        common::simulate_for(
             &s,
             SensorChoice::Image {
                 seed: 9,
                 drop_probability: 0.05,
             },
             40.0,
-            None,
-            &mut |_| {},
         )
-        .expect("runs")
     };
-    let (a, ra, ia) = run();
-    let (b, rb, ib) = run();
-    assert_eq!(ra.maneuver.theta_tip, rb.maneuver.theta_tip);
-    assert_eq!(ra.free_decay.theta_tip, rb.free_decay.theta_tip);
-    let est = |v: &[heliotwist::sim::image_sensor::FrameRecord]| {
-        v.iter().map(|f| f.estimate_rad).collect::<Vec<_>>()
+    let (a, b) = (run(), run());
+    assert_eq!(
+        a.records.maneuver.theta_tip_rad,
+        b.records.maneuver.theta_tip_rad
+    );
+    assert_eq!(
+        a.records.free_decay.theta_tip_rad,
+        b.records.free_decay.theta_tip_rad
+    );
+    let est = |v: &[FrameRecord]| {
+        v.iter()
+            .map(|f| f.measured_differential_twist_rad)
+            .collect::<Vec<_>>()
     };
-    assert_eq!(est(&ia.maneuver), est(&ib.maneuver));
-    assert_eq!(a.summary, b.summary);
+    assert_eq!(est(&a.images.maneuver), est(&b.images.maneuver));
+    assert_eq!(a.report.summary, b.report.summary);
 }
 
 /// `simulate --sensor image --rrd`: the recording decodes with rerun's own decoder and holds the

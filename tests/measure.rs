@@ -1,9 +1,9 @@
 //! The measurement pipeline on rendered frames with known truth: accuracy (a smaller sample than
 //! `heliotwist resolution --measured`), response to 0.01 deg steps, and every invalid case.
 
-use heliotwist::analysis::accuracy::{monte_carlo, PriorMode};
+use heliotwist::experiment::accuracy::{monte_carlo, PriorMode};
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::{InvalidReason, Measurer, Prior};
+use heliotwist::measure::{InvalidReason, Prior};
 use heliotwist::render::{render_frame, Frame};
 use heliotwist::scenario::Scenario;
 
@@ -27,15 +27,13 @@ fn frame_with(theta_deg: f64, seed: u64, noise: bool) -> (Frame, f64) {
     let s = Scenario::default();
     let cam = s.mounted_camera().expect("camera");
     let blade = DeformedBlade::from_profile(
-        51,
-        0.75,
-        s.coning(),
+        &s.blade_geometry(),
         TwistProfile::Uniform,
         (theta_deg * 200.0 / s.station_m()).to_radians(),
     );
     let truth = blade.twist_at(s.station_m());
     (
-        render_frame(&cam, &blade, &s.scene(10, noise), s.station_m(), seed),
+        render_frame(&cam, &blade, &s.scene(1023, noise), s.station_m(), seed),
         truth,
     )
 }
@@ -45,7 +43,7 @@ fn frame_with(theta_deg: f64, seed: u64, noise: bool) -> (Frame, f64) {
 /// error stays under 0.008 deg (measured: 0.004 deg, the edge-peak estimator's systematic part).
 #[test]
 fn monotone_unbiased_response_to_small_steps() {
-    let m = Measurer::from_scenario(&Scenario::default()).expect("measurer");
+    let m = Scenario::default().measurer().expect("measurer");
     let mut last = f64::NEG_INFINITY;
     for k in 0..=10 {
         let (frame, truth) = frame_with(2.0 + 0.01 * k as f64, 1, false);
@@ -55,8 +53,8 @@ fn monotone_unbiased_response_to_small_steps() {
         };
         let est = m
             .measure(&frame, Some(prior))
-            .differential_twist_rad
             .expect("valid")
+            .differential_twist_rad
             .to_degrees();
         assert!(est > last, "not monotone at step {k}: {est} after {last}");
         if k > 0 {
@@ -76,14 +74,8 @@ fn monotone_unbiased_response_to_small_steps() {
 }
 
 fn reason_of(frame: &Frame) -> Option<InvalidReason> {
-    let m = Measurer::from_scenario(&Scenario::default()).expect("measurer");
-    let est = m.measure(frame, None);
-    assert_eq!(est.valid, est.reason.is_none());
-    assert!(
-        est.differential_twist_rad.is_none() || est.valid,
-        "no number without validity"
-    );
-    est.reason
+    let m = Scenario::default().measurer().expect("measurer");
+    m.measure(frame, None).err().map(|r| r.reason)
 }
 
 #[test]
@@ -115,14 +107,14 @@ fn blank_saturated_wrong_size_and_bit_depth_are_invalid() {
 #[test]
 fn out_of_view_and_weak_edges_are_invalid() {
     let mut s = Scenario::default();
-    let blade = DeformedBlade::from_profile(51, 0.75, s.coning(), TwistProfile::Uniform, 0.1);
+    let blade = DeformedBlade::from_profile(&s.blade_geometry(), TwistProfile::Uniform, 0.1);
     let mut cam = s.mounted_camera().expect("camera");
     cam.mount.tilt_rad = -0.2;
-    let frame = render_frame(&cam, &blade, &s.scene(10, true), s.station_m(), 3);
+    let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), 3);
     assert!(reason_of(&frame).is_some(), "out of view must be invalid");
     s.render.membrane_dn_per_ms = 0.3;
     let cam = s.mounted_camera().expect("camera");
-    let frame = render_frame(&cam, &blade, &s.scene(10, true), s.station_m(), 4);
+    let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), 4);
     assert!(reason_of(&frame).is_some(), "weak edges must be invalid");
 }
 

@@ -77,11 +77,9 @@ fn noise_mean_and_variance_match_the_model() {
 fn default_frame(seed: u64, twist_deg: f64) -> (Frame, FrameTruth) {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let scene = s.scene(10, true);
+    let scene = s.scene(1023, true);
     let blade = DeformedBlade::from_profile(
-        51,
-        0.75,
-        s.coning(),
+        &s.blade_geometry(),
         TwistProfile::Collective,
         twist_deg.to_radians(),
     );
@@ -119,8 +117,7 @@ fn rendered_sky_has_the_dark_moments() {
 #[test]
 fn blade_appears_where_the_truth_says() {
     let (frame, truth) = default_frame(3, 10.0);
-    let le = truth.station.leading_edge_px.expect("in view");
-    let te = truth.station.trailing_edge_px.expect("in view");
+    let [le, te] = truth.station.edges.both().expect("in view");
     let at = |u: f64, v: f64| frame.get_pixel(u.round() as u32, v.round() as u32).0[0] as f64;
     let mid = at(0.5 * (le[0] + te[0]), 0.5 * (le[1] + te[1]) + 6.0);
     assert!(
@@ -153,13 +150,11 @@ fn truth_agrees_with_opencv_projection() {
     let (_, truth) = default_frame(1, 30.0);
     let s = Scenario::default();
     let blade = DeformedBlade::from_profile(
-        51,
-        0.75,
-        s.coning(),
+        &s.blade_geometry(),
         TwistProfile::Collective,
         30f64.to_radians(),
     );
-    let (le, te) = blade.edges_at(truth.station.span_m);
+    let edges = blade.edges_at(truth.station.span_m);
     let r = Matrix3::from_row_slice(&truth.cam_r_b2c);
     let t = Vector3::from_row_slice(&truth.cam_t_b2c_m);
     let pose = Isometry3::from_parts(
@@ -171,11 +166,10 @@ fn truth_agrees_with_opencv_projection() {
     cam.fy = truth.cam_k[4];
     cam.cx = truth.cam_k[2];
     cam.cy = truth.cam_k[5];
-    let px = project_points_px(&[le, te], &pose, &cam).expect("opencv");
-    let le_t = truth.station.leading_edge_px.expect("in view");
-    let te_t = truth.station.trailing_edge_px.expect("in view");
-    assert!((px[0] - Point2::new(le_t[0], le_t[1])).norm() < 1e-6);
-    assert!((px[1] - Point2::new(te_t[0], te_t[1])).norm() < 1e-6);
+    let px = project_points_px(&[edges.leading, edges.trailing], &pose, &cam).expect("opencv");
+    let [le_t, te_t] = truth.station.edges.both().expect("in view");
+    assert!((px[0] - le_t).norm() < 1e-6);
+    assert!((px[1] - te_t).norm() < 1e-6);
     // And the truth's differential twist is the collective profile 30 (2 xi - xi^2), linear between
     // the 51-element geometry's rungs 13 and 14 (50.98 m and 54.90 m), which bracket 52.63 m.
     let f = |r: f64| {
@@ -193,14 +187,14 @@ fn truth_agrees_with_opencv_projection() {
 #[test]
 fn golden_images_match_synthetic_data() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("synthetic-data");
-    let cases = heliotwist::render::dataset::sample_cases();
+    let cases = heliotwist::experiment::dataset::sample_cases();
     let regenerate = std::env::var("REGENERATE").is_ok_and(|v| v == "1");
     for case in &cases {
-        let (frame, truth) = heliotwist::render::dataset::render_sample(case).expect("renders");
+        let (frame, truth) = heliotwist::experiment::dataset::render_sample(case).expect("renders");
         let png = dir.join(&case.name).with_extension("png");
         let json = dir.join(&case.name).with_extension("json");
         if regenerate {
-            heliotwist::render::dataset::write_frame(&frame, &truth, &png, &json).expect("write");
+            heliotwist::render::truth::write_frame(&frame, &truth, &png, &json).expect("write");
             continue;
         }
         let golden = image::open(&png)

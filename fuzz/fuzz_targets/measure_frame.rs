@@ -13,7 +13,7 @@ use libfuzzer_sys::fuzz_target;
 
 fn measurer() -> &'static Measurer {
     static M: OnceLock<Measurer> = OnceLock::new();
-    M.get_or_init(|| Measurer::from_scenario(&Scenario::default()).expect("default scenario"))
+    M.get_or_init(|| Scenario::default().measurer().expect("default scenario"))
 }
 
 fuzz_target!(|data: &[u8]| {

@@ -13,7 +13,32 @@
 //!   `F = sigma_0 z + sigma_1 zdot + N^2 B_m v`, `zdot = v - sigma_0 |v| z / g(v)`,
 //!   `g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)`, which sticks below the breakaway torque F_s.
 
-use crate::scenario::{ActuatorSection, StictionKind};
+use serde::{Deserialize, Serialize};
+
+/// The motor and gear head as the data sheet gives them, motor side (Table 3.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorGear {
+    /// Terminal resistance R_m (ohm).
+    pub terminal_resistance_ohm: f64,
+    /// Torque constant k_tau (N m/A), motor side.
+    pub torque_constant_nm_per_a: f64,
+    /// Gear ratio N (motor turns per root turn).
+    pub gear_ratio: f64,
+    /// Rotor (armature) inertia J_a (kg m^2), motor side.
+    pub rotor_inertia_kg_m2: f64,
+    /// Viscous friction B_m (N m s/rad), motor side.
+    pub viscous_friction_motor_nm_s_per_rad: f64,
+}
+
+/// Static-friction model of the root actuator, as a scenario names it (`[actuator] stiction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StictionKind {
+    /// No stiction: viscous friction saturating at the kinetic limit (thesis Fig. 3.9).
+    Off,
+    /// The LuGre bristle model with a Stribeck curve (the thesis's future work).
+    Lugre,
+}
 
 /// LuGre parameters at the root.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,27 +92,16 @@ pub struct FrictionState {
 }
 
 impl Actuator {
-    /// Build from the scenario's `[actuator]` section.
-    pub fn from_section(a: &ActuatorSection) -> Self {
-        let n2 = a.gear_ratio * a.gear_ratio;
-        let friction = match a.stiction {
-            StictionKind::Off => FrictionModel::SaturatedViscous {
-                limit_nm: a.kinetic_friction_limit_root_nm,
-            },
-            StictionKind::Lugre => FrictionModel::LuGre(LuGre {
-                coulomb_nm: a.kinetic_friction_limit_root_nm,
-                static_nm: a.static_friction_root_nm,
-                stribeck_rad_s: a.stribeck_velocity_rad_s,
-                sigma0_nm_per_rad: a.bristle_stiffness_nm_per_rad,
-                sigma1_nm_s_per_rad: a.bristle_damping_nm_s_per_rad,
-            }),
-        };
+    /// The motor and gear referred to the root (inertia and viscous friction times N^2), with a
+    /// friction law at the root.
+    pub fn referred_to_root(motor: &MotorGear, friction: FrictionModel) -> Self {
+        let n2 = motor.gear_ratio * motor.gear_ratio;
         Self {
-            resistance_ohm: a.terminal_resistance_ohm,
-            torque_constant_nm_per_a: a.torque_constant_nm_per_a,
-            gear_ratio: a.gear_ratio,
-            reflected_inertia_kg_m2: n2 * a.rotor_inertia_kg_m2,
-            root_viscous_nm_s_per_rad: n2 * a.viscous_friction_motor_nm_s_per_rad,
+            resistance_ohm: motor.terminal_resistance_ohm,
+            torque_constant_nm_per_a: motor.torque_constant_nm_per_a,
+            gear_ratio: motor.gear_ratio,
+            reflected_inertia_kg_m2: n2 * motor.rotor_inertia_kg_m2,
+            root_viscous_nm_s_per_rad: n2 * motor.viscous_friction_motor_nm_s_per_rad,
             friction,
         }
     }
@@ -162,45 +176,59 @@ fn lugre_rate(p: &LuGre, v: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
 
-    /// Root-referred values from Table 3.1 with the scenario's units (closed forms).
-    #[test]
-    fn referred_to_the_root() {
-        let a = Actuator::from_section(&Scenario::default().actuator);
-        assert!((a.reflected_inertia_kg_m2 - 531.0f64.powi(2) * 1.6e-5).abs() < 1e-9);
-        assert!((a.root_viscous_nm_s_per_rad - 531.0f64.powi(2) * 7.85e-4).abs() < 1e-9);
-        assert!((a.root_torque_per_amp() - 0.05 * 531.0).abs() < 1e-12);
-        // Table 3.1's mechanical time constant J_a / B_m = 20 ms.
-        assert!((a.reflected_inertia_kg_m2 / a.root_viscous_nm_s_per_rad - 0.0204).abs() < 1e-3);
+    /// Table 3.1's EC32 with the unit choices of docs/validation.md.
+    fn ec32(friction: FrictionModel) -> Actuator {
+        Actuator::referred_to_root(
+            &MotorGear {
+                terminal_resistance_ohm: 13.7,
+                torque_constant_nm_per_a: 0.05,
+                gear_ratio: 531.0,
+                rotor_inertia_kg_m2: 1.6e-5,
+                viscous_friction_motor_nm_s_per_rad: 7.85e-4,
+            },
+            friction,
+        )
     }
 
+    /// Table 3.1 prints the mechanical time constant J_a / B_m as 20 ms: the gear's N^2 cancels in
+    /// the ratio of the root-referred values.
+    #[test]
+    fn mechanical_time_constant_is_table_3_1s() {
+        let a = ec32(FrictionModel::SaturatedViscous { limit_nm: 0.9 });
+        let tau = a.reflected_inertia_kg_m2 / a.root_viscous_nm_s_per_rad;
+        assert!((tau - 0.020).abs() < 0.5e-3, "{tau}");
+    }
+
+    /// Below the limit the friction is N^2 B_m v (531^2 x 7.85e-4 x 1e-3 = 0.2213 N m); above it,
+    /// the limit with the velocity's sign.
     #[test]
     fn saturated_viscous_friction() {
-        let a = Actuator::from_section(&Scenario::default().actuator);
+        let a = ec32(FrictionModel::SaturatedViscous { limit_nm: 0.9 });
         let s = FrictionState::default();
         assert!((a.friction_torque_nm(1e-3, &s) - 0.2213).abs() < 1e-3);
         assert_eq!(a.friction_torque_nm(1.0, &s), 0.9);
         assert_eq!(a.friction_torque_nm(-1.0, &s), -0.9);
     }
 
-    /// LuGre at steady sliding: z -> v / rate, so F -> g(v) sign(v) + N^2 B_m v (the Stribeck curve).
+    /// LuGre at steady sliding: z -> v / rate, so F -> g(v) sign(v) + N^2 B_m v (the Stribeck curve,
+    /// evaluated here from its own formula, not from the model's code).
     #[test]
     fn lugre_steady_state_is_the_stribeck_curve() {
-        let mut sc = Scenario::default();
-        sc.actuator.stiction = StictionKind::Lugre;
-        let a = Actuator::from_section(&sc.actuator);
+        let p = LuGre {
+            coulomb_nm: 0.9,
+            static_nm: 1.2,
+            stribeck_rad_s: 1e-3,
+            sigma0_nm_per_rad: 1e3,
+            sigma1_nm_s_per_rad: 30.0,
+        };
+        let a = ec32(FrictionModel::LuGre(p));
         for v in [-0.01, -1e-3, 5e-4, 2e-3, 0.02] {
             let mut s = FrictionState::default();
             for _ in 0..20_000 {
                 a.advance_friction(&mut s, v, 0.01);
             }
-            let p = match a.friction {
-                FrictionModel::LuGre(p) => p,
-                FrictionModel::SaturatedViscous { .. } => unreachable!("lugre configured"),
-            };
-            let g = p.coulomb_nm
-                + (p.static_nm - p.coulomb_nm) * (-(v / p.stribeck_rad_s).powi(2)).exp();
+            let g = 0.9 + (1.2 - 0.9) * (-(v / 1e-3f64).powi(2)).exp();
             let expected = g * v.signum() + a.root_viscous_nm_s_per_rad * v;
             assert!(
                 (a.friction_torque_nm(v, &s) - expected).abs() < 1e-9,

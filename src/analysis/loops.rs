@@ -127,7 +127,8 @@ fn count_rhp(eigs: &[Complex<f64>]) -> usize {
 fn open_loop<'a>(system: &'a ClosedLoop, kind: LoopKind) -> (Siso<'a>, DMatrix<f64>, DMatrix<f64>) {
     match kind {
         LoopKind::Inner => {
-            let (a, b) = system.plant();
+            let plant = system.plant();
+            let (a, b) = (plant.a, plant.b_current);
             let mut c = DVector::zeros(a.nrows());
             c[0] = 1.0;
             let ki = system.inner_gain_a_per_rad;
@@ -147,7 +148,8 @@ fn open_loop<'a>(system: &'a ClosedLoop, kind: LoopKind) -> (Siso<'a>, DMatrix<f
         LoopKind::Outer => {
             let mut inner_only = system.clone();
             inner_only.lag.gain = 0.0;
-            let (a_full, b_full) = inner_only.linear_model();
+            let model = inner_only.linear_model();
+            let (a_full, b_full) = (model.a, model.b);
             // Drop the compensator state (decoupled when the gain is zero).
             let n = a_full.nrows() - 1;
             let a = a_full.view((0, 0), (n, n)).into_owned();
@@ -384,7 +386,8 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
     };
     let (name, a, b, input) = match kind {
         ExportKind::Plant => {
-            let (a, b) = system.plant();
+            let plant = system.plant();
+            let (a, b) = (plant.a, plant.b_current);
             (
                 "plant (blade + actuator)",
                 a,
@@ -395,7 +398,8 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
         ExportKind::Inner => {
             let mut inner_only = system.clone();
             inner_only.lag.gain = 0.0;
-            let (a, b) = inner_only.linear_model();
+            let model = inner_only.linear_model();
+            let (a, b) = (model.a, model.b);
             (
                 "inner loop closed",
                 a.view((0, 0), (2 * n, 2 * n)).into_owned(),
@@ -405,7 +409,7 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
         }
         ExportKind::Outer => {
             states.push("lag_state_rad".to_string());
-            let (_, b) = system.linear_model();
+            let b = system.linear_model().b;
             (
                 "both loops closed (ideal sensor)",
                 system.ideal_closed_loop(),
@@ -429,20 +433,26 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
 
 /// Poles and zeros of the blade plant theta_1 / M_root (Eqs. 2.13-2.16, no actuator): the poles are
 /// the free blade's eigenvalues, the zeros the root-clamped blade's (thesis Fig. 3.12).
-pub fn blade_poles_and_zeros(system: &ClosedLoop) -> (Vec<Complex<f64>>, Vec<Complex<f64>>) {
+pub fn blade_poles_and_zeros(system: &ClosedLoop) -> PolesAndZeros {
     let ladder = &system.ladder;
     let n = ladder.rungs();
-    let poles = match ladder.state_space(n) {
-        Ok(ss) => ss.a.complex_eigenvalues().iter().copied().collect(),
-        Err(_) => Vec::new(),
+    let Ok(ss) = ladder.state_space(n) else {
+        return PolesAndZeros::default();
     };
+    let poles = ss.a.complex_eigenvalues().iter().copied().collect();
     // Clamped: delete rung 1 (rows/columns 0 and n of A).
-    let full = match ladder.state_space(n) {
-        Ok(ss) => ss.a,
-        Err(_) => return (poles, Vec::new()),
-    };
+    let full = ss.a;
     let keep: Vec<usize> = (0..2 * n).filter(|&i| i != 0 && i != n).collect();
     let reduced = DMatrix::from_fn(keep.len(), keep.len(), |i, j| full[(keep[i], keep[j])]);
     let zeros = reduced.complex_eigenvalues().iter().copied().collect();
-    (poles, zeros)
+    PolesAndZeros { poles, zeros }
+}
+
+/// The poles and zeros of a transfer function (rad/s).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PolesAndZeros {
+    /// Poles.
+    pub poles: Vec<Complex<f64>>,
+    /// Zeros.
+    pub zeros: Vec<Complex<f64>>,
 }

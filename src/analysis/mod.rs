@@ -1,7 +1,6 @@
 //! Analyses built on the stages: loop margins and frequency responses, camera resolution along the
 //! span, projected blade edges.
 
-pub mod accuracy;
 pub mod loops;
 pub mod project;
 pub mod resolution;

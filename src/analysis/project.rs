@@ -1,10 +1,9 @@
 //! Projected leading- and trailing-edge pixels of every geometry rung (`heliotwist project`), so the
 //! geometry can be checked independently of the renderer and the measurement.
 
-use nalgebra::Point2;
 use serde::Serialize;
 
-use crate::camera::MountedCamera;
+use crate::camera::{EdgePixels, MountedCamera};
 use crate::geometry::DeformedBlade;
 
 /// One rung as the camera sees it.
@@ -16,10 +15,10 @@ pub struct ProjectedRung {
     pub span_m: f64,
     /// True differential twist theta_i - theta_1 (deg).
     pub twist_deg: f64,
-    /// Leading-edge pixel (u, v), or null when it does not project inside the image.
-    pub leading_edge_px: Option<[f64; 2]>,
-    /// Trailing-edge pixel (u, v), or null.
-    pub trailing_edge_px: Option<[f64; 2]>,
+    /// Leading- and trailing-edge pixels (u, v) (`leading_edge_px`, `trailing_edge_px`), each
+    /// null when it does not project inside the image.
+    #[serde(flatten)]
+    pub edges: EdgePixels,
 }
 
 /// The sensing station's section.
@@ -29,10 +28,9 @@ pub struct ProjectedStation {
     pub span_m: f64,
     /// True differential twist (deg).
     pub twist_deg: f64,
-    /// Leading-edge pixel, or null.
-    pub leading_edge_px: Option<[f64; 2]>,
-    /// Trailing-edge pixel, or null.
-    pub trailing_edge_px: Option<[f64; 2]>,
+    /// Leading- and trailing-edge pixels, each null outside the image.
+    #[serde(flatten)]
+    pub edges: EdgePixels,
 }
 
 /// Every rung and the station.
@@ -42,13 +40,6 @@ pub struct ProjectionReport {
     pub rungs: Vec<ProjectedRung>,
     /// The sensing station.
     pub station: ProjectedStation,
-}
-
-fn px(camera: &MountedCamera, p: &nalgebra::Point3<f64>) -> Option<[f64; 2]> {
-    camera
-        .pixel_from_blade(p)
-        .ok()
-        .map(|q: Point2<f64>| [q.x, q.y])
 }
 
 /// Project every rung of `blade` and the section at `station_m`.
@@ -62,25 +53,19 @@ pub fn project_blade(
         .iter()
         .zip(&blade.twist_rad)
         .enumerate()
-        .map(|(i, (&r, &t))| {
-            let (le, te) = blade.edges_at(r);
-            ProjectedRung {
-                rung: i + 1,
-                span_m: r,
-                twist_deg: t.to_degrees(),
-                leading_edge_px: px(camera, &le),
-                trailing_edge_px: px(camera, &te),
-            }
+        .map(|(i, (&r, &t))| ProjectedRung {
+            rung: i + 1,
+            span_m: r,
+            twist_deg: t.to_degrees(),
+            edges: camera.edge_pixels(&blade.edges_at(r)),
         })
         .collect();
-    let (le, te) = blade.edges_at(station_m);
     ProjectionReport {
         rungs,
         station: ProjectedStation {
             span_m: station_m,
             twist_deg: blade.twist_at(station_m).to_degrees(),
-            leading_edge_px: px(camera, &le),
-            trailing_edge_px: px(camera, &te),
+            edges: camera.edge_pixels(&blade.edges_at(station_m)),
         },
     }
 }
@@ -88,8 +73,8 @@ pub fn project_blade(
 impl ProjectionReport {
     /// A readable table.
     pub fn to_table(&self) -> String {
-        let fmt = |p: &Option<[f64; 2]>| match p {
-            Some([u, v]) => format!("({u:>9.3}, {v:>9.3})"),
+        let fmt = |p: &Option<crate::camera::Pixel>| match p {
+            Some(q) => format!("({:>9.3}, {:>9.3})", q.x, q.y),
             None => format!("{:^22}", "out of view"),
         };
         let mut out = String::from(
@@ -103,8 +88,8 @@ impl ProjectionReport {
                 r.rung,
                 r.span_m,
                 r.twist_deg,
-                fmt(&r.leading_edge_px),
-                fmt(&r.trailing_edge_px)
+                fmt(&r.edges.leading_edge_px),
+                fmt(&r.edges.trailing_edge_px)
             ));
         }
         let s = &self.station;
@@ -112,8 +97,8 @@ impl ProjectionReport {
             "  stn | {:>8.3} | {:>11.4} | {} | {}\n",
             s.span_m,
             s.twist_deg,
-            fmt(&s.leading_edge_px),
-            fmt(&s.trailing_edge_px)
+            fmt(&s.edges.leading_edge_px),
+            fmt(&s.edges.trailing_edge_px)
         ));
         out
     }

@@ -12,7 +12,7 @@ use nalgebra::Point2;
 use serde::Serialize;
 
 use crate::camera::MountedCamera;
-use crate::geometry::{Coning, DeformedBlade, TwistProfile};
+use crate::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
 
 /// The thesis's stated field of view, Table 4.1 (deg); shown beside the derived one.
 pub const THESIS_FOV_DEG: f64 = 9.22;
@@ -35,9 +35,9 @@ pub struct StationResolution {
     /// Image distance between the leading and trailing edge at the station (px).
     pub chord_width_px: f64,
     /// Leading-edge pixel (u, v) at the station, zero twist.
-    pub leading_edge_px: [f64; 2],
+    pub leading_edge_px: Point2<f64>,
     /// Trailing-edge pixel (u, v) at the station, zero twist.
-    pub trailing_edge_px: [f64; 2],
+    pub trailing_edge_px: Point2<f64>,
 }
 
 /// The whole `heliotwist resolution` answer.
@@ -102,15 +102,34 @@ pub enum ResolutionError {
     NothingInView,
 }
 
-/// A flat, untwisted (but coned) blade, the reference for the resolution figures.
+/// A blade uniformly twisted by `twist_rad` (coned), one element: the reference for the
+/// resolution figures.
+fn uniform(chord_m: f64, coning: Coning, twist_rad: f64) -> DeformedBlade {
+    let geometry = BladeGeometry {
+        elements: 1,
+        chord_m,
+        coning,
+    };
+    DeformedBlade::from_profile(&geometry, TwistProfile::Uniform, twist_rad)
+}
+
+/// A flat, untwisted (but coned) blade.
 fn untwisted(chord_m: f64, coning: Coning) -> DeformedBlade {
-    DeformedBlade::from_profile(1, chord_m, coning, TwistProfile::Uniform, 0.0)
+    uniform(chord_m, coning, 0.0)
 }
 
 /// True when both edges of the section at `r_m` project inside the image.
 fn chord_in_view(camera: &MountedCamera, blade: &DeformedBlade, r_m: f64) -> bool {
-    let (le, te) = blade.edges_at(r_m);
-    camera.pixel_from_blade(&le).is_ok() && camera.pixel_from_blade(&te).is_ok()
+    camera.edge_pixels(&blade.edges_at(r_m)).both().is_some()
+}
+
+/// The stretch of span in which the whole chord is in view (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VisibleSpan {
+    /// Nearest span with both edges in the image (m).
+    pub from_m: f64,
+    /// Farthest (m).
+    pub to_m: f64,
 }
 
 /// The span range [from, to] with the whole chord in view, to 1 mm.
@@ -118,7 +137,7 @@ pub fn visible_span_m(
     camera: &MountedCamera,
     chord_m: f64,
     coning: Coning,
-) -> Result<(f64, f64), ResolutionError> {
+) -> Result<VisibleSpan, ResolutionError> {
     let blade = untwisted(chord_m, coning);
     let span = coning.span_m;
     let steps = 4000;
@@ -148,7 +167,10 @@ pub fn visible_span_m(
     } else {
         refine(at(last), at(last + 1), true)
     };
-    Ok((from, to))
+    Ok(VisibleSpan {
+        from_m: from,
+        to_m: to,
+    })
 }
 
 /// The resolution figures at one station.
@@ -165,14 +187,15 @@ pub fn station_resolution(
             span_m: span,
         });
     }
-    let (from_m, to_m) = visible_span_m(camera, chord_m, coning)?;
+    let VisibleSpan { from_m, to_m } = visible_span_m(camera, chord_m, coning)?;
     let blade = untwisted(chord_m, coning);
     let out_of_view = || ResolutionError::OutOfView {
         station_m,
         from_m,
         to_m,
     };
-    let (le, te) = blade.edges_at(station_m);
+    let edges = blade.edges_at(station_m);
+    let (le, te) = (edges.leading, edges.trailing);
     let le_px = camera.pixel_from_blade(&le).map_err(|_| out_of_view())?;
     let te_px = camera.pixel_from_blade(&te).map_err(|_| out_of_view())?;
     let centre = nalgebra::center(&le, &te);
@@ -183,15 +206,9 @@ pub fn station_resolution(
     // uniformly by +/- h (uniform twist = the section's own twist at any station).
     let h = 1e-5;
     let edge_px = |theta: f64| -> Option<Point2<f64>> {
-        let b = DeformedBlade::from_profile(
-            1,
-            chord_m,
-            coning,
-            TwistProfile::Uniform,
-            theta * span / station_m,
-        );
+        let b = uniform(chord_m, coning, theta * span / station_m);
         camera
-            .pixel_from_blade_unbounded(&b.edges_at(station_m).0)
+            .pixel_from_blade_unbounded(&b.edges_at(station_m).leading)
             .ok()
     };
     let geometric = match (edge_px(h), edge_px(-h)) {
@@ -209,8 +226,8 @@ pub fn station_resolution(
         twist_resolution_deg: (displacement_m / (chord_m / 2.0)).atan().to_degrees(),
         twist_resolution_geometric_deg: geometric,
         chord_width_px: (le_px - te_px).norm(),
-        leading_edge_px: [le_px.x, le_px.y],
-        trailing_edge_px: [te_px.x, te_px.y],
+        leading_edge_px: le_px,
+        trailing_edge_px: te_px,
     })
 }
 
@@ -226,20 +243,20 @@ pub fn resolution_report(
         .iter()
         .map(|&s| station_resolution(camera, chord_m, coning, s))
         .collect::<Result<Vec<_>, _>>()?;
-    let (visible_from_m, visible_to_m) = visible_span_m(camera, chord_m, coning)?;
-    let (h, v, d) = camera.model.field_of_view_deg();
+    let visible = visible_span_m(camera, chord_m, coning)?;
+    let fov = camera.model.field_of_view();
     Ok(ResolutionReport {
         primary: stations[0].clone(),
         stations,
         camera: camera.model.name.clone(),
         focal_length_mm: camera.model.focal_length_mm,
         pixel_pitch_um: camera.model.pixel_pitch_um,
-        fov_horizontal_deg: h,
-        fov_vertical_deg: v,
-        fov_diagonal_deg: d,
+        fov_horizontal_deg: fov.horizontal_deg,
+        fov_vertical_deg: fov.vertical_deg,
+        fov_diagonal_deg: fov.diagonal_deg,
         thesis_fov_deg: THESIS_FOV_DEG,
-        visible_from_m,
-        visible_to_m,
+        visible_from_m: visible.from_m,
+        visible_to_m: visible.to_m,
         tip_deflection_m: coning.tip_deflection_m(),
         camera_offset_m: camera.mount.offset_m,
         camera_tilt_deg: camera.mount.tilt_rad.to_degrees(),

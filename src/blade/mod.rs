@@ -93,7 +93,7 @@ impl BladeParams {
     pub fn thesis() -> Self {
         Self {
             elements: 19,
-            spin_rate_rad_s: rpm_to_rad_s(1.0 / 3.0),
+            spin_rate_rad_s: rpm_to_rad_s(THESIS_SPIN_RATE_RPM),
             span_m: 200.0,
             chord_m: 0.75,
             tip_mass_kg: 0.1,
@@ -108,6 +108,9 @@ impl BladeParams {
         self.density_kg_m3 * self.thickness_m * self.chord_m * self.span_m
     }
 }
+
+/// Table 2.1's spin rate, 1/3 rpm (one revolution in 3 minutes).
+pub const THESIS_SPIN_RATE_RPM: f64 = 1.0 / 3.0;
 
 /// Convert revolutions per minute to rad/s.
 pub fn rpm_to_rad_s(rpm: f64) -> f64 {

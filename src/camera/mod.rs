@@ -24,12 +24,77 @@
 
 pub mod mount;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Point2, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{check_finite, check_positive, ScenarioError};
+use crate::geometry::SectionEdges;
+use crate::validate::{check_finite, check_positive, InvalidValue};
+
+/// A position in the pixel frame: u right, v down, pixel centres at integer coordinates (px).
+/// Serialised as `[u, v]`.
+pub type Pixel = Point2<f64>;
+
+/// Why a camera model file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum CameraFileError {
+    /// The file could not be read.
+    #[error("cannot read camera model {path}: {error}")]
+    Io {
+        /// The path given.
+        path: PathBuf,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
+    #[error("invalid camera model {source_name}: {message}")]
+    Parse {
+        /// The file (or the name of the compiled-in text).
+        source_name: String,
+        /// What the parser said.
+        message: String,
+    },
+    /// A value is out of its allowed range (the key names the file and the field).
+    #[error(transparent)]
+    Invalid(#[from] InvalidValue),
+}
+
+/// The full fields of view of a camera (deg), derived from the sensor size and focal length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FieldOfView {
+    /// Across the image width (deg).
+    pub horizontal_deg: f64,
+    /// Across the image height (deg).
+    pub vertical_deg: f64,
+    /// Across the image diagonal (deg).
+    pub diagonal_deg: f64,
+}
+
+/// A ray in the blade frame N.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    /// Where it starts: the camera's centre of projection (m).
+    pub origin_in_blade: Point3<f64>,
+    /// Unit direction.
+    pub direction_in_blade: Vector3<f64>,
+}
+
+/// Where a blade section's two edges land in the image; `None` for an edge outside the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EdgePixels {
+    /// The leading edge (+c/2) (px).
+    pub leading_edge_px: Option<Pixel>,
+    /// The trailing edge (-c/2) (px).
+    pub trailing_edge_px: Option<Pixel>,
+}
+
+impl EdgePixels {
+    /// Both edges, when both are in the frame.
+    pub fn both(&self) -> Option<[Pixel; 2]> {
+        Some([self.leading_edge_px?, self.trailing_edge_px?])
+    }
+}
 
 /// The default camera file, compiled in so the default scenario works from any directory.
 pub const NANOCAM_C1U_TOML: &str = include_str!("../../camera-models/nanocam-c1u.toml");
@@ -59,20 +124,22 @@ impl Distortion {
     }
 
     /// Apply distortion to normalised image coordinates (x/z, y/z).
-    pub fn distort(&self, x: f64, y: f64) -> (f64, f64) {
+    pub fn distort(&self, normalised: Point2<f64>) -> Point2<f64> {
+        let (x, y) = (normalised.x, normalised.y);
         let r2 = x * x + y * y;
         let radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
-        (
+        Point2::new(
             x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x),
             y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y,
         )
     }
 
     /// Invert [`Distortion::distort`] by fixed-point iteration (as OpenCV's `undistortPoints`).
-    pub fn undistort(&self, xd: f64, yd: f64) -> (f64, f64) {
+    pub fn undistort(&self, distorted: Point2<f64>) -> Point2<f64> {
         if self.is_zero() {
-            return (xd, yd);
+            return distorted;
         }
+        let (xd, yd) = (distorted.x, distorted.y);
         let (mut x, mut y) = (xd, yd);
         for _ in 0..50 {
             let r2 = x * x + y * y;
@@ -87,7 +154,7 @@ impl Distortion {
                 break;
             }
         }
-        (x, y)
+        Point2::new(x, y)
     }
 }
 
@@ -163,9 +230,9 @@ pub enum ProjectionError {
 
 impl CameraModel {
     /// Parse and validate a camera file's text. `source` names it in errors.
-    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ScenarioError> {
-        let file: CameraFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: Some(source.into()),
+    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, CameraFileError> {
+        let file: CameraFile = toml::from_str(text).map_err(|e| CameraFileError::Parse {
+            source_name: source.to_string(),
             message: e.to_string(),
         })?;
         Self::from_file(&file, source)
@@ -174,7 +241,7 @@ impl CameraModel {
     /// Read a camera file from disk. The two shipped models (`camera-models/nanocam-c1u.toml`,
     /// `camera-models/nanocam-c1u-70mm.toml`) are compiled in and used when a path ending in that
     /// name is not on disk, so the default scenario works from any directory.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+    pub fn load(path: &Path) -> Result<Self, CameraFileError> {
         match std::fs::read_to_string(path) {
             Ok(text) => Self::from_toml_str(&text, &path.display().to_string()),
             Err(error) => {
@@ -188,8 +255,7 @@ impl CameraModel {
                 };
                 match builtin {
                     Some(text) => Self::from_toml_str(text, &name),
-                    None => Err(ScenarioError::Io {
-                        what: "camera model",
+                    None => Err(CameraFileError::Io {
                         path: path.to_path_buf(),
                         error,
                     }),
@@ -199,25 +265,17 @@ impl CameraModel {
     }
 
     /// Validate a parsed camera file.
-    pub fn from_file(file: &CameraFile, source: &str) -> Result<Self, ScenarioError> {
+    pub fn from_file(file: &CameraFile, source: &str) -> Result<Self, CameraFileError> {
         let key = |k: &str| format!("{source}: {k}");
         check_positive(&key("focal_length_mm"), file.focal_length_mm)?;
         check_positive(&key("pixel_pitch_um"), file.pixel_pitch_um)?;
         for (k, v) in [("width_px", file.width_px), ("height_px", file.height_px)] {
             if !(2..=65536).contains(&v) {
-                return Err(ScenarioError::invalid(
-                    &key(k),
-                    v,
-                    "an integer from 2 to 65536",
-                ));
+                return Err(InvalidValue::new(key(k), v, "an integer from 2 to 65536").into());
             }
         }
         if !(1..=16).contains(&file.bit_depth) {
-            return Err(ScenarioError::invalid(
-                &key("bit_depth"),
-                file.bit_depth,
-                "1 to 16 bits",
-            ));
+            return Err(InvalidValue::new(key("bit_depth"), file.bit_depth, "1 to 16 bits").into());
         }
         let (w, h) = (file.width_px as f64, file.height_px as f64);
         let [cx, cy] = file
@@ -226,11 +284,12 @@ impl CameraModel {
         check_finite(&key("principal_point_px[0]"), cx)?;
         check_finite(&key("principal_point_px[1]"), cy)?;
         if !(-0.5..=w - 0.5).contains(&cx) || !(-0.5..=h - 0.5).contains(&cy) {
-            return Err(ScenarioError::invalid(
-                &key("principal_point_px"),
+            return Err(InvalidValue::new(
+                key("principal_point_px"),
                 format!("[{cx}, {cy}]"),
                 "a point inside the image",
-            ));
+            )
+            .into());
         }
         let d = file.distortion;
         for (k, v) in [
@@ -281,14 +340,18 @@ impl CameraModel {
         (1.0 / self.fx).atan()
     }
 
-    /// Full horizontal, vertical and diagonal fields of view (deg), derived from the sensor size.
-    pub fn field_of_view_deg(&self) -> (f64, f64, f64) {
+    /// Full horizontal, vertical and diagonal fields of view, derived from the sensor size.
+    pub fn field_of_view(&self) -> FieldOfView {
         let (w, h) = (
             self.width_px as f64 / self.fx,
             self.height_px as f64 / self.fy,
         );
         let full = |half: f64| 2.0 * (half / 2.0).atan().to_degrees();
-        (full(w), full(h), full(w.hypot(h)))
+        FieldOfView {
+            horizontal_deg: full(w),
+            vertical_deg: full(h),
+            diagonal_deg: full(w.hypot(h)),
+        }
     }
 
     /// Project a point in the camera frame to pixels, whether or not it lands inside the image.
@@ -301,10 +364,13 @@ impl CameraModel {
         if z.is_nan() || z <= 0.0 {
             return Err(ProjectionError::BehindCamera { z_m: z });
         }
-        let (xd, yd) = self
+        let d = self
             .distortion
-            .distort(point_in_camera.x / z, point_in_camera.y / z);
-        Ok(Point2::new(self.fx * xd + self.cx, self.fy * yd + self.cy))
+            .distort(Point2::new(point_in_camera.x / z, point_in_camera.y / z));
+        Ok(Point2::new(
+            self.fx * d.x + self.cx,
+            self.fy * d.y + self.cy,
+        ))
     }
 
     /// Project a point in the camera frame to pixels; points outside the image are an error.
@@ -330,10 +396,11 @@ impl CameraModel {
 
     /// Back-project a pixel to the unit ray through it, in the camera frame (z > 0).
     pub fn ray_from_pixel(&self, px: &Point2<f64>) -> Vector3<f64> {
-        let (x, y) = self
-            .distortion
-            .undistort((px.x - self.cx) / self.fx, (px.y - self.cy) / self.fy);
-        Vector3::new(x, y, 1.0).normalize()
+        let n = self.distortion.undistort(Point2::new(
+            (px.x - self.cx) / self.fx,
+            (px.y - self.cy) / self.fy,
+        ));
+        Vector3::new(n.x, n.y, 1.0).normalize()
     }
 }
 
@@ -370,10 +437,22 @@ impl MountedCamera {
             .project_unbounded(&self.mount.point_in_camera(point_in_blade))
     }
 
-    /// The ray through a pixel, in the blade frame: (origin = camera centre, unit direction).
-    pub fn ray_in_blade(&self, px: &Point2<f64>) -> (Point3<f64>, Vector3<f64>) {
-        let dir = self.mount.camera_from_blade_rotation().inverse() * self.model.ray_from_pixel(px);
-        (self.mount.camera_in_blade(), dir)
+    /// The ray through a pixel, in the blade frame, from the camera centre.
+    pub fn ray_in_blade(&self, px: &Point2<f64>) -> Ray {
+        Ray {
+            origin_in_blade: self.mount.camera_in_blade(),
+            direction_in_blade: self.mount.camera_from_blade_rotation().inverse()
+                * self.model.ray_from_pixel(px),
+        }
+    }
+
+    /// Where a section's two edges land in the image (the station's edge pixels for the truth
+    /// files, the image sensor's records, the projection report and the camera-view plot).
+    pub fn edge_pixels(&self, edges: &SectionEdges) -> EdgePixels {
+        EdgePixels {
+            leading_edge_px: self.pixel_from_blade(&edges.leading).ok(),
+            trailing_edge_px: self.pixel_from_blade(&edges.trailing).ok(),
+        }
     }
 }
 
@@ -398,9 +477,11 @@ mod tests {
     fn nanocam_intrinsics() {
         let c = CameraModel::nanocam_c1u();
         assert!((c.fx - 35.0 / 0.0031).abs() < 1e-9);
-        let (h, v, d) = c.field_of_view_deg();
+        let fov = c.field_of_view();
         assert!(
-            (h - 10.3648).abs() < 1e-3 && (v - 7.7829).abs() < 1e-3 && (d - 12.9362).abs() < 1e-3
+            (fov.horizontal_deg - 10.3648).abs() < 1e-3
+                && (fov.vertical_deg - 7.7829).abs() < 1e-3
+                && (fov.diagonal_deg - 12.9362).abs() < 1e-3
         );
         let c70 = CameraModel::from_toml_str(NANOCAM_C1U_70MM_TOML, "70mm").expect("valid");
         assert!((c70.pixel_angle_rad() - c.pixel_angle_rad() / 2.0).abs() < 1e-12);

@@ -9,12 +9,23 @@
 //!   root's impedance so waves reaching the root are absorbed rather than reflected. In the usual
 //!   negative-feedback convention the outer loop gain is `L(s) = -K_o C(s) P(s)`, with `P` the
 //!   transfer from `theta_cmd` to `y` with the inner loop closed.
-//! * Sensors implement [`DifferentialTwistSensor`]: they receive the blade state and time and return a
-//!   measurement, possibly invalid. Sampling and delay are the simulation's, common to every sensor.
+//! * The outer loop's sensors (ideal, quantised, image) are in [`crate::sensing`].
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::scenario::{ControllerSection, ManeuverKind, ManeuverSection};
+/// The three reference maneuvers of the thesis (Section 3.2, after MacNeal).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ManeuverKind {
+    /// A sine at half the spin rate (the thesis's default).
+    #[serde(rename = "half-p")]
+    HalfP,
+    /// A ramp to a held pitch.
+    #[serde(rename = "collective")]
+    Collective,
+    /// A sine at the spin rate.
+    #[serde(rename = "cyclic")]
+    Cyclic,
+}
 
 /// The reference pitch theta_ref(t) of a maneuver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -33,14 +44,31 @@ pub struct Reference {
 }
 
 impl Reference {
-    /// Build from the scenario's `[maneuver]` and the spin rate.
-    pub fn from_section(m: &ManeuverSection, spin_rate_rad_s: f64) -> Self {
+    /// A maneuver given per revolution of a blade spinning at `spin_rate_rad_s`: the sine's
+    /// frequency in cycles per revolution and the collective's ramp in revolutions.
+    pub fn per_rev(
+        kind: ManeuverKind,
+        amplitude_rad: f64,
+        frequency_per_rev: f64,
+        phase_rad: f64,
+        ramp_revs: f64,
+        spin_rate_rad_s: f64,
+    ) -> Self {
         Self {
-            kind: m.kind,
-            amplitude_rad: m.amplitude_deg.to_radians(),
-            omega_rad_s: m.frequency_per_rev * spin_rate_rad_s,
-            phase_rad: m.phase_deg.to_radians(),
-            ramp_s: m.ramp_revs * 2.0 * std::f64::consts::PI / spin_rate_rad_s,
+            kind,
+            amplitude_rad,
+            omega_rad_s: frequency_per_rev * spin_rate_rad_s,
+            phase_rad,
+            ramp_s: ramp_revs * 2.0 * std::f64::consts::PI / spin_rate_rad_s,
+        }
+    }
+
+    /// Hold the root at zero (the free-decay runs): a collective of zero amplitude.
+    pub fn hold(&self) -> Self {
+        Self {
+            kind: ManeuverKind::Collective,
+            amplitude_rad: 0.0,
+            ..*self
         }
     }
 
@@ -80,22 +108,13 @@ pub struct LagCompensator {
 }
 
 impl LagCompensator {
-    /// From the scenario's `[controller]`.
-    pub fn from_section(c: &ControllerSection) -> Self {
-        Self {
-            gain: c.outer_gain,
-            zero_rad_s: c.lag_zero_rad_s,
-            pole_rad_s: c.lag_pole_rad_s,
-        }
-    }
-
-    /// Feed-through `K_o p / z`.
-    pub fn d(&self) -> f64 {
+    /// Feed-through `K_o p / z` (the state space's D).
+    pub fn feedthrough(&self) -> f64 {
         self.gain * self.pole_rad_s / self.zero_rad_s
     }
 
-    /// State-to-output gain `K_o (1 - p / z)`.
-    pub fn c(&self) -> f64 {
+    /// State-to-output gain `K_o (1 - p / z)` (the state space's C).
+    pub fn state_gain(&self) -> f64 {
         self.gain * (1.0 - self.pole_rad_s / self.zero_rad_s)
     }
 
@@ -106,85 +125,15 @@ impl LagCompensator {
     }
 }
 
-/// What a sensor sees of the blade at one instant.
-#[derive(Debug, Clone, Copy)]
-pub struct BladeSnapshot<'a> {
-    /// Absolute rung angles theta_n (rad), root first.
-    pub rung_angle_rad: &'a [f64],
-    /// Rung rates (rad/s).
-    pub rung_rate_rad_s: &'a [f64],
-    /// Span positions of the rungs (m).
-    pub rung_span_m: &'a [f64],
-    /// Index (0-based) of the sensing rung.
-    pub station_index: usize,
-}
-
-impl BladeSnapshot<'_> {
-    /// The true differential twist theta_station - theta_1 (rad).
-    pub fn true_differential_twist_rad(&self) -> f64 {
-        self.rung_angle_rad[self.station_index] - self.rung_angle_rad[0]
-    }
-}
-
-/// One measurement of the differential twist.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Measurement {
-    /// The estimate (rad), or `None` when the sensor could not measure.
-    pub differential_twist_rad: Option<f64>,
-}
-
-/// A sensor for the outer loop: receives the blade state and time, returns a measurement.
-/// The image-based sensor (render a frame, measure it) implements this too.
-pub trait DifferentialTwistSensor {
-    /// Short name for reports (`ideal`, `quantized`, `image`).
-    fn name(&self) -> &str;
-    /// Measure at time `t_s`.
-    fn measure(&mut self, t_s: f64, blade: &BladeSnapshot<'_>) -> Measurement;
-}
-
-/// The true differential twist.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct IdealSensor;
-
-impl DifferentialTwistSensor for IdealSensor {
-    fn name(&self) -> &str {
-        "ideal"
-    }
-    fn measure(&mut self, _t_s: f64, blade: &BladeSnapshot<'_>) -> Measurement {
-        Measurement {
-            differential_twist_rad: Some(blade.true_differential_twist_rad()),
-        }
-    }
-}
-
-/// The true differential twist rounded to a whole number of steps (the thesis's 0.71 deg pixel).
-#[derive(Debug, Clone, Copy)]
-pub struct QuantizedSensor {
-    /// Quantiser step (rad).
-    pub step_rad: f64,
-}
-
-impl DifferentialTwistSensor for QuantizedSensor {
-    fn name(&self) -> &str {
-        "quantized"
-    }
-    fn measure(&mut self, _t_s: f64, blade: &BladeSnapshot<'_>) -> Measurement {
-        let y = blade.true_differential_twist_rad();
-        Measurement {
-            differential_twist_rad: Some((y / self.step_rad).round() * self.step_rad),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
 
+    /// Table 2.1's 1/3 rpm is 2 pi / 180 rad/s; half-p runs at half of it.
     #[test]
     fn half_p_reference_is_the_thesis_sine() {
-        let s = Scenario::default();
-        let r = Reference::from_section(&s.maneuver, s.blade_params().spin_rate_rad_s);
+        let spin = std::f64::consts::PI / 90.0;
+        let r = Reference::per_rev(ManeuverKind::HalfP, 15f64.to_radians(), 0.5, 0.0, 0.5, spin);
         assert!((r.omega_rad_s - 0.017453).abs() < 1e-6); // Omega / 2
         assert!((r.amplitude_rad - 0.2618).abs() < 1e-4); // 15 deg
         assert!((r.theta_ref(r.period_s() / 4.0) - r.amplitude_rad).abs() < 1e-12);
@@ -200,23 +149,8 @@ mod tests {
         };
         for w in [1e-4, 0.01, 0.05, 1.0] {
             let s = nalgebra::Complex::new(0.0, w);
-            let ss = lag.d() + lag.c() * lag.pole_rad_s / (s + lag.pole_rad_s);
+            let ss = lag.feedthrough() + lag.state_gain() * lag.pole_rad_s / (s + lag.pole_rad_s);
             assert!((ss - lag.response(w)).norm() < 1e-12);
         }
-    }
-
-    #[test]
-    fn quantizer_rounds_to_steps() {
-        let angles = [0.0, 0.0, 0.02];
-        let rates = [0.0; 3];
-        let spans = [0.0, 1.0, 2.0];
-        let snap = BladeSnapshot {
-            rung_angle_rad: &angles,
-            rung_rate_rad_s: &rates,
-            rung_span_m: &spans,
-            station_index: 2,
-        };
-        let mut q = QuantizedSensor { step_rad: 0.0124 };
-        assert_eq!(q.measure(0.0, &snap).differential_twist_rad, Some(0.0248));
     }
 }

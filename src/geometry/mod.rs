@@ -124,6 +124,47 @@ pub enum GeometryError {
     },
 }
 
+/// The two edge points of a blade section, in the blade frame N (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionEdges {
+    /// Leading edge (+c/2).
+    pub leading: Point3<f64>,
+    /// Trailing edge (-c/2).
+    pub trailing: Point3<f64>,
+}
+
+/// What a blade shape is built on: how finely it is sampled, its chord and its coning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BladeGeometry {
+    /// Geometry elements (rungs - 1) along the span, equally spaced.
+    pub elements: usize,
+    /// Chord c (m).
+    pub chord_m: f64,
+    /// The coning (Eq. 4.1); its span is the blade's.
+    pub coning: Coning,
+}
+
+impl BladeGeometry {
+    /// The geometry rungs' span positions (m), root to tip.
+    fn rung_span_m(&self) -> Vec<f64> {
+        let span = self.coning.span_m;
+        (0..=self.elements)
+            .map(|i| span * i as f64 / self.elements as f64)
+            .collect()
+    }
+
+    /// The same geometry with another solar pressure behind the coning.
+    pub fn with_solar_pressure(&self, solar_pressure_pa: f64) -> Self {
+        Self {
+            coning: Coning {
+                solar_pressure_pa,
+                ..self.coning
+            },
+            ..*self
+        }
+    }
+}
+
 /// The coned, twisted blade: rung positions and differential twists plus the coning and chord.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DeformedBlade {
@@ -138,18 +179,14 @@ pub struct DeformedBlade {
 }
 
 impl DeformedBlade {
-    /// `elements` equal elements with a static profile of amplitude `amplitude_rad`.
+    /// The geometry's equal elements with a static profile of amplitude `amplitude_rad`.
     pub fn from_profile(
-        elements: usize,
-        chord_m: f64,
-        coning: Coning,
+        geometry: &BladeGeometry,
         profile: TwistProfile,
         amplitude_rad: f64,
     ) -> Self {
-        let span = coning.span_m;
-        let rung_span_m: Vec<f64> = (0..=elements)
-            .map(|i| span * i as f64 / elements as f64)
-            .collect();
+        let span = geometry.coning.span_m;
+        let rung_span_m = geometry.rung_span_m();
         let twist_rad = rung_span_m
             .iter()
             .map(|r| profile.twist_rad(r / span, amplitude_rad))
@@ -157,17 +194,15 @@ impl DeformedBlade {
         Self {
             rung_span_m,
             twist_rad,
-            chord_m,
-            coning,
+            chord_m: geometry.chord_m,
+            coning: geometry.coning,
         }
     }
 
-    /// `elements` equal elements whose twist is interpolated (linearly in span) from the absolute
-    /// rung angles of the dynamics model, minus the root's: the camera pitches with the root.
+    /// The geometry's equal elements whose twist is interpolated (linearly in span) from the
+    /// absolute rung angles of the dynamics model, minus the root's: the camera pitches with the root.
     pub fn from_rung_angles(
-        elements: usize,
-        chord_m: f64,
-        coning: Coning,
+        geometry: &BladeGeometry,
         dynamics_rung_span_m: &[f64],
         dynamics_rung_angle_rad: &[f64],
     ) -> Result<Self, GeometryError> {
@@ -186,10 +221,7 @@ impl DeformedBlade {
             });
         }
         let root = dynamics_rung_angle_rad[0];
-        let span = coning.span_m;
-        let rung_span_m: Vec<f64> = (0..=elements)
-            .map(|i| span * i as f64 / elements as f64)
-            .collect();
+        let rung_span_m = geometry.rung_span_m();
         let twist_rad = rung_span_m
             .iter()
             .map(|&r| interpolate(dynamics_rung_span_m, dynamics_rung_angle_rad, r) - root)
@@ -197,8 +229,8 @@ impl DeformedBlade {
         Ok(Self {
             rung_span_m,
             twist_rad,
-            chord_m,
-            coning,
+            chord_m: geometry.chord_m,
+            coning: geometry.coning,
         })
     }
 
@@ -213,12 +245,12 @@ impl DeformedBlade {
     }
 
     /// Leading- and trailing-edge points of the section at span `r_m`.
-    pub fn edges_at(&self, r_m: f64) -> (Point3<f64>, Point3<f64>) {
+    pub fn edges_at(&self, r_m: f64) -> SectionEdges {
         let half = self.chord_m / 2.0;
-        (
-            self.point_in_blade(r_m, half),
-            self.point_in_blade(r_m, -half),
-        )
+        SectionEdges {
+            leading: self.point_in_blade(r_m, half),
+            trailing: self.point_in_blade(r_m, -half),
+        }
     }
 }
 
@@ -284,15 +316,18 @@ mod tests {
     /// Edges stay a chord apart, and the twist of the section is recovered from them.
     #[test]
     fn edges_span_the_chord_with_the_twist() {
-        let blade = DeformedBlade::from_profile(
-            51,
-            0.75,
-            thesis_coning(THESIS_SOLAR_PRESSURE_PA),
-            TwistProfile::Collective,
-            45f64.to_radians(),
-        );
+        let geometry = BladeGeometry {
+            elements: 51,
+            chord_m: 0.75,
+            coning: thesis_coning(THESIS_SOLAR_PRESSURE_PA),
+        };
+        let blade =
+            DeformedBlade::from_profile(&geometry, TwistProfile::Collective, 45f64.to_radians());
         for r in [10.0, 52.63, 150.0, 200.0] {
-            let (le, te) = blade.edges_at(r);
+            let SectionEdges {
+                leading: le,
+                trailing: te,
+            } = blade.edges_at(r);
             assert!(((le - te).norm() - 0.75).abs() < 1e-12);
             let d = le - te;
             // Twist about the (nearly y) span axis: angle of the chord line below x_N.
@@ -306,14 +341,17 @@ mod tests {
     fn interpolates_dynamics_rungs_relative_to_root() {
         let spans = [0.0, 100.0, 200.0];
         let angles = [0.1, 0.3, 0.2];
-        let blade = DeformedBlade::from_rung_angles(4, 0.75, thesis_coning(0.0), &spans, &angles)
-            .expect("ok");
+        let geometry = BladeGeometry {
+            elements: 4,
+            chord_m: 0.75,
+            coning: thesis_coning(0.0),
+        };
+        let blade = DeformedBlade::from_rung_angles(&geometry, &spans, &angles).expect("ok");
         let expected = [0.0, 0.1, 0.2, 0.15, 0.1];
         for (t, e) in blade.twist_rad.iter().zip(expected) {
             assert!((t - e).abs() < 1e-12, "{t} vs {e}");
         }
-        let err =
-            DeformedBlade::from_rung_angles(4, 0.75, thesis_coning(0.0), &spans, &angles[..2]);
+        let err = DeformedBlade::from_rung_angles(&geometry, &spans, &angles[..2]);
         assert!(matches!(err, Err(GeometryError::WrongLength { .. })));
     }
 }

@@ -130,17 +130,28 @@ pub struct GradientWindow {
 impl GradientWindow {
     /// Bilinear sample at frame coordinates (u, v); 0 outside.
     pub fn sample(&self, u: f64, v: f64) -> f64 {
-        let (x, y) = (u - self.x0 as f64, v - self.y0 as f64);
-        if x < 0.0 || y < 0.0 || x > (self.width - 1) as f64 || y > (self.height - 1) as f64 {
-            return 0.0;
-        }
-        let (xi, yi) = (x.floor() as usize, y.floor() as usize);
-        let (xi, yi) = (xi.min(self.width - 2), yi.min(self.height - 2));
-        let (fx, fy) = (x - xi as f64, y - yi as f64);
-        let at = |c: usize, r: usize| self.magnitude[r * self.width + c] as f64;
-        (1.0 - fy) * ((1.0 - fx) * at(xi, yi) + fx * at(xi + 1, yi))
-            + fy * ((1.0 - fx) * at(xi, yi + 1) + fx * at(xi + 1, yi + 1))
+        super::edges::bilinear(
+            &self.magnitude,
+            self.width,
+            self.height,
+            u - self.x0 as f64,
+            v - self.y0 as f64,
+        )
+        .unwrap_or(0.0)
     }
+}
+
+/// A rectangle of a frame, in whole pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PixelWindow {
+    /// First column.
+    pub x0: usize,
+    /// First row.
+    pub y0: usize,
+    /// Width (px).
+    pub width: usize,
+    /// Height (px).
+    pub height: usize,
 }
 
 /// Sobel gradient magnitude of the window (x0, y0, width, height) of a row-major 16-bit frame,
@@ -150,11 +161,16 @@ pub fn sobel_magnitude(
     frame: &[u16],
     frame_width: usize,
     frame_height: usize,
-    window: (usize, usize, usize, usize),
+    window: PixelWindow,
     smooth_sigma_px: f64,
 ) -> Result<GradientWindow, CvError> {
     let err = |e| CvError::from_cv("Sobel", e);
-    let (x0, y0, w, h) = window;
+    let PixelWindow {
+        x0,
+        y0,
+        width: w,
+        height: h,
+    } = window;
     if w < 3
         || h < 3
         || x0 + w > frame_width
@@ -277,7 +293,19 @@ mod tests {
         let frame: Vec<u16> = (0..w * h)
             .map(|i| if i % w >= 8 { 120 } else { 20 })
             .collect();
-        let g = sobel_magnitude(&frame, w, h, (2, 2, 12, 4), 0.0).expect("sobel");
+        let g = sobel_magnitude(
+            &frame,
+            w,
+            h,
+            PixelWindow {
+                x0: 2,
+                y0: 2,
+                width: 12,
+                height: 4,
+            },
+            0.0,
+        )
+        .expect("sobel");
         let row = &g.magnitude[g.width..2 * g.width];
         // Window column c is frame column c + 2; the step lies between frame columns 7 and 8.
         assert!(

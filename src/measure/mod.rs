@@ -1,12 +1,52 @@
 //! Measurement of the differential twist from camera frames (thesis ch. 4).
 //!
+//! [`Measurer::measure`] takes a frame and returns `Result<`[`TwistMeasurement`]`, `[`Rejection`]`>`.
+//! The method is in [`measurer`]; the stages are [`edges`] (sub-pixel edge points, outliers),
+//! [`fit`] (Levenberg-Marquardt of the blade model) and [`search`] (the whole-region fallback).
 //! OpenCV is reached only through [`cv`], which takes and returns the crate's own types (slices of
 //! [`nalgebra::Point2`], plain structs), never `opencv::core::Mat`.
+//!
+//! # Example
+//!
+//! ```
+//! use heliotwist::camera::{mount::CameraMount, CameraModel, MountedCamera};
+//! use heliotwist::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
+//! use heliotwist::measure::Measurer;
+//! use heliotwist::render::{render_frame, Scene};
+//!
+//! let camera = MountedCamera {
+//!     model: CameraModel::nanocam_c1u(),
+//!     mount: CameraMount { offset_m: 0.2, tilt_rad: (-2.35f64).to_radians() },
+//! };
+//! let coning = Coning {
+//!     solar_pressure_pa: 9.23e-7,
+//!     thickness_m: 2.5e-6,
+//!     density_kg_m3: 1500.0,
+//!     spin_rate_rad_s: std::f64::consts::PI / 90.0,
+//!     span_m: 200.0,
+//! };
+//! let geometry = BladeGeometry { elements: 51, chord_m: 0.75, coning };
+//! // A 10 deg collective profile: 10 (2 xi - xi^2) deg, 4.57 deg at the 52.63 m station.
+//! let blade = DeformedBlade::from_profile(&geometry, TwistProfile::Collective, 10f64.to_radians());
+//! let scene = Scene::thesis(camera.model.max_dn());
+//! let frame = render_frame(&camera, &blade, &scene, 52.63, 1);
+//! let measured = Measurer::new(camera, 0.75, coning, 52.63).measure(&frame, None).unwrap();
+//! let truth = blade.twist_at(52.63);
+//! assert!((truth.to_degrees() - 4.57).abs() < 0.01);
+//! assert!((measured.differential_twist_rad - truth).abs().to_degrees() < 0.05);
+//! ```
 
 pub mod cv;
-pub mod pipeline;
+pub mod edges;
+pub mod estimate;
+pub mod fit;
+pub mod measurer;
+pub mod search;
 
-pub use pipeline::{InvalidReason, MeasureConfig, Measurer, Prior, Quality, TwistEstimate};
+pub use estimate::{
+    InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, TwistMeasurement,
+};
+pub use measurer::{MeasureConfig, Measurer};
 
 /// Why a frame file could not be read.
 #[derive(Debug, thiserror::Error)]

@@ -1,17 +1,21 @@
 //! Seeded random numbers and the 10-bit sensor model.
 //!
-//! The generator is xoshiro256++ seeded through SplitMix64 (Blackman and Vigna), so a seed gives the
-//! same frame bit for bit on every machine. Gaussian deviates for the sensor come from a 65 536-entry
+//! The generator is `rand_xoshiro`'s xoshiro256++ seeded through SplitMix64 (Blackman and Vigna),
+//! so a seed gives the same frame bit for bit on every machine (a test checks the stream against
+//! the algorithm as published). Gaussian deviates for the sensor come from a 65 536-entry
 //! inverse-CDF table of the standard normal (16 random bits each, four per 64-bit draw; the table
 //! spans +/-4.3 sigma and has the normal's variance to 1e-4); `Rng::normal` (polar Box-Muller) is
 //! there for everything else. Sky pixels (no signal) draw from a 4096-entry inverse-CDF table of the
 //! quantised dark level, five pixels per 64-bit draw: that is what keeps a full 2048 x 1536 frame
 //! within a few ms.
 
-/// xoshiro256++.
+use rand_core::{RngCore, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// xoshiro256++ with the sensor's fast normal deviates on top.
 #[derive(Debug, Clone)]
 pub struct Rng {
-    s: [u64; 4],
+    inner: Xoshiro256PlusPlus,
     spare: Option<f64>,
     pool: u64,
     pool_left: u32,
@@ -27,8 +31,7 @@ fn normal_table() -> &'static [f64] {
     })
 }
 
-/// The standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9, polished
-/// by one Newton step on erf).
+/// The standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9).
 pub fn inverse_normal_cdf(p: f64) -> f64 {
     const A: [f64; 6] = [
         -3.969683028665376e1,
@@ -77,16 +80,8 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
 impl Rng {
     /// Seed through SplitMix64.
     pub fn new(seed: u64) -> Self {
-        let mut z = seed;
-        let mut next = || {
-            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut x = z;
-            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            x ^ (x >> 31)
-        };
         Self {
-            s: [next(), next(), next(), next()],
+            inner: Xoshiro256PlusPlus::seed_from_u64(seed),
             spare: None,
             pool: 0,
             pool_left: 0,
@@ -95,17 +90,7 @@ impl Rng {
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        let result = (self.s[0].wrapping_add(self.s[3]))
-            .rotate_left(23)
-            .wrapping_add(self.s[0]);
-        let t = self.s[1] << 17;
-        self.s[2] ^= self.s[0];
-        self.s[3] ^= self.s[1];
-        self.s[1] ^= self.s[2];
-        self.s[0] ^= self.s[3];
-        self.s[2] ^= t;
-        self.s[3] = self.s[3].rotate_left(45);
-        result
+        self.inner.next_u64()
     }
 
     /// Uniform in [0, 1).
@@ -194,7 +179,7 @@ impl SensorNoise {
             if v >= self.max_dn as i64 {
                 1.0
             } else {
-                0.5 * (1.0 + erf((v as f64 + 0.5 - mean) / (sd * std::f64::consts::SQRT_2)))
+                0.5 * (1.0 + libm::erf((v as f64 + 0.5 - mean) / (sd * std::f64::consts::SQRT_2)))
             }
         };
         let mut table = Vec::with_capacity(4096);
@@ -207,29 +192,6 @@ impl SensorNoise {
             table.push(v.clamp(0, self.max_dn as i64) as u16);
         }
         table
-    }
-}
-
-/// The error function, from Numerical Recipes' Chebyshev fit of erfc (fractional error < 1.2e-7,
-/// ample for the sky table's 1/65536 steps).
-pub fn erf(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.265_512_23
-            + t * (1.000_023_68
-                + t * (0.374_091_96
-                    + t * (0.096_784_18
-                        + t * (-0.186_288_06
-                            + t * (0.278_868_07
-                                + t * (-1.135_203_98
-                                    + t * (1.488_515_87
-                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
-            .exp();
-    if x >= 0.0 {
-        1.0 - r
-    } else {
-        r - 1.0
     }
 }
 
@@ -267,22 +229,44 @@ mod tests {
         for p in [0.001, 0.1, 0.5, 0.8, 0.999] {
             let x = inverse_normal_cdf(p);
             assert!(
-                (0.5 * (1.0 + erf(x / std::f64::consts::SQRT_2)) - p).abs() < 1e-6,
+                (0.5 * (1.0 + libm::erf(x / std::f64::consts::SQRT_2)) - p).abs() < 1e-6,
                 "{p}"
             );
         }
     }
 
+    /// The stream is xoshiro256++ seeded by SplitMix64 as Blackman and Vigna publish them
+    /// (prng.di.unimi.it), written out here independently of the crate that generates it.
     #[test]
-    fn erf_known_values() {
-        for (x, e) in [
-            (0.0, 0.0),
-            (0.5, 0.520_499_877_8),
-            (1.0, 0.842_700_792_9),
-            (2.0, 0.995_322_265_0),
-            (-1.0, -0.842_700_792_9),
-        ] {
-            assert!((erf(x) - e).abs() < 2e-7, "{x}");
+    fn stream_is_published_xoshiro256plusplus() {
+        fn reference(seed: u64, n: usize) -> Vec<u64> {
+            let mut z = seed;
+            let mut splitmix = || {
+                z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut x = z;
+                x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                x ^ (x >> 31)
+            };
+            let mut s = [splitmix(), splitmix(), splitmix(), splitmix()];
+            (0..n)
+                .map(|_| {
+                    let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+                    let t = s[1] << 17;
+                    s[2] ^= s[0];
+                    s[3] ^= s[1];
+                    s[1] ^= s[2];
+                    s[0] ^= s[3];
+                    s[2] ^= t;
+                    s[3] = s[3].rotate_left(45);
+                    out
+                })
+                .collect()
+        }
+        for seed in [0, 1, 7, u64::MAX] {
+            let mut rng = Rng::new(seed);
+            let ours: Vec<u64> = (0..1000).map(|_| rng.next_u64()).collect();
+            assert_eq!(ours, reference(seed, 1000), "seed {seed}");
         }
     }
 }

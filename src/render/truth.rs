@@ -3,10 +3,12 @@
 //! become `cam_K`, `cam_R_b2c`, `cam_t_b2c_m`: blade frame to camera frame, metres rather than BOP's
 //! millimetres).
 
+use std::path::{Path, PathBuf};
+
 use serde::{Deserialize, Serialize};
 
-use super::Scene;
-use crate::camera::MountedCamera;
+use super::{Frame, Scene};
+use crate::camera::{EdgePixels, MountedCamera};
 use crate::geometry::DeformedBlade;
 
 /// Format tag of the truth files.
@@ -21,10 +23,10 @@ pub struct StationTruth {
     pub true_differential_twist_rad: f64,
     /// The same in degrees.
     pub true_differential_twist_deg: f64,
-    /// True leading-edge pixel (u, v) at the station; null when it is outside the frame.
-    pub leading_edge_px: Option<[f64; 2]>,
-    /// True trailing-edge pixel (u, v); null when outside.
-    pub trailing_edge_px: Option<[f64; 2]>,
+    /// True leading- and trailing-edge pixels (u, v) at the station (`leading_edge_px`,
+    /// `trailing_edge_px`); null when outside the frame.
+    #[serde(flatten)]
+    pub edges: EdgePixels,
 }
 
 /// Ground truth of one frame.
@@ -93,13 +95,6 @@ impl FrameTruth {
         let t = iso.translation.vector;
         let c = camera.mount.camera_in_blade();
         let d = camera.model.distortion;
-        let (le, te) = blade.edges_at(station_m);
-        let px = |p| {
-            camera
-                .pixel_from_blade(&p)
-                .ok()
-                .map(|q: nalgebra::Point2<f64>| [q.x, q.y])
-        };
         let twist = blade.twist_at(station_m);
         let m9 = |m: &nalgebra::Matrix3<f64>| {
             [
@@ -136,12 +131,44 @@ impl FrameTruth {
                 span_m: station_m,
                 true_differential_twist_rad: twist,
                 true_differential_twist_deg: twist.to_degrees(),
-                leading_edge_px: px(le),
-                trailing_edge_px: px(te),
+                edges: camera.edge_pixels(&blade.edges_at(station_m)),
             },
             scene: *scene,
             seed,
             twist_source: twist_source.to_string(),
         }
     }
+}
+
+/// A frame or truth file that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("writing {path}: {message}")]
+pub struct WriteError {
+    /// The file.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub message: String,
+}
+
+/// Write a frame (16-bit PNG) and its truth (JSON) atomically: temporary files renamed into place.
+pub fn write_frame(
+    frame: &Frame,
+    truth: &FrameTruth,
+    png: &Path,
+    json: &Path,
+) -> Result<(), WriteError> {
+    let err = |path: &Path, message: String| WriteError {
+        path: path.to_path_buf(),
+        message,
+    };
+    let tmp_png = png.with_extension("png.partial");
+    frame
+        .save_with_format(&tmp_png, image::ImageFormat::Png)
+        .map_err(|e| err(png, e.to_string()))?;
+    let text = serde_json::to_string_pretty(truth).map_err(|e| err(json, e.to_string()))?;
+    let tmp_json = json.with_extension("json.partial");
+    std::fs::write(&tmp_json, text).map_err(|e| err(json, e.to_string()))?;
+    std::fs::rename(&tmp_png, png).map_err(|e| err(png, e.to_string()))?;
+    std::fs::rename(&tmp_json, json).map_err(|e| err(json, e.to_string()))?;
+    Ok(())
 }

@@ -17,12 +17,12 @@
 //! the velocity, so the switch cannot chatter. LuGre's bristle force is held over sub-steps short
 //! enough to resolve the bristle spring. The viscous friction is never explicit.
 //!
-//! Sensors are sampled at `sensing.sample_rate_hz` (every step when 0), delayed by
-//! `sensing.delay_s`, and held; an invalid measurement holds the last valid one and is counted.
+//! A sensor is sampled at its own rate ([`Sensor::sample_rate_hz`]; every step when it has none),
+//! its measurement delayed by [`RunOptions::delay_s`] and held; an invalid measurement holds the
+//! last valid one and is counted.
 
 pub mod damping;
-pub mod image_sensor;
-pub mod report;
+pub mod record;
 
 use std::collections::VecDeque;
 
@@ -31,8 +31,9 @@ use serde::Serialize;
 
 use crate::actuator::{Actuator, FrictionModel, FrictionState};
 use crate::blade::LadderModel;
-use crate::control::{BladeSnapshot, DifferentialTwistSensor, LagCompensator, Reference};
-use crate::scenario::Scenario;
+use crate::control::{LagCompensator, Reference};
+use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
+pub use record::{Record, SimulationRecords};
 
 /// Why a simulation cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -46,9 +47,6 @@ pub enum SimError {
         /// When.
         t_s: f64,
     },
-    /// The sensor could not be set up from the scenario.
-    #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
 }
 
 /// Index of each input in `w`.
@@ -71,38 +69,6 @@ pub struct ClosedLoop {
     pub station_index: usize,
 }
 
-/// One simulated run, sampled at every step (SI units).
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct Record {
-    /// Time (s).
-    pub t_s: Vec<f64>,
-    /// Reference theta_ref (rad).
-    pub theta_ref: Vec<f64>,
-    /// Root twist theta_1 (rad).
-    pub theta_1: Vec<f64>,
-    /// Station twist (rad).
-    pub theta_station: Vec<f64>,
-    /// Tip twist (rad).
-    pub theta_tip: Vec<f64>,
-    /// True differential twist theta_station - theta_1 (rad).
-    pub diff_true: Vec<f64>,
-    /// Measured (held) differential twist fed to the outer loop (rad).
-    pub diff_measured: Vec<f64>,
-    /// Motor current (A).
-    pub current_a: Vec<f64>,
-    /// Motor terminal voltage (V).
-    pub voltage_v: Vec<f64>,
-    /// Electrical power V I (W).
-    pub power_w: Vec<f64>,
-    /// Friction torque at the root (N m).
-    pub friction_nm: Vec<f64>,
-    /// Torque the root applies to the blade (N m).
-    pub root_torque_nm: Vec<f64>,
-    /// Wall time of the run, sensor included (s).
-    #[serde(skip)]
-    pub wall_s: f64,
-}
-
 /// Counters of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct SensorStats {
@@ -113,17 +79,6 @@ pub struct SensorStats {
 }
 
 impl ClosedLoop {
-    /// Build from a validated scenario.
-    pub fn from_scenario(s: &Scenario) -> Self {
-        Self {
-            ladder: LadderModel::new(&s.blade_params()),
-            actuator: Actuator::from_section(&s.actuator),
-            inner_gain_a_per_rad: s.controller.inner_gain_a_per_rad,
-            lag: LagCompensator::from_section(&s.controller),
-            station_index: s.sensing.station_rung - 1,
-        }
-    }
-
     /// Number of rungs.
     pub fn rungs(&self) -> usize {
         self.ladder.rungs()
@@ -135,8 +90,9 @@ impl ClosedLoop {
     }
 
     /// Blade + actuator with viscous friction: `xdot = A x + b I` for motor current I, x = [theta, thetadot].
-    pub fn plant(&self) -> (DMatrix<f64>, DVector<f64>) {
-        self.plant_with(true)
+    pub fn plant(&self) -> PlantModel {
+        let (a, b) = self.plant_with(true);
+        PlantModel { a, b_current: b }
     }
 
     /// The plant with or without the root's viscous friction term (without: for steps during which
@@ -156,8 +112,9 @@ impl ClosedLoop {
 
     /// The linear closed loop for simulation: `xdot = A x + B w`, x = [theta, thetadot, q],
     /// w = [theta_ref, y, tau_nl].
-    pub fn linear_model(&self) -> (DMatrix<f64>, DMatrix<f64>) {
-        self.linear_model_with(true)
+    pub fn linear_model(&self) -> LoopModel {
+        let (a, b) = self.linear_model_with(true);
+        LoopModel { a, b }
     }
 
     fn linear_model_with(&self, root_viscous: bool) -> (DMatrix<f64>, DMatrix<f64>) {
@@ -170,14 +127,14 @@ impl ClosedLoop {
         // I = k_i (theta_ref + d y + c q - theta_1)
         for r in 0..2 * n {
             a[(r, 0)] -= bp[r] * ki;
-            a[(r, 2 * n)] += bp[r] * ki * self.lag.c();
+            a[(r, 2 * n)] += bp[r] * ki * self.lag.state_gain();
         }
         let p = self.lag.pole_rad_s;
         a[(2 * n, 2 * n)] = -p;
         let mut b = DMatrix::zeros(m, 3);
         for r in 0..2 * n {
             b[(r, IN_REF)] = bp[r] * ki;
-            b[(r, IN_Y)] = bp[r] * ki * self.lag.d();
+            b[(r, IN_Y)] = bp[r] * ki * self.lag.feedthrough();
         }
         b[(2 * n, IN_Y)] = p;
         b[(n, IN_TAU)] = 1.0 / self.root_inertia_kg_m2();
@@ -195,7 +152,7 @@ impl ClosedLoop {
     /// The closed loop with an ideal, continuous sensor (y = C_d x): the matrix whose eigenvalues give
     /// the linearised damping.
     pub fn ideal_closed_loop(&self) -> DMatrix<f64> {
-        let (a, b) = self.linear_model();
+        let LoopModel { a, b } = self.linear_model();
         let cd = self.differential_output();
         a + b.column(IN_Y) * cd.transpose()
     }
@@ -248,8 +205,36 @@ impl ClosedLoop {
     }
 }
 
-/// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: (Phi, Gamma).
-pub fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+/// The blade and actuator, current in: `xdot = A x + b_current I`, x = [theta, thetadot].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantModel {
+    /// State matrix A.
+    pub a: DMatrix<f64>,
+    /// Input vector for the motor current (1/A per s^2 on the root rate row).
+    pub b_current: DVector<f64>,
+}
+
+/// The closed loop's linear part: `xdot = A x + B w`, x = [theta, thetadot, q],
+/// w = [theta_ref, y, tau_nl].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopModel {
+    /// State matrix A.
+    pub a: DMatrix<f64>,
+    /// Input matrix B (columns: reference, held measurement, nonlinear friction torque).
+    pub b: DMatrix<f64>,
+}
+
+/// One run's time histories and its sensor's counters.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The time histories.
+    pub record: Record,
+    /// Samples taken, invalid samples.
+    pub stats: SensorStats,
+}
+
+/// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `x+ = Phi x + Gamma w`.
+fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let (n, m) = (a.nrows(), b.ncols());
     let mut aug = DMatrix::zeros(n + m, n + m);
     aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
@@ -294,28 +279,14 @@ impl Discrete {
 }
 
 /// Options of one run.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
     /// Simulated time (s).
     pub duration_s: f64,
     /// Integration step (s).
     pub step_s: f64,
-    /// Sensor sample rate (Hz); 0 samples every step.
-    pub sample_rate_hz: f64,
-    /// Measurement delay (s).
+    /// Measurement delay (s), whatever the sensor.
     pub delay_s: f64,
-}
-
-impl RunOptions {
-    /// The scenario's `[simulation]` and `[sensing]` settings.
-    pub fn from_scenario(s: &Scenario) -> Self {
-        Self {
-            duration_s: s.simulation.duration_s,
-            step_s: s.simulation.step_s,
-            sample_rate_hz: s.sensing.sample_rate_hz,
-            delay_s: s.sensing.delay_s,
-        }
-    }
 }
 
 /// Run the closed loop from `x0` (None: at rest) following `reference`, sensing with `sensor`.
@@ -323,11 +294,11 @@ impl RunOptions {
 pub fn run(
     system: &ClosedLoop,
     reference: &Reference,
-    sensor: &mut dyn DifferentialTwistSensor,
+    sensor: &mut dyn Sensor,
     opts: &RunOptions,
     x0: Option<&DVector<f64>>,
     progress: &mut dyn FnMut(f64),
-) -> Result<(Record, SensorStats), SimError> {
+) -> Result<RunOutput, SimError> {
     let started = std::time::Instant::now();
     let n = system.rungs();
     let h = opts.step_s;
@@ -347,10 +318,9 @@ pub fn run(
     let root_viscous = system.actuator.root_viscous_nm_s_per_rad;
     let mut x = x0.cloned().unwrap_or_else(|| DVector::zeros(2 * n + 1));
     let steps = (opts.duration_s / h).round() as usize;
-    let sample_every = if opts.sample_rate_hz > 0.0 {
-        ((1.0 / opts.sample_rate_hz) / h).round().max(1.0) as usize
-    } else {
-        1
+    let sample_every = match sensor.sample_rate_hz() {
+        Some(rate) if rate > 0.0 => ((1.0 / rate) / h).round().max(1.0) as usize,
+        _ => 1,
     };
     let ladder = &system.ladder;
     let k = ladder.stiffness();
@@ -389,7 +359,8 @@ pub fn run(
         }
         // Record the state at t.
         let theta_ref = reference.theta_ref(t);
-        let theta_cmd = theta_ref + system.lag.d() * y_hold + system.lag.c() * x[2 * n];
+        let theta_cmd =
+            theta_ref + system.lag.feedthrough() * y_hold + system.lag.state_gain() * x[2 * n];
         let current = ki * (theta_cmd - x[0]);
         let v = x[n];
         let friction = act.friction_torque_nm(v, &fstate);
@@ -399,12 +370,13 @@ pub fn run(
         let accel = (motor - friction - blade_load) / system.root_inertia_kg_m2();
         let voltage = act.voltage_v(current, v);
         rec.t_s.push(t);
-        rec.theta_ref.push(theta_ref);
-        rec.theta_1.push(x[0]);
-        rec.theta_station.push(x[system.station_index]);
-        rec.theta_tip.push(x[n - 1]);
-        rec.diff_true.push(x[system.station_index] - x[0]);
-        rec.diff_measured.push(y_hold);
+        rec.theta_ref_rad.push(theta_ref);
+        rec.theta_1_rad.push(x[0]);
+        rec.theta_station_rad.push(x[system.station_index]);
+        rec.theta_tip_rad.push(x[n - 1]);
+        rec.differential_twist_true_rad
+            .push(x[system.station_index] - x[0]);
+        rec.differential_twist_measured_rad.push(y_hold);
         rec.current_a.push(current);
         rec.voltage_v.push(voltage);
         rec.power_w.push(voltage * current);
@@ -466,13 +438,14 @@ pub fn run(
     }
     progress(1.0);
     rec.wall_s = started.elapsed().as_secs_f64();
-    Ok((rec, stats))
+    Ok(RunOutput { record: rec, stats })
 }
 
-/// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it).
-pub fn loop_is_linear(system: &ClosedLoop, sensor_name: &str, opts: &RunOptions) -> bool {
-    sensor_name == "ideal"
-        && opts.sample_rate_hz == 0.0
+/// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it): an
+/// ideal sensor sampled at every step, without delay, and friction that never sticks.
+pub fn loop_is_linear(system: &ClosedLoop, sensor: &dyn Sensor, opts: &RunOptions) -> bool {
+    sensor.kind() == SensorKind::Ideal
+        && sensor.sample_rate_hz().is_none_or(|r| r <= 0.0)
         && opts.delay_s == 0.0
         && matches!(
             system.actuator.friction,
@@ -500,7 +473,7 @@ pub fn summarise(rec: &Record, reference: &Reference) -> RunSummary {
     let err: Vec<f64> = rec
         .t_s
         .iter()
-        .zip(rec.theta_ref.iter().zip(&rec.theta_1))
+        .zip(rec.theta_ref_rad.iter().zip(&rec.theta_1_rad))
         .filter(|(t, _)| **t >= window_start)
         .map(|(_, (r, y))| r - y)
         .collect();

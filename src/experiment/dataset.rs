@@ -12,11 +12,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::noise::Rng;
-use super::truth::FrameTruth;
-use super::{render_frame, Frame};
-use crate::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
-use crate::scenario::Scenario;
+use crate::camera::MountedCamera;
+use crate::geometry::{BladeGeometry, DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
+use crate::render::noise::Rng;
+use crate::render::truth::{write_frame, FrameTruth, WriteError};
+use crate::render::{render_frame, Frame, Scene};
+use crate::scenario::{Scenario, ScenarioError};
 
 /// One frame's entry in `manifest.json`.
 #[derive(Debug, Clone, Serialize)]
@@ -61,23 +62,52 @@ pub enum DatasetError {
     )]
     Exists(PathBuf),
     /// A file could not be written.
-    #[error("writing {path}: {message}")]
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
+    #[error(transparent)]
+    Write(#[from] WriteError),
     /// The scenario's camera could not be loaded.
     #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
+    Scenario(#[from] ScenarioError),
+}
+
+/// What every frame of a dataset shares: the camera (read once), the scene, the blade and station.
+#[derive(Debug, Clone)]
+pub struct DatasetBase {
+    /// The camera on its mount.
+    pub camera: MountedCamera,
+    /// The scene (exposure and read noise are drawn per frame).
+    pub scene: Scene,
+    /// The blade's geometry (the solar pressure is drawn per frame).
+    pub geometry: BladeGeometry,
+    /// The station (m).
+    pub station_m: f64,
+}
+
+impl DatasetBase {
+    /// The scenario's camera, scene, blade and station.
+    pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
+        let camera = scenario.mounted_camera()?;
+        Ok(Self {
+            scene: scenario.scene(camera.model.max_dn(), true),
+            camera,
+            geometry: scenario.blade_geometry(),
+            station_m: scenario.station_m(),
+        })
+    }
+}
+
+/// One frame of a dataset.
+#[derive(Debug, Clone)]
+pub struct DatasetFrame {
+    /// The frame.
+    pub frame: Frame,
+    /// Its ground truth.
+    pub truth: FrameTruth,
+    /// Its line in the manifest.
+    pub entry: ManifestEntry,
 }
 
 /// Draw frame k's parameters and render it.
-pub fn dataset_frame(
-    scenario: &Scenario,
-    seed: u64,
-) -> Result<(Frame, FrameTruth, ManifestEntry), DatasetError> {
+pub fn dataset_frame(base: &DatasetBase, seed: u64) -> DatasetFrame {
     let mut rng = Rng::new(seed ^ 0xD1B5_4A32_D192_ED03);
     let profile = match seed % 3 {
         0 => TwistProfile::Collective,
@@ -85,25 +115,21 @@ pub fn dataset_frame(
         _ => TwistProfile::Uniform,
     };
     let amplitude_deg = -45.0 + 90.0 * rng.uniform();
-    let mut s = scenario.clone();
-    s.geometry.solar_pressure_pa = PHYSICAL_SOLAR_PRESSURE_1AU_PA * rng.uniform();
-    s.render.read_noise_dn = 1.0 + 3.0 * rng.uniform();
-    s.render.exposure_ms = 5.0 + 10.0 * rng.uniform();
-    let camera = s.mounted_camera()?;
-    let scene = s.scene(camera.model.bit_depth, true);
+    let solar_pressure_pa = PHYSICAL_SOLAR_PRESSURE_1AU_PA * rng.uniform();
+    let mut scene = base.scene;
+    scene.sensor.read_noise_dn = 1.0 + 3.0 * rng.uniform();
+    scene.exposure_ms = 5.0 + 10.0 * rng.uniform();
     let blade = DeformedBlade::from_profile(
-        s.geometry.elements,
-        s.blade.chord_m,
-        s.coning(),
+        &base.geometry.with_solar_pressure(solar_pressure_pa),
         profile,
         amplitude_deg.to_radians(),
     );
-    let station = s.station_m();
-    let frame = render_frame(&camera, &blade, &scene, station, seed);
+    let station = base.station_m;
+    let frame = render_frame(&base.camera, &blade, &scene, station, seed);
     let name = format!("frame-{seed:06}");
     let profile_name = format!("{profile:?}").to_lowercase();
     let truth = FrameTruth::new(
-        &camera,
+        &base.camera,
         &blade,
         &scene,
         station,
@@ -117,35 +143,16 @@ pub fn dataset_frame(
         profile: profile_name,
         amplitude_deg,
         true_differential_twist_deg: truth.station.true_differential_twist_deg,
-        solar_pressure_pa: s.geometry.solar_pressure_pa,
-        read_noise_dn: s.render.read_noise_dn,
-        exposure_ms: s.render.exposure_ms,
+        solar_pressure_pa,
+        read_noise_dn: scene.sensor.read_noise_dn,
+        exposure_ms: scene.exposure_ms,
         seed,
     };
-    Ok((frame, truth, entry))
-}
-
-/// Write a frame and its truth atomically (temporary files renamed into place).
-pub fn write_frame(
-    frame: &Frame,
-    truth: &FrameTruth,
-    png: &Path,
-    json: &Path,
-) -> Result<(), DatasetError> {
-    let err = |path: &Path, message: String| DatasetError::Write {
-        path: path.to_path_buf(),
-        message,
-    };
-    let tmp_png = png.with_extension("png.partial");
-    frame
-        .save_with_format(&tmp_png, image::ImageFormat::Png)
-        .map_err(|e| err(png, e.to_string()))?;
-    let text = serde_json::to_string_pretty(truth).map_err(|e| err(json, e.to_string()))?;
-    let tmp_json = json.with_extension("json.partial");
-    std::fs::write(&tmp_json, text).map_err(|e| err(json, e.to_string()))?;
-    std::fs::rename(&tmp_png, png).map_err(|e| err(png, e.to_string()))?;
-    std::fs::rename(&tmp_json, json).map_err(|e| err(json, e.to_string()))?;
-    Ok(())
+    DatasetFrame {
+        frame,
+        truth,
+        entry,
+    }
 }
 
 /// Generate `count` frames into `dir` (created; must not exist or be empty), on all cores.
@@ -164,15 +171,21 @@ pub fn generate(
     {
         return Err(DatasetError::Exists(dir.to_path_buf()));
     }
-    std::fs::create_dir_all(dir).map_err(|e| DatasetError::Write {
-        path: dir.to_path_buf(),
+    let write_err = |path: &Path, e: &dyn std::fmt::Display| WriteError {
+        path: path.to_path_buf(),
         message: e.to_string(),
-    })?;
+    };
+    std::fs::create_dir_all(dir).map_err(|e| write_err(dir, &e))?;
+    let base = DatasetBase::new(scenario)?;
     let done = AtomicUsize::new(0);
     let entries: Vec<ManifestEntry> = (0..count as u64)
         .into_par_iter()
         .map(|k| {
-            let (frame, truth, entry) = dataset_frame(scenario, seed + k)?;
+            let DatasetFrame {
+                frame,
+                truth,
+                entry,
+            } = dataset_frame(&base, seed + k);
             write_frame(
                 &frame,
                 &truth,
@@ -189,14 +202,8 @@ pub fn generate(
         frames: entries,
     };
     let path = dir.join("manifest.json");
-    let text = serde_json::to_string_pretty(&manifest).map_err(|e| DatasetError::Write {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    std::fs::write(&path, text).map_err(|e| DatasetError::Write {
-        path,
-        message: e.to_string(),
-    })?;
+    let text = serde_json::to_string_pretty(&manifest).map_err(|e| write_err(&path, &e))?;
+    std::fs::write(&path, text).map_err(|e| write_err(&path, &e))?;
     Ok(manifest)
 }
 
@@ -247,11 +254,9 @@ pub fn sample_cases() -> Vec<SampleCase> {
 pub fn render_sample(case: &SampleCase) -> Result<(Frame, FrameTruth), DatasetError> {
     let s = Scenario::default();
     let camera = s.mounted_camera()?;
-    let scene = s.scene(camera.model.bit_depth, case.noise);
+    let scene = s.scene(camera.model.max_dn(), case.noise);
     let blade = DeformedBlade::from_profile(
-        s.geometry.elements,
-        s.blade.chord_m,
-        s.coning(),
+        &s.blade_geometry(),
         case.profile,
         case.amplitude_deg.to_radians(),
     );

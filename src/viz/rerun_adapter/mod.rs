@@ -1,18 +1,23 @@
 //! The rerun adapter: the only module that touches the `rerun` crate.
 //!
 //! A [`Recorder`] wraps a `rerun::RecordingStream` writing to an `.rrd` file or to memory, and logs
-//! heliotwist's own types. [`read_rrd`] decodes a recording with rerun's own decoder, so tests and
+//! heliotwist's own types; a [`SimRecording`] records a closed-loop run. [`read_rrd`] decodes a recording with rerun's own decoder, so tests and
 //! users can check what a file holds without a viewer.
 
-use std::collections::BTreeMap;
+mod decode;
+mod sim_recording;
+
 use std::path::{Path, PathBuf};
 
 use crate::blade::Mode;
-use crate::camera::MountedCamera;
+use crate::camera::{EdgePixels, MountedCamera, Pixel};
 use crate::geometry::DeformedBlade;
+use crate::measure::MeasureResult;
 use crate::render::Frame;
-use crate::sim::image_sensor::FrameRecord;
+use crate::sensing::image::FrameRecord;
 use crate::sim::Record;
+pub use decode::{read_rrd, summarize_rrd_bytes, RrdSummary};
+pub use sim_recording::SimRecording;
 
 /// Timeline of simulated time (s).
 pub const SIM_TIME: &str = "sim_time";
@@ -244,7 +249,8 @@ impl Recorder {
             .rung_span_m
             .iter()
             .map(|&r| {
-                let (a, b) = blade.edges_at(r);
+                let e = blade.edges_at(r);
+                let (a, b) = (e.leading, e.trailing);
                 vec![
                     [a.x as f32, a.y as f32, a.z as f32],
                     [b.x as f32, b.y as f32, b.z as f32],
@@ -255,7 +261,8 @@ impl Recorder {
             "world/blade/rungs",
             &rerun::LineStrips3D::new(rungs).with_colors([rerun::Color::from_rgb(160, 160, 160)]),
         )?;
-        let (le, te) = blade.edges_at(station_m);
+        let station = blade.edges_at(station_m);
+        let (le, te) = (station.leading, station.trailing);
         let p = |q: nalgebra::Point3<f64>| [q.x as f32, q.y as f32, q.z as f32];
         self.log(
             "world/blade/station",
@@ -287,29 +294,43 @@ impl Recorder {
         )
     }
 
-    /// Detected and true station edge points of a frame record.
-    pub fn log_edges(&self, frame: &FrameRecord) -> Result<(), VizError> {
-        self.rec.set_duration_secs(SIM_TIME, frame.t_s);
-        let detected: Vec<[f32; 2]> = frame
-            .edge_points_px
-            .iter()
-            .map(|p| [p[0] as f32 + 0.5, p[1] as f32 + 0.5])
-            .collect();
+    /// A measurement's edge points, and the true station edges when known, at time `t_s`.
+    pub fn log_estimate(
+        &self,
+        t_s: f64,
+        result: &MeasureResult,
+        truth: Option<&EdgePixels>,
+    ) -> Result<(), VizError> {
+        let points: Vec<Pixel> = match result {
+            Ok(m) => m.edge_points_px().copied().collect(),
+            Err(_) => Vec::new(),
+        };
+        self.log_edge_points(t_s, &points, truth)
+    }
+
+    /// Detected edge points (px) and the true station edges, at time `t_s`.
+    pub fn log_edge_points(
+        &self,
+        t_s: f64,
+        points: &[Pixel],
+        truth: Option<&EdgePixels>,
+    ) -> Result<(), VizError> {
+        self.rec.set_duration_secs(SIM_TIME, t_s);
+        // rerun's pixel frame puts pixel centres at +0.5.
+        let viewer = |p: &Pixel| [p.x as f32 + 0.5, p.y as f32 + 0.5];
+        let detected: Vec<[f32; 2]> = points.iter().map(viewer).collect();
         self.log(
             "world/camera/image/detected_edges",
             &rerun::Points2D::new(detected)
                 .with_colors([rerun::Color::from_rgb(0, 220, 255)])
                 .with_radii([0.6]),
         )?;
-        if let Some([a, b]) = frame.true_edges_px {
+        if let Some([a, b]) = truth.and_then(EdgePixels::both) {
             self.log(
                 "world/camera/image/true_edges",
-                &rerun::Points2D::new([
-                    [a[0] as f32 + 0.5, a[1] as f32 + 0.5],
-                    [b[0] as f32 + 0.5, b[1] as f32 + 0.5],
-                ])
-                .with_colors([rerun::Color::from_rgb(255, 40, 40)])
-                .with_radii([3.0]),
+                &rerun::Points2D::new([viewer(&a), viewer(&b)])
+                    .with_colors([rerun::Color::from_rgb(255, 40, 40)])
+                    .with_radii([3.0]),
             )?;
         }
         Ok(())
@@ -328,12 +349,15 @@ impl Recorder {
         for i in (0..record.t_s.len()).step_by(every) {
             self.rec.set_duration_secs(SIM_TIME, record.t_s[i]);
             for (name, v) in [
-                ("twist/theta_ref", record.theta_ref[i]),
-                ("twist/theta_1", record.theta_1[i]),
-                ("twist/theta_station", record.theta_station[i]),
-                ("twist/theta_tip", record.theta_tip[i]),
-                ("differential/true", record.diff_true[i]),
-                ("differential/fed_back", record.diff_measured[i]),
+                ("twist/theta_ref", record.theta_ref_rad[i]),
+                ("twist/theta_1", record.theta_1_rad[i]),
+                ("twist/theta_station", record.theta_station_rad[i]),
+                ("twist/theta_tip", record.theta_tip_rad[i]),
+                ("differential/true", record.differential_twist_true_rad[i]),
+                (
+                    "differential/fed_back",
+                    record.differential_twist_measured_rad[i],
+                ),
             ] {
                 self.log(
                     &format!("timeseries/{name}"),
@@ -348,7 +372,7 @@ impl Recorder {
     pub fn log_measurements(&self, frames: &[FrameRecord]) -> Result<(), VizError> {
         let deg = 180.0 / std::f64::consts::PI;
         for f in frames {
-            if let Some(e) = f.estimate_rad {
+            if let Some(e) = f.measured_differential_twist_rad {
                 self.rec.set_duration_secs(SIM_TIME, f.t_s);
                 self.log(
                     "timeseries/differential/measured",
@@ -376,122 +400,4 @@ fn twist_colour(twist_deg: f64) -> rerun::Color {
         (1.0 + t, 1.0 + t, 1.0)
     };
     rerun::Color::from_rgb((255.0 * r) as u8, (255.0 * g) as u8, (255.0 * b) as u8)
-}
-
-/// What an `.rrd` recording holds, as decoded by rerun.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RrdSummary {
-    /// Number of log messages of any kind.
-    pub messages: usize,
-    /// Data chunks per entity path.
-    pub chunks_per_entity: BTreeMap<String, usize>,
-    /// Application ids found in the store infos.
-    pub app_ids: Vec<String>,
-    /// Blueprint stores announced in the file.
-    pub blueprint_stores: usize,
-    /// Data chunks in blueprint stores.
-    pub blueprint_chunks: usize,
-    /// Blueprint activation commands (a complete layout sent for the viewer to use).
-    pub blueprint_activations: usize,
-    /// Views in the blueprint (`/view/<id>` entities).
-    pub blueprint_views: usize,
-    /// Every store seen, as "Kind:id".
-    pub stores: Vec<String>,
-}
-
-/// Decode `.rrd` bytes with rerun's decoder and summarise them.
-pub fn summarize_rrd_bytes(bytes: &[u8], path: &Path) -> Result<RrdSummary, VizError> {
-    use rerun::external::re_log_encoding::DecoderApp;
-    use rerun::log::LogMsg;
-    let read_err = |message: String| VizError::Read {
-        path: path.to_path_buf(),
-        message,
-    };
-    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(bytes))
-        .map_err(|e| read_err(e.to_string()))?;
-    let mut summary = RrdSummary::default();
-    for msg in decoder {
-        let msg = msg.map_err(|e| read_err(e.to_string()))?;
-        summary.messages += 1;
-        let store = format!("{:?}:{:?}", msg.store_id().kind(), msg.store_id());
-        if !summary.stores.contains(&store) {
-            summary.stores.push(store);
-        }
-        match &msg {
-            LogMsg::SetStoreInfo(info) => {
-                if info.info.store_id.kind() == rerun::StoreKind::Blueprint {
-                    summary.blueprint_stores += 1;
-                    continue;
-                }
-                let app = info.info.application_id().to_string();
-                if !summary.app_ids.contains(&app) {
-                    summary.app_ids.push(app);
-                }
-            }
-            LogMsg::ArrowMsg(store, arrow) => {
-                let chunk = rerun::log::Chunk::from_arrow_msg(arrow)
-                    .map_err(|e| read_err(e.to_string()))?;
-                let path = chunk.entity_path().to_string();
-                if store.kind() == rerun::StoreKind::Blueprint {
-                    summary.blueprint_chunks += 1;
-                    let parts: Vec<&str> = path.trim_start_matches('/').split('/').collect();
-                    if let ["view", _] = parts.as_slice() {
-                        summary.blueprint_views += 1;
-                    }
-                    continue;
-                }
-                *summary.chunks_per_entity.entry(path).or_default() += 1;
-            }
-            LogMsg::BlueprintActivationCommand(_) => summary.blueprint_activations += 1,
-        }
-    }
-    Ok(summary)
-}
-
-/// Read and summarise an `.rrd` file.
-pub fn read_rrd(path: &Path) -> Result<RrdSummary, VizError> {
-    let bytes = std::fs::read(path).map_err(|e| VizError::Read {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    summarize_rrd_bytes(&bytes, path)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::blade::{BladeParams, LadderModel};
-
-    /// Log the first three clamped modes to memory and decode them back with rerun's decoder: one
-    /// entity per mode, under the heliotwist application id.
-    #[test]
-    fn memory_recording_reads_back() {
-        let model = LadderModel::new(&BladeParams::thesis());
-        let modes = model.clamped_root_modes(3).expect("modes");
-        let (rec, mem) = Recorder::in_memory().expect("memory sink");
-        rec.log_mode_shapes("clamped", &model.rung_span_m, &modes, 10.0)
-            .expect("log");
-        rec.finish().expect("flush");
-        let bytes = mem.rrd_bytes().expect("encode");
-        let summary = summarize_rrd_bytes(&bytes, Path::new("memory")).expect("decode");
-        assert_eq!(summary.app_ids, vec![APP_ID.to_string()]);
-        for k in 1..=3 {
-            let key = format!("/modes/clamped/mode_{k}");
-            assert!(
-                summary.chunks_per_entity.contains_key(&key),
-                "{key} missing from {:?}",
-                summary.chunks_per_entity
-            );
-        }
-        assert_eq!(
-            summary
-                .chunks_per_entity
-                .keys()
-                .filter(|k| k.starts_with("/modes/"))
-                .count(),
-            3,
-            "{:?}",
-            summary.chunks_per_entity
-        );
-    }
 }

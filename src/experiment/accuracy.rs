@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
-use crate::measure::{Measurer, Prior};
+use crate::measure::Prior;
 use crate::render::noise::Rng;
 use crate::render::{Frame, Renderer};
 use crate::scenario::{Scenario, ScenarioError};
@@ -67,10 +67,11 @@ pub fn monte_carlo(
     seed: u64,
     prior: PriorMode,
 ) -> Result<AccuracyReport, ScenarioError> {
-    let measurer = Measurer::from_scenario(scenario)?;
-    let camera = scenario.mounted_camera()?;
-    let scene = scenario.scene(camera.model.bit_depth, true);
-    let station = scenario.station_m();
+    let measurer = scenario.measurer()?;
+    let camera = &measurer.camera;
+    let scene = scenario.scene(measurer.max_dn, true);
+    let geometry = scenario.blade_geometry();
+    let station = measurer.station_m;
     let trials: Vec<Trial> = (0..count as u64)
         .into_par_iter()
         .map_init(
@@ -89,18 +90,12 @@ pub fn monte_carlo(
                 };
                 let amplitude = (-45.0 + 90.0 * rng.uniform()).to_radians();
                 let pressure = PHYSICAL_SOLAR_PRESSURE_1AU_PA * rng.uniform();
-                let coning = crate::geometry::Coning {
-                    solar_pressure_pa: pressure,
-                    ..scenario.coning()
-                };
                 let blade = DeformedBlade::from_profile(
-                    scenario.geometry.elements,
-                    scenario.blade.chord_m,
-                    coning,
+                    &geometry.with_solar_pressure(pressure),
                     profile,
                     amplitude,
                 );
-                renderer.render_into(&camera, &blade, &scene, station, seed + k, frame);
+                renderer.render_into(camera, &blade, &scene, station, seed + k, frame);
                 let truth = blade.twist_at(station);
                 let p = match prior {
                     PriorMode::None => None,
@@ -110,14 +105,21 @@ pub fn monte_carlo(
                         solar_pressure_pa: pressure * (0.98 + 0.04 * rng.uniform()),
                     }),
                 };
-                let est = measurer.measure(frame, p);
+                let result = measurer.measure(frame, p);
+                let quality = match &result {
+                    Ok(m) => m.quality,
+                    Err(r) => r.quality,
+                };
                 Trial {
                     true_deg: truth.to_degrees(),
-                    estimate_deg: est.differential_twist_rad.map(f64::to_degrees),
-                    fallback: est.quality.fallback_used,
-                    reason: est.reason.as_ref().map(|r| r.to_string()),
-                    residual_px: est.quality.fit_residual_px,
-                    edge_points: est.quality.edge_points,
+                    estimate_deg: result
+                        .as_ref()
+                        .ok()
+                        .map(|m| m.differential_twist_rad.to_degrees()),
+                    fallback: quality.fallback_used,
+                    reason: result.as_ref().err().map(|r| r.reason.to_string()),
+                    residual_px: quality.fit_residual_px,
+                    edge_points: quality.edge_points,
                 }
             },
         )

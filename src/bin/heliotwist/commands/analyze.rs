@@ -1,0 +1,44 @@
+//! `heliotwist analyze`: margins of the inner or outer loop, and their plots.
+
+use std::path::PathBuf;
+
+use heliotwist::analysis::loops::{analyze_loop, LoopKind};
+
+use super::{create_dir, Context, JsonFlag, UsageError};
+
+/// `analyze`'s flags.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Which loop.
+    #[arg(long = "loop", value_enum, default_value_t = LoopKind::Outer)]
+    loop_kind: LoopKind,
+    #[command(flatten)]
+    json: JsonFlag,
+    /// Write Bode, Nyquist and pole-zero plots (PNG and SVG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+}
+
+impl Args {
+    /// Run the command.
+    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+        let system = ctx.scenario()?.closed_loop();
+        if self.loop_kind == LoopKind::Outer && system.lag.gain == 0.0 {
+            return Err(UsageError(
+                "controller.outer_gain is 0: there is no outer loop to analyse".into(),
+            )
+            .into());
+        }
+        let report = analyze_loop(&system, self.loop_kind);
+        if let Some(dir) = &self.plot {
+            create_dir(dir)?;
+            heliotwist::viz::plot::loop_plots(&system, &report, dir)?;
+        }
+        if self.json.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print!("{}", report.to_table());
+        }
+        Ok(())
+    }
+}

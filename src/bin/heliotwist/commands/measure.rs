@@ -1,0 +1,64 @@
+//! `heliotwist measure`: the differential twist at the station in a frame file.
+
+use std::path::PathBuf;
+
+use heliotwist::measure::{read_frame, MeasureReport};
+use heliotwist::render::truth::FrameTruth;
+use heliotwist::viz::rerun_adapter::Recorder;
+
+use super::{Context, JsonFlag, UsageError};
+
+/// `measure`'s flags.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The frame (16-bit PNG of the sensor's values).
+    frame: PathBuf,
+    /// Its ground truth, to report the error.
+    #[arg(long, value_name = "FRAME.json")]
+    truth: Option<PathBuf>,
+    #[command(flatten)]
+    json: JsonFlag,
+    /// Write a rerun recording of the frame with the detected (and, with --truth, true) edges.
+    #[arg(long, value_name = "FILE.rrd")]
+    rrd: Option<PathBuf>,
+}
+
+impl Args {
+    /// Run the command.
+    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+        let measurer = ctx.scenario()?.measurer()?;
+        let frame = read_frame(&self.frame)?;
+        let truth = match &self.truth {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|e| {
+                    UsageError(format!("cannot read truth file {}: {e}", p.display()))
+                })?;
+                let t: FrameTruth = serde_json::from_str(&text)
+                    .map_err(|e| UsageError(format!("truth file {}: {e}", p.display())))?;
+                Some(t)
+            }
+            None => None,
+        };
+        let result = measurer.measure(&frame, None);
+        if let Some(path) = &self.rrd {
+            let rec = Recorder::to_file(path)?;
+            rec.log_camera(&measurer.camera)?;
+            rec.log_frame(0.0, &frame, measurer.max_dn)?;
+            rec.log_estimate(0.0, &result, truth.as_ref().map(|t| &t.station.edges))?;
+            rec.finish()?;
+        }
+        let report = MeasureReport::new(
+            &result,
+            measurer.station_m,
+            truth
+                .as_ref()
+                .map(|t| t.station.true_differential_twist_rad),
+        );
+        if self.json.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print!("{}", report.to_text(&result));
+        }
+        Ok(())
+    }
+}

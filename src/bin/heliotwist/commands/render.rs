@@ -1,0 +1,110 @@
+//! `heliotwist render`: one synthetic frame and its ground truth.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use heliotwist::experiment::frame::{render_scenario_frame, TwistSource};
+use heliotwist::geometry::TwistProfile;
+use heliotwist::render::truth::write_frame;
+
+use super::{parse_twist_deg, Context, UsageError};
+
+/// `render`'s flags.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Twist amplitude of a static profile (deg), -90 to 90.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = 0.0, value_parser = parse_twist_deg)]
+    twist_deg: f64,
+    /// Static twist profile.
+    #[arg(long, value_enum, default_value_t = TwistProfile::Collective)]
+    profile: TwistProfile,
+    /// Rung angles of the dynamics model instead of a profile: JSON {"rung_angle_rad": [...]},
+    /// one value per rung of blade.elements + 1.
+    #[arg(long, value_name = "FILE.json", conflicts_with = "twist_deg")]
+    state: Option<PathBuf>,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Render without noise (the rounded noiseless signal).
+    #[arg(long)]
+    no_noise: bool,
+    /// Output frame (16-bit PNG).
+    #[arg(long, value_name = "FRAME.png")]
+    out: PathBuf,
+    /// Ground-truth JSON (default: FRAME.json beside the frame).
+    #[arg(long, value_name = "FRAME.json")]
+    truth: Option<PathBuf>,
+    /// Also write an 8-bit preview PNG.
+    #[arg(long, value_name = "FILE.png")]
+    preview: Option<PathBuf>,
+}
+
+impl Args {
+    /// Run the command.
+    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+        let scenario = ctx.scenario()?;
+        let out = &self.out;
+        if out
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.eq_ignore_ascii_case("png"))
+            != Some(true)
+        {
+            return Err(UsageError(format!(
+                "--out {}: the frame must be a .png file",
+                out.display()
+            ))
+            .into());
+        }
+        let truth_path = self
+            .truth
+            .clone()
+            .unwrap_or_else(|| out.with_extension("json"));
+        for p in [Some(out), Some(&truth_path), self.preview.as_ref()]
+            .into_iter()
+            .flatten()
+        {
+            let dir = p
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            if !dir.is_dir() {
+                return Err(UsageError(format!(
+                    "{}: directory {} does not exist",
+                    p.display(),
+                    dir.display()
+                ))
+                .into());
+            }
+        }
+        let source = match &self.state {
+            Some(path) => TwistSource::StateFile(path.clone()),
+            None => TwistSource::Profile {
+                profile: self.profile,
+                amplitude_deg: self.twist_deg,
+            },
+        };
+        let image_name = out
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let rendered =
+            render_scenario_frame(&scenario, &source, self.seed, !self.no_noise, &image_name)
+                .map_err(|e| UsageError(e.to_string()))?;
+        write_frame(&rendered.frame, &rendered.truth, out, &truth_path)
+            .map_err(|e| UsageError(e.to_string()))?;
+        if let Some(p) = &self.preview {
+            heliotwist::render::preview(&rendered.frame, rendered.scene.sensor.max_dn)
+                .save(p)
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        println!(
+            "wrote {} and {} (station {:.2} m, true differential twist {:.4} deg)",
+            out.display(),
+            truth_path.display(),
+            rendered.truth.station.span_m,
+            rendered.truth.station.true_differential_twist_deg
+        );
+        Ok(())
+    }
+}

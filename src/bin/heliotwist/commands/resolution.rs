@@ -1,0 +1,82 @@
+//! `heliotwist resolution`: the camera's resolution at the station, optionally measured.
+
+use heliotwist::analysis::resolution::resolution_report;
+use heliotwist::experiment::accuracy::{monte_carlo, PriorMode};
+
+use super::{CameraFlag, Context, JsonFlag, UsageError};
+
+/// `resolution`'s flags.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Sensing station span position in m (default: the scenario's sensing rung, 52.63 m).
+    #[arg(
+        long,
+        value_name = "M",
+        allow_negative_numbers = true,
+        conflicts_with = "stations"
+    )]
+    station: Option<f64>,
+    /// Several stations, comma-separated (m), for a table along the span.
+    #[arg(
+        long,
+        value_name = "A,B,C",
+        value_delimiter = ',',
+        num_args = 1..,
+        allow_negative_numbers = true
+    )]
+    stations: Option<Vec<f64>>,
+    /// Also measure: render and measure --count frames (twist -45..45 deg, collective and
+    /// cyclic, random coning, default noise) at the scenario's station and report the RMS error.
+    #[arg(long)]
+    measured: bool,
+    /// Frames for --measured (at least 1).
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+    count: u64,
+    #[command(flatten)]
+    camera: CameraFlag,
+    #[command(flatten)]
+    json: JsonFlag,
+}
+
+impl Args {
+    /// Run the command.
+    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+        let scenario = self.camera.apply(ctx.scenario()?)?;
+        let cam = scenario.mounted_camera()?;
+        let stations = match (self.station, self.stations) {
+            (_, Some(list)) => list,
+            (Some(s), None) => vec![s],
+            (None, None) => vec![scenario.station_m()],
+        };
+        let report = resolution_report(&cam, scenario.blade.chord_m, scenario.coning(), &stations)
+            .map_err(|e| UsageError(e.to_string()))?;
+        let mc = if self.measured {
+            Some(monte_carlo(
+                &scenario,
+                self.count as usize,
+                1,
+                PriorMode::None,
+            )?)
+        } else {
+            None
+        };
+        if self.json.json {
+            let mut v = serde_json::to_value(&report)?;
+            if let (Some(m), Some(obj)) = (&mc, v.as_object_mut()) {
+                obj.insert("measured_rms_deg".into(), m.measured_rms_deg.into());
+                obj.insert("measured_bias_deg".into(), m.measured_bias_deg.into());
+                obj.insert("measured".into(), serde_json::to_value(m)?);
+            }
+            println!("{}", serde_json::to_string_pretty(&v)?);
+        } else {
+            print!("{}", report.to_table());
+            if let Some(m) = &mc {
+                println!(
+                    "\nMeasured on {} rendered frames ({} valid): RMS error {:.4} deg, bias {:+.4} deg, max {:.4} deg; one-pixel figure {:.4} deg.",
+                    m.count, m.valid, m.measured_rms_deg, m.measured_bias_deg, m.max_abs_error_deg, report.primary.twist_resolution_deg
+                );
+            }
+        }
+        Ok(())
+    }
+}

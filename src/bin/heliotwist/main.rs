@@ -1,0 +1,107 @@
+//! The `heliotwist` command line: parses flags, loads the scenario, calls the library, prints.
+//! One file per subcommand under `commands/`; no physics here. Exit status: 0 success, 2 for an
+//! input the user can fix (a bad flag, scenario value, camera file or frame), 1 for anything else.
+
+mod commands;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use commands::{
+    analyze, config, dataset, demo, export, measure, modes, project, render, resolution, simulate,
+    Context, UsageError,
+};
+
+/// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
+#[derive(Debug, Parser)]
+#[command(name = "heliotwist", version, about, long_about = None)]
+struct Cli {
+    /// Scenario file (TOML). Without it, the thesis defaults (`heliotwist config --print-default`).
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print or check scenario files.
+    Config(config::Args),
+    /// Twist modes of the membrane-ladder blade: clamped root (MacNeal's condition) and free root.
+    Modes(modes::Args),
+    /// Camera resolution at the sensing station (thesis ch. 4): pixel angle, mm per pixel, the
+    /// one-pixel twist resolution, chord width in pixels, the visible span range.
+    Resolution(resolution::Args),
+    /// Projected leading- and trailing-edge pixels of every geometry rung for a static twist profile.
+    Project(project::Args),
+    /// Loop analysis: crossover, phase and gain margins, Nyquist vs eigenvalues, Bode/Nyquist/pole-zero plots.
+    Analyze(analyze::Args),
+    /// Write the state-space matrices (A, B, C, D with named states) as JSON for any control toolbox.
+    ExportStateSpace(export::Args),
+    /// Render a synthetic NanoCam frame (16-bit PNG of 10-bit values) with its ground truth.
+    Render(render::Args),
+    /// Measure the differential twist at the sensing station in a frame.
+    Measure(measure::Args),
+    /// Generate a dataset of frames over a documented range of states and noise levels.
+    Dataset(dataset::Args),
+    /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
+    Simulate(simulate::Args),
+    /// The end-to-end demo: the closed loop with ideal, quantised and image sensing, a summary,
+    /// the JSON, the plots and a rerun recording in one folder.
+    Demo(demo::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ctx = Context {
+        config: cli.config.clone(),
+    };
+    let result = match cli.command {
+        Command::Config(a) => a.run(&ctx),
+        Command::Modes(a) => a.run(&ctx),
+        Command::Resolution(a) => a.run(&ctx),
+        Command::Project(a) => a.run(&ctx),
+        Command::Analyze(a) => a.run(&ctx),
+        Command::ExportStateSpace(a) => a.run(&ctx),
+        Command::Render(a) => a.run(&ctx),
+        Command::Measure(a) => a.run(&ctx),
+        Command::Dataset(a) => a.run(&ctx),
+        Command::Simulate(a) => a.run(&ctx),
+        Command::Demo(a) => a.run(&ctx),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            if is_input_error(&err) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+/// Whether the error is in something the user gave (exit status 2).
+fn is_input_error(err: &anyhow::Error) -> bool {
+    use heliotwist::experiment::ExperimentError;
+    err.downcast_ref::<UsageError>().is_some()
+        || err
+            .downcast_ref::<heliotwist::scenario::ScenarioError>()
+            .is_some()
+        || err
+            .downcast_ref::<heliotwist::validate::InvalidValue>()
+            .is_some()
+        || err
+            .downcast_ref::<heliotwist::camera::CameraFileError>()
+            .is_some()
+        || err
+            .downcast_ref::<heliotwist::measure::FrameReadError>()
+            .is_some()
+        || matches!(
+            err.downcast_ref::<ExperimentError>(),
+            Some(ExperimentError::Scenario(_))
+        )
+}

@@ -1,0 +1,57 @@
+//! Runs that need a whole scenario: the simulate report ([`simulate`]), the measured-resolution
+//! Monte Carlo ([`accuracy`]), datasets of frames ([`dataset`]) and the end-to-end demo
+//! ([`demo`]). Above [`crate::scenario`]: each builds its stages from the scenario's builders and
+//! runs them; nothing here rewrites the user's configuration.
+
+pub mod accuracy;
+pub mod dataset;
+pub mod demo;
+pub mod frame;
+pub mod simulate;
+
+/// Why an experiment could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The scenario (or its camera file) cannot be used.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The simulation could not run or diverged.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    /// A recording, plot or output file could not be written.
+    #[error(transparent)]
+    Viz(#[from] crate::viz::rerun_adapter::VizError),
+    /// A plot could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] crate::viz::plot::PlotError),
+    /// An output file could not be written.
+    #[error("writing {path}: {message}")]
+    Write {
+        /// The file or folder.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// A progress bar on stderr (hidden when `visible` is false or stderr is not a terminal), with
+/// `len` steps and `unit` after the counts ("frames"), or a percentage when `unit` is empty.
+pub fn progress_bar(visible: bool, len: u64, unit: &str) -> indicatif::ProgressBar {
+    let bar = if visible {
+        indicatif::ProgressBar::new(len)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let template = if unit.is_empty() {
+        "{spinner} [{elapsed_precise}] {wide_bar} {percent}% (eta {eta})".to_string()
+    } else {
+        format!(
+            "{{spinner}} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}} {unit} (eta {{eta}})"
+        )
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}

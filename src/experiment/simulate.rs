@@ -1,0 +1,349 @@
+//! `heliotwist simulate`: a maneuver run and a free-decay run with the chosen sensor, summarised
+//! with the figures of thesis Section 3.2-3.3.
+
+use serde::Serialize;
+
+use super::ExperimentError;
+use crate::scenario::Scenario;
+use crate::sensing::image::{FrameHook, FrameRecord, ImageSensor};
+use crate::sensing::{Sensor, SensorKind};
+use crate::sim::damping::{envelope_fit, EnvelopeFit};
+use crate::sim::{
+    loop_is_linear, run, summarise, RunSummary, SensorStats, SimError, SimulationRecords,
+};
+use crate::validate::{check_range, InvalidValue};
+
+/// Everything `simulate --json` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationReport {
+    /// Sensor name.
+    pub sensor: String,
+    /// Simulated maneuver time (s).
+    pub duration_s: f64,
+    /// Integration step (s).
+    pub step_s: f64,
+    /// Whether the outer loop is on (outer gain > 0).
+    pub outer_loop: bool,
+    /// Maneuver figures.
+    #[serde(flatten)]
+    pub summary: RunSummary,
+    /// First-mode damping ratio from the free-decay record of theta_tip (envelope fit); null if the
+    /// record had too few peaks.
+    pub first_mode_damping_ratio: Option<f64>,
+    /// First-mode damping ratio from the linearised closed loop's eigenvalues; null when the loop is
+    /// not linear (quantised or sampled sensor, LuGre friction).
+    pub first_mode_damping_ratio_eig: Option<f64>,
+    /// First-mode frequency (cycles per rev), from the free decay.
+    pub first_mode_freq_per_rev: Option<f64>,
+    /// Details of the envelope fit.
+    pub free_decay: Option<EnvelopeFit>,
+    /// Sensor counters over the maneuver run.
+    pub sensor_stats: SensorStats,
+    /// Image sensing figures (maneuver and free decay together), with the image sensor only.
+    #[serde(flatten)]
+    pub image: Option<ImageSummary>,
+}
+
+/// Image-in-the-loop figures: frames, invalid frames, measurement error and per-stage time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ImageSummary {
+    /// Camera samples (frames) in both runs.
+    pub frames: usize,
+    /// Frames without a valid measurement (the loop held the last valid value).
+    pub invalid_frames: usize,
+    /// Of those, lost to the injected frame drop.
+    pub dropped_frames: usize,
+    /// RMS of the estimate against the true differential twist over the valid frames (deg).
+    pub measurement_rms_error_deg: f64,
+    /// Mean time to render a frame (ms).
+    pub render_ms_per_frame: f64,
+    /// Mean time to measure a frame (ms).
+    pub measure_ms_per_frame: f64,
+    /// Mean time of the control (integration) per frame: the runs' wall time less render and
+    /// measure (ms). The maneuver and the free decay run in parallel, so the wall clock is shorter.
+    pub control_ms_per_frame: f64,
+}
+
+/// Which sensor closes the outer loop, with the image sensor's seed and frame loss.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SensorChoice {
+    /// The true differential twist.
+    Ideal,
+    /// Quantised to `sensing.quantizer_step_deg`.
+    Quantized,
+    /// Rendered and measured frames at `sensing.camera_rate_hz`.
+    Image {
+        /// Seed of frame 0 (frame k uses seed + k; the free decay's frames continue after).
+        seed: u64,
+        /// Probability that a frame is lost.
+        drop_probability: f64,
+    },
+}
+
+impl SensorChoice {
+    /// The choice for a sensor kind; `seed` and `drop_probability` (0 to 1) apply to the image
+    /// sensor only, and a frame loss with another sensor is an error naming `--drop-frames`.
+    pub fn new(kind: SensorKind, seed: u64, drop_probability: f64) -> Result<Self, InvalidValue> {
+        check_range(
+            "--drop-frames",
+            drop_probability,
+            0.0,
+            1.0,
+            "(a probability)",
+        )?;
+        match kind {
+            SensorKind::Ideal | SensorKind::Quantized if drop_probability > 0.0 => {
+                Err(InvalidValue::new(
+                    "--drop-frames",
+                    drop_probability,
+                    "0 unless --sensor image (only camera frames can be lost)",
+                ))
+            }
+            SensorKind::Ideal => Ok(Self::Ideal),
+            SensorKind::Quantized => Ok(Self::Quantized),
+            SensorKind::Image => Ok(Self::Image {
+                seed,
+                drop_probability,
+            }),
+        }
+    }
+
+    /// The kind of sensor.
+    pub fn kind(&self) -> SensorKind {
+        match self {
+            Self::Ideal => SensorKind::Ideal,
+            Self::Quantized => SensorKind::Quantized,
+            Self::Image { .. } => SensorKind::Image,
+        }
+    }
+}
+
+/// The frames of an image-sensing run.
+#[derive(Debug, Clone, Default)]
+pub struct ImageRecords {
+    /// Maneuver frames.
+    pub maneuver: Vec<FrameRecord>,
+    /// Free-decay frames.
+    pub free_decay: Vec<FrameRecord>,
+}
+
+/// Everything one simulation produced.
+#[derive(Debug, Clone)]
+pub struct SimulationRun {
+    /// The figures `simulate --json` prints.
+    pub report: SimulationReport,
+    /// The time histories.
+    pub records: SimulationRecords,
+    /// The camera samples (image sensor only).
+    pub images: ImageRecords,
+}
+
+/// Run the scenario's maneuver and free decay with a sensor choice. `hook` (image sensor only)
+/// sees every rendered frame of the maneuver run, e.g. to log some to rerun. `progress` follows
+/// the maneuver run (0 to 1).
+pub fn simulate(
+    scenario: &Scenario,
+    choice: SensorChoice,
+    hook: Option<FrameHook<'_>>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimulationRun, ExperimentError> {
+    let (report, records, images) = match choice {
+        SensorChoice::Ideal => {
+            let (mut a, mut b) = (scenario.ideal_sensor(), scenario.ideal_sensor());
+            return Ok(simulate_with_sensors(scenario, &mut a, &mut b, progress)?);
+        }
+        SensorChoice::Quantized => {
+            let (mut a, mut b) = (scenario.quantized_sensor(), scenario.quantized_sensor());
+            return Ok(simulate_with_sensors(scenario, &mut a, &mut b, progress)?);
+        }
+        SensorChoice::Image {
+            seed,
+            drop_probability,
+        } => {
+            let mut a = scenario.image_sensor(seed, drop_probability)?;
+            let rate = scenario.sensing.camera_rate_hz;
+            let frames_a = (scenario.simulation.duration_s * rate).ceil() as u64 + 1;
+            let mut b = a.fresh(seed + frames_a);
+            if let Some(h) = hook {
+                a = a.with_hook(h);
+            }
+            let SimulationRun {
+                report: mut r,
+                records: rec,
+                ..
+            } = simulate_with_sensors(scenario, &mut a, &mut b, progress)?;
+            r.image = Some(image_summary(&a, &b, &rec));
+            let images = ImageRecords {
+                maneuver: std::mem::take(&mut a.records),
+                free_decay: std::mem::take(&mut b.records),
+            };
+            (r, rec, images)
+        }
+    };
+    Ok(SimulationRun {
+        report,
+        records,
+        images,
+    })
+}
+
+/// The image figures of the two runs together.
+fn image_summary(a: &ImageSensor, b: &ImageSensor, rec: &SimulationRecords) -> ImageSummary {
+    let wall = rec.maneuver.wall_s + rec.free_decay.wall_s;
+    let (sa, sb) = (a.stats(), b.stats());
+    let frames = sa.frames + sb.frames;
+    let rendered = (frames - sa.dropped_frames - sb.dropped_frames).max(1) as f64;
+    let render_s = a.times.render_s + b.times.render_s;
+    let measure_s = a.times.measure_s + b.times.measure_s;
+    let (valid_a, valid_b) = (sa.valid_frames as f64, sb.valid_frames as f64);
+    let rms = ((sa.measurement_rms_error_deg.powi(2) * valid_a
+        + sb.measurement_rms_error_deg.powi(2) * valid_b)
+        / (valid_a + valid_b).max(1.0))
+    .sqrt();
+    ImageSummary {
+        frames,
+        invalid_frames: sa.invalid_frames + sb.invalid_frames,
+        dropped_frames: sa.dropped_frames + sb.dropped_frames,
+        measurement_rms_error_deg: rms,
+        render_ms_per_frame: 1e3 * render_s / rendered,
+        measure_ms_per_frame: 1e3 * measure_s / rendered,
+        control_ms_per_frame: 1e3 * (wall - render_s - measure_s).max(0.0) / frames.max(1) as f64,
+    }
+}
+
+/// Run the scenario's maneuver with `maneuver_sensor`, and a free decay from the first
+/// closed-loop mode with `decay_sensor` (a second sensor of the same kind, so each run starts
+/// fresh). `progress` follows the maneuver run. The result has no image records.
+pub fn simulate_with_sensors(
+    scenario: &Scenario,
+    maneuver_sensor: &mut dyn Sensor,
+    decay_sensor: &mut (dyn Sensor + Send),
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimulationRun, SimError> {
+    let system = scenario.closed_loop();
+    let spin = scenario.blade_params().spin_rate_rad_s;
+    let reference = scenario.reference();
+    let opts = scenario.run_options();
+    let decay_opts = scenario.free_decay_options();
+    let name = maneuver_sensor.kind().name().to_string();
+    let linear = loop_is_linear(&system, maneuver_sensor, &opts);
+    let x0 = system.first_mode_state(
+        scenario
+            .simulation
+            .free_decay_tip_amplitude_deg
+            .to_radians(),
+    )?;
+    let hold = reference.hold();
+    // The maneuver and the free decay are independent runs: the decay runs on a second thread
+    // (same numbers as running them in turn; each has its own sensor and seeds).
+    let (maneuver_result, decay_result) = std::thread::scope(|scope| {
+        let decay = scope.spawn(|| {
+            run(
+                &system,
+                &hold,
+                decay_sensor,
+                &decay_opts,
+                Some(&x0),
+                &mut |_| {},
+            )
+        });
+        let maneuver = run(&system, &reference, maneuver_sensor, &opts, None, progress);
+        (maneuver, decay.join())
+    });
+    let maneuver_run = maneuver_result?;
+    let (maneuver, stats) = (maneuver_run.record, maneuver_run.stats);
+    let free_decay = match decay_result {
+        Ok(r) => r?.record,
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
+    let summary = summarise(&maneuver, &reference);
+    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad);
+    let eig = linear.then(|| system.first_mode_damping_eig()).flatten();
+    Ok(SimulationRun {
+        report: SimulationReport {
+            sensor: name,
+            duration_s: opts.duration_s,
+            step_s: opts.step_s,
+            outer_loop: system.lag.gain > 0.0,
+            summary,
+            first_mode_damping_ratio: fit.map(|f| f.damping_ratio),
+            first_mode_damping_ratio_eig: eig,
+            first_mode_freq_per_rev: fit.map(|f| f.damped_freq_rad_s / spin),
+            free_decay: fit,
+            sensor_stats: stats,
+            image: None,
+        },
+        records: SimulationRecords {
+            maneuver,
+            free_decay,
+        },
+        images: ImageRecords::default(),
+    })
+}
+
+impl SimulationReport {
+    /// A readable summary.
+    pub fn to_table(&self) -> String {
+        let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.5} %", 100.0 * z));
+        let image = self.image.map_or(String::new(), |i| {
+            format!(
+                "image sensing: {} frames, {} invalid ({} dropped), measurement RMS error {:.4} deg; per frame: render {:.2} ms, measure {:.2} ms, control {:.2} ms\n",
+                i.frames, i.invalid_frames, i.dropped_frames, i.measurement_rms_error_deg, i.render_ms_per_frame, i.measure_ms_per_frame, i.control_ms_per_frame
+            )
+        });
+        image + &format!(
+            "sensor: {} ({} loop), {:.0} s simulated, step {} s\n\
+             root tracking error (steady amplitude of theta_ref - theta_1): {:.4} rad\n\
+             first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\
+             average power V I: {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
+             sensor samples {}, invalid {}\n",
+            self.sensor,
+            if self.outer_loop { "inner + outer" } else { "inner only" },
+            self.duration_s,
+            self.step_s,
+            self.summary.root_tracking_error_rad,
+            pct(self.first_mode_damping_ratio),
+            pct(self.first_mode_damping_ratio_eig),
+            self.summary.avg_power_w,
+            self.summary.peak_friction_torque_nm,
+            self.summary.peak_root_torque_nm,
+            self.sensor_stats.samples,
+            self.sensor_stats.invalid,
+        )
+    }
+}
+
+/// [`simulate`], recorded to rerun when `recorder` is given (the blueprint, the camera, every
+/// `frame_every`-th camera frame with its edges and the 3D blade, the time series), with a
+/// progress bar when `show_progress`.
+pub fn simulate_recorded(
+    scenario: &Scenario,
+    choice: SensorChoice,
+    recorder: Option<&crate::viz::rerun_adapter::Recorder>,
+    frame_every: u64,
+    show_progress: bool,
+) -> Result<SimulationRun, ExperimentError> {
+    use crate::viz::rerun_adapter::SimRecording;
+    let recording = match recorder {
+        Some(rec) => Some(SimRecording::start(
+            rec,
+            scenario.mounted_camera()?,
+            scenario.blade_geometry(),
+            scenario.ladder().rung_span_m,
+            scenario.station_m(),
+            frame_every,
+        )?),
+        None => None,
+    };
+    let bar = super::progress_bar(show_progress, 1000, "");
+    let hook = recording.as_ref().map(SimRecording::frame_hook);
+    let result = simulate(scenario, choice, hook, &mut |f| {
+        bar.set_position((f * 1000.0) as u64)
+    });
+    bar.finish_and_clear();
+    let run = result?;
+    if let Some(r) = recording {
+        r.finish(&run.records.maneuver, &run.images.maneuver)?;
+    }
+    Ok(run)
+}

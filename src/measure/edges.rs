@@ -1,0 +1,193 @@
+//! Sub-pixel edge points across a predicted edge, and the robust line that drops outliers.
+
+use nalgebra::{Point2, Vector2};
+
+use super::cv::fit_line_px;
+use super::measurer::{Edge, Measurer, Params};
+use crate::render::Frame;
+
+impl Measurer {
+    /// Sub-pixel edge points along one predicted edge.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn edge_points(
+        &self,
+        frame: &Frame,
+        edge: Edge,
+        q0: Point2<f64>,
+        tangent: Vector2<f64>,
+        params: &Params,
+        contrasts: &mut Vec<f64>,
+        saturated: &mut (usize, usize),
+    ) -> Vec<Point2<f64>> {
+        let cfg = &self.config;
+        // Outward normal: away from the other edge.
+        let other = match edge {
+            Edge::Leading => self.edge_px(Edge::Trailing, self.station_m, params),
+            Edge::Trailing => self.edge_px(Edge::Leading, self.station_m, params),
+        };
+        let mut normal = Vector2::new(-tangent.y, tangent.x);
+        if let Some(o) = other {
+            if normal.dot(&(q0 - o)) < 0.0 {
+                normal = -normal;
+            }
+        }
+        let window_px = self.window_px(edge, params);
+        let steps = (window_px / cfg.spacing_px).round() as i64;
+        let n_prof = (2.0 * cfg.profile_half_px / 0.25).round() as usize + 1;
+        let mut profile = vec![0.0; n_prof];
+        let mut grad = vec![0.0; n_prof];
+        let mut out = Vec::with_capacity(2 * steps as usize + 1);
+        let max = self.max_dn as f64;
+        for k in -steps..=steps {
+            let c = q0 + tangent * (k as f64 * cfg.spacing_px);
+            let mut inside = true;
+            for (i, v) in profile.iter_mut().enumerate() {
+                let tau = -cfg.profile_half_px + 0.25 * i as f64;
+                let p = c + normal * tau;
+                match bilinear(
+                    frame.as_raw(),
+                    frame.width() as usize,
+                    frame.height() as usize,
+                    p.x,
+                    p.y,
+                ) {
+                    Some(val) => *v = val,
+                    None => {
+                        inside = false;
+                        break;
+                    }
+                }
+            }
+            if !inside {
+                continue;
+            }
+            saturated.1 += 1;
+            if profile[0] >= max - 0.5 {
+                saturated.0 += 1;
+            }
+            // Intensity falls from the blade (tau < 0) to the sky (tau > 0): g = -dI/dtau.
+            for i in 1..n_prof - 1 {
+                grad[i] = -(profile[i + 1] - profile[i - 1]) / 0.5;
+            }
+            grad[0] = 0.0;
+            grad[n_prof - 1] = 0.0;
+            let (imax, gmax) =
+                grad.iter()
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |(bi, bv), (i, &g)| {
+                        if g > bv {
+                            (i, g)
+                        } else {
+                            (bi, bv)
+                        }
+                    });
+            // A step of S DN blurred over ~1.2 px peaks near S / (sqrt(2 pi) 0.6) ~ 0.66 S per px.
+            let step = profile[..n_prof / 4].iter().sum::<f64>() / (n_prof / 4) as f64
+                - profile[3 * n_prof / 4..].iter().sum::<f64>() / (n_prof - 3 * n_prof / 4) as f64;
+            if gmax < 0.3 * cfg.min_contrast_dn || step < cfg.min_contrast_dn {
+                continue;
+            }
+            // The gradient's peak, refined by a parabola through the logarithms of the three samples
+            // around it (exact for a Gaussian-blurred step). A wider centroid would be pulled by the
+            // edge tape's inner boundary, which at large twist lies barely a pixel inside the edge.
+            if imax < 2 || imax + 2 >= n_prof {
+                continue;
+            }
+            let (ga, gb, gc) = (grad[imax - 1], grad[imax], grad[imax + 1]);
+            if ga <= 0.0 || gc <= 0.0 {
+                continue;
+            }
+            let (la, lb, lc) = (ga.ln(), gb.ln(), gc.ln());
+            let denom = la - 2.0 * lb + lc;
+            if denom >= 0.0 {
+                continue;
+            }
+            let offset = (0.5 * (la - lc) / denom).clamp(-0.5, 0.5);
+            let tau = -cfg.profile_half_px + 0.25 * (imax as f64 + offset);
+            contrasts.push(step);
+            out.push(c + normal * tau);
+        }
+        out
+    }
+}
+
+/// Bilinear sample of a row-major `width` x `height` image at (u, v) in pixel coordinates (pixel
+/// centres at integers); `None` outside `[0, width - 1] x [0, height - 1]`. The one sampler of the
+/// crate's measurement: frames (u16) and gradient windows (f32) alike.
+pub fn bilinear<T: Copy + Into<f64>>(
+    values: &[T],
+    width: usize,
+    height: usize,
+    u: f64,
+    v: f64,
+) -> Option<f64> {
+    if width < 2 || height < 2 || values.len() < width * height {
+        return None;
+    }
+    if !(u >= 0.0 && v >= 0.0 && u <= (width - 1) as f64 && v <= (height - 1) as f64) {
+        return None;
+    }
+    let (x, y) = (
+        (u.floor() as usize).min(width - 2),
+        (v.floor() as usize).min(height - 2),
+    );
+    let (fx, fy) = (u - x as f64, v - y as f64);
+    let at = |c: usize, r: usize| values[r * width + c].into();
+    Some(
+        (1.0 - fy) * ((1.0 - fx) * at(x, y) + fx * at(x + 1, y))
+            + fy * ((1.0 - fx) * at(x, y + 1) + fx * at(x + 1, y + 1)),
+    )
+}
+
+/// Points more than 1.5 px from a robust line through them are dropped (OpenCV fitLine).
+pub(super) fn reject_outliers(points: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
+    if points.len() < 3 {
+        return points;
+    }
+    match fit_line_px(&points) {
+        Ok(line) => {
+            let keep: Vec<Point2<f64>> = points
+                .iter()
+                .copied()
+                .filter(|p| line.distance_px(p).abs() < 1.5)
+                .collect();
+            // A second pass on the inliers, tighter.
+            match fit_line_px(&keep) {
+                Ok(l2) if keep.len() >= 3 => keep
+                    .into_iter()
+                    .filter(|p| l2.distance_px(p).abs() < 1.0)
+                    .collect(),
+                _ => keep,
+            }
+        }
+        Err(_) => points,
+    }
+}
+
+pub(super) fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A linear ramp is reproduced exactly at any interior point, and the borders are inclusive.
+    #[test]
+    fn bilinear_is_exact_on_a_plane() {
+        let (w, h) = (5, 4);
+        let img: Vec<u16> = (0..w * h)
+            .map(|i| (3 * (i % w) + 7 * (i / w)) as u16)
+            .collect();
+        for (u, v) in [(0.0, 0.0), (1.25, 2.5), (4.0, 3.0), (3.999, 0.001)] {
+            let got = bilinear(&img, w, h, u, v).expect("inside");
+            assert!((got - (3.0 * u + 7.0 * v)).abs() < 1e-9, "{u},{v}: {got}");
+        }
+        assert!(bilinear(&img, w, h, -0.01, 1.0).is_none());
+        assert!(bilinear(&img, w, h, 1.0, 3.01).is_none());
+    }
+}

@@ -1,0 +1,196 @@
+//! What a measurement returns: a [`TwistMeasurement`] or a [`Rejection`] that says why not, never
+//! a number beside a `valid: false`.
+
+use serde::Serialize;
+
+use crate::camera::Pixel;
+
+/// What the previous frame said (or a default): the starting point of the fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Prior {
+    /// Differential twist at the station (rad).
+    pub differential_twist_rad: f64,
+    /// Solar pressure behind the coning (Pa).
+    pub solar_pressure_pa: f64,
+}
+
+/// Why a frame could not be measured.
+#[derive(Debug, Clone, PartialEq, Serialize, thiserror::Error)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum InvalidReason {
+    /// The frame's size is not the camera's.
+    #[error("frame is {width} x {height} px; the camera is {expected_width} x {expected_height}")]
+    WrongSize {
+        /// Frame width.
+        width: u32,
+        /// Frame height.
+        height: u32,
+        /// Camera width.
+        expected_width: u32,
+        /// Camera height.
+        expected_height: u32,
+    },
+    /// Values exceed the sensor's range.
+    #[error("frame has values up to {max_value}, above the sensor's {bit_depth}-bit range (0 to {max_allowed})")]
+    WrongBitDepth {
+        /// Largest value found.
+        max_value: u16,
+        /// Sensor bit depth.
+        bit_depth: u32,
+        /// Largest allowed value.
+        max_allowed: u16,
+    },
+    /// Too much of the region around the station is at the sensor's maximum.
+    #[error("{percent:.0} % of the pixels around the station are saturated")]
+    Saturated {
+        /// Saturated share of the region (%).
+        percent: f64,
+    },
+    /// No blade edges were found anywhere the station can be (blank frame, blade out of view).
+    #[error("no blade edges found where the station can be (blank frame or blade out of view)")]
+    NoEdges,
+    /// Edges were found but too few or too weak to fit.
+    #[error("edges too weak to fit: {leading} leading and {trailing} trailing edge points (need {needed} each)")]
+    WeakEdges {
+        /// Leading-edge points found.
+        leading: usize,
+        /// Trailing-edge points found.
+        trailing: usize,
+        /// Needed per edge.
+        needed: usize,
+    },
+    /// The geometry fit did not converge to a consistent blade.
+    #[error("the blade model does not fit the edges (RMS residual {residual_px:.2} px)")]
+    FitFailed {
+        /// RMS normal residual (px).
+        residual_px: f64,
+    },
+}
+
+/// Quality figures of a measurement (or of the attempt, for a rejection).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Quality {
+    /// Edge points used (both edges).
+    pub edge_points: usize,
+    /// RMS normal distance of the points from the fitted edge curves (px).
+    pub fit_residual_px: f64,
+    /// Median step across the edges (DN).
+    pub contrast_dn: f64,
+    /// Whether the whole-region search was needed.
+    pub fallback_used: bool,
+    /// Fit iterations.
+    pub iterations: usize,
+}
+
+/// A frame measured: the differential twist at the station and what the fit found with it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TwistMeasurement {
+    /// Differential twist theta_station - theta_1 (rad).
+    pub differential_twist_rad: f64,
+    /// Twist gradient along the span at the station (rad/m).
+    pub twist_gradient_rad_per_m: f64,
+    /// Solar pressure of the fitted coning (Pa).
+    pub solar_pressure_pa: f64,
+    /// Quality figures.
+    pub quality: Quality,
+    /// Leading-edge points used (px).
+    pub leading_edge_points_px: Vec<Pixel>,
+    /// Trailing-edge points used (px).
+    pub trailing_edge_points_px: Vec<Pixel>,
+}
+
+impl TwistMeasurement {
+    /// The prior for the next frame.
+    pub fn as_prior(&self) -> Prior {
+        Prior {
+            differential_twist_rad: self.differential_twist_rad,
+            solar_pressure_pa: self.solar_pressure_pa,
+        }
+    }
+
+    /// Every edge point, leading then trailing (px).
+    pub fn edge_points_px(&self) -> impl Iterator<Item = &Pixel> {
+        self.leading_edge_points_px
+            .iter()
+            .chain(&self.trailing_edge_points_px)
+    }
+}
+
+/// A frame that could not be measured, and how far the attempt got.
+#[derive(Debug, Clone, PartialEq, Serialize, thiserror::Error)]
+#[error("{reason}")]
+pub struct Rejection {
+    /// Why.
+    pub reason: InvalidReason,
+    /// The attempt's figures (edge points found, residual, whether the search ran).
+    pub quality: Quality,
+}
+
+/// The outcome of measuring one frame.
+pub type MeasureResult = Result<TwistMeasurement, Rejection>;
+
+/// `measure --json`: the outcome in degrees, with the error against a truth file when given.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeasureReport {
+    /// Whether a measurement was made.
+    pub valid: bool,
+    /// The differential twist (deg); null when invalid.
+    pub differential_twist_deg: Option<f64>,
+    /// Span position of the station (m).
+    pub station_m: f64,
+    /// The truth file's differential twist (deg), when one was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub true_differential_twist_deg: Option<f64>,
+    /// Measured minus true (deg), when both exist.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_deg: Option<f64>,
+    /// Why not, when invalid.
+    pub reason: Option<String>,
+    /// The measurement (or rejection) in full.
+    pub estimate: serde_json::Value,
+}
+
+impl MeasureReport {
+    /// Summarise a result at `station_m`, against the true twist (rad) when known.
+    pub fn new(result: &MeasureResult, station_m: f64, true_twist_rad: Option<f64>) -> Self {
+        let deg = result
+            .as_ref()
+            .ok()
+            .map(|m| m.differential_twist_rad.to_degrees());
+        let true_deg = true_twist_rad.map(f64::to_degrees);
+        let estimate = match result {
+            Ok(m) => serde_json::to_value(m),
+            Err(r) => serde_json::to_value(r),
+        }
+        .unwrap_or(serde_json::Value::Null);
+        Self {
+            valid: result.is_ok(),
+            differential_twist_deg: deg,
+            station_m,
+            true_differential_twist_deg: true_deg,
+            error_deg: deg.zip(true_deg).map(|(a, b)| a - b),
+            reason: result.as_ref().err().map(|r| r.reason.to_string()),
+            estimate,
+        }
+    }
+
+    /// One or two readable lines.
+    pub fn to_text(&self, result: &MeasureResult) -> String {
+        let mut out = match result {
+            Ok(m) => format!(
+                "differential twist at {:.2} m: {:.4} deg ({} edge points, residual {:.3} px, contrast {:.0} DN{})\n",
+                self.station_m,
+                m.differential_twist_rad.to_degrees(),
+                m.quality.edge_points,
+                m.quality.fit_residual_px,
+                m.quality.contrast_dn,
+                if m.quality.fallback_used { ", after a full search" } else { "" }
+            ),
+            Err(r) => format!("invalid: {}\n", r.reason),
+        };
+        if let (Some(t), Some(e)) = (self.true_differential_twist_deg, self.error_deg) {
+            out += &format!("truth {t:.4} deg, error {e:+.4} deg\n");
+        }
+        out
+    }
+}

@@ -1,0 +1,346 @@
+//! From a frame to the differential twist at the sensing station: the [`Measurer`] and its model
+//! of where the station's edges are.
+//!
+//! # Method
+//!
+//! 1. **Check the frame**: its size must be the camera's; values above the sensor's range mean a
+//!    wrong bit depth; a saturated or featureless region around the station cannot be measured.
+//! 2. **Predict** where the station's leading and trailing edges are, from the camera model and the
+//!    prior (the last estimate of twist and coning, or the blade's default coning).
+//! 3. **Sub-pixel edge points** ([`super::edges`]): along each predicted edge, every 0.5 px over at
+//!    most +/-30 px (and at most +/-18 m of span), a profile is sampled across the edge (bilinear,
+//!    0.25 px steps, +/-6 px); the edge point is the peak of the intensity gradient, refined by a
+//!    parabola through the logarithms of the three samples around it (exact for a Gaussian-blurred
+//!    step). Points whose step is below the contrast threshold are dropped.
+//! 4. **Outliers**: a least-squares line per edge (OpenCV `fitLine`, `DIST_L2`) rejects points more
+//!    than 1.5 px from it, then a second line through the inliers those more than 1 px away.
+//! 5. **Geometry fit** ([`super::fit`]): the blade near the station,
+//!    `theta(r) = theta_s + g (r - r_s) + k (r - r_s)^2 / 2`, and the coning of Eq. 4.1 with unknown
+//!    solar pressure `p_n`, is projected through the camera model; Levenberg-Marquardt adjusts the
+//!    four parameters `(theta_s, g, k, p_n)` so both projected edge curves pass through both edges'
+//!    points (normal distances). Each edge point thus meets its ray's intersection with the modelled
+//!    blade: no small-angle shortcut. Twist moves the two edges in opposite directions in the image
+//!    and coning moves them together, so both are determined.
+//! 6. **Fallback** ([`super::search`]): when too few edge points are found where the prior says (the
+//!    blade moved, or no prior), OpenCV's Sobel gradient of the whole region the station can occupy
+//!    is searched over a grid of twist (-85 to 85 deg) and coning (0 to 1.2e-5 Pa), and steps 2-5
+//!    rerun from the best.
+//!
+//! The camera pitches with the root, so the image measures `theta_station - theta_1` directly.
+
+use nalgebra::{Point2, Vector2};
+use serde::Serialize;
+
+use super::edges::{median, reject_outliers};
+use super::estimate::{InvalidReason, MeasureResult, Prior, Quality, Rejection, TwistMeasurement};
+use crate::camera::MountedCamera;
+use crate::geometry::Coning;
+use crate::render::Frame;
+
+/// Tuning of the pipeline (pixels of the frame).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeasureConfig {
+    /// Half-length of the sampled stretch of each edge, along the edge (px), at most.
+    pub window_half_px: f64,
+    /// Half-length of the sampled stretch in span (m), at most: far from the camera the edge's image
+    /// is short per metre, and beyond about +/-18 m the local quadratic twist model stops holding.
+    pub window_half_span_m: f64,
+    /// Spacing of the profiles along the edge (px).
+    pub spacing_px: f64,
+    /// Half-length of each profile across the edge (px).
+    pub profile_half_px: f64,
+    /// Smallest step across an edge that counts as an edge (DN).
+    pub min_contrast_dn: f64,
+    /// Fewest edge points per edge for a measurement.
+    pub min_points_per_edge: usize,
+    /// Largest RMS normal residual of a valid fit (px).
+    pub max_residual_px: f64,
+}
+
+impl Default for MeasureConfig {
+    fn default() -> Self {
+        Self {
+            window_half_px: 30.0,
+            window_half_span_m: 18.0,
+            spacing_px: 0.5,
+            profile_half_px: 6.0,
+            min_contrast_dn: 60.0,
+            min_points_per_edge: 30,
+            max_residual_px: 0.5,
+        }
+    }
+}
+
+/// The measurement pipeline for one camera, blade and station.
+#[derive(Debug, Clone)]
+pub struct Measurer {
+    /// The camera on its mount.
+    pub camera: MountedCamera,
+    /// Coning template (its solar pressure is the default prior; the fit replaces it).
+    pub coning: Coning,
+    /// Chord (m).
+    pub chord_m: f64,
+    /// Station span (m).
+    pub station_m: f64,
+    /// Largest sensor value.
+    pub max_dn: u16,
+    /// Tuning.
+    pub config: MeasureConfig,
+}
+
+/// Which edge: chordwise coordinate sign (+1 leading, -1 trailing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Edge {
+    /// +c/2.
+    Leading,
+    /// -c/2.
+    Trailing,
+}
+
+impl Edge {
+    pub(super) fn sign(self) -> f64 {
+        match self {
+            Edge::Leading => 1.0,
+            Edge::Trailing => -1.0,
+        }
+    }
+}
+
+/// Model parameters: twist at the station, its span gradient and curvature, solar pressure.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Params {
+    pub(super) theta: f64,
+    pub(super) gradient: f64,
+    pub(super) curvature: f64,
+    pub(super) pressure: f64,
+}
+
+/// Scale of the pressure parameter in the fit (so all three are of order one step).
+pub(super) const PRESSURE_SCALE: f64 = 1e-6;
+
+impl Measurer {
+    /// The pipeline for a camera on its mount, a blade of `chord_m` coned as `coning` (whose solar
+    /// pressure is the default prior), and the station at `station_m` of span.
+    pub fn new(camera: MountedCamera, chord_m: f64, coning: Coning, station_m: f64) -> Self {
+        Self {
+            max_dn: camera.model.max_dn(),
+            camera,
+            coning,
+            chord_m,
+            station_m,
+            config: MeasureConfig::default(),
+        }
+    }
+
+    /// The default prior: no twist, the blade's default coning.
+    pub fn default_prior(&self) -> Prior {
+        Prior {
+            differential_twist_rad: 0.0,
+            solar_pressure_pa: self.coning.solar_pressure_pa,
+        }
+    }
+
+    pub(super) fn coning_for(&self, pressure: f64) -> Coning {
+        Coning {
+            solar_pressure_pa: pressure,
+            ..self.coning
+        }
+    }
+
+    /// The projected edge point at span r for the parameters.
+    pub(super) fn edge_px(&self, edge: Edge, r: f64, p: &Params) -> Option<Point2<f64>> {
+        let dr = r - self.station_m;
+        let theta = p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr;
+        let point =
+            self.coning_for(p.pressure)
+                .section_point(r, edge.sign() * self.chord_m / 2.0, theta);
+        self.camera.pixel_from_blade_unbounded(&point).ok()
+    }
+
+    /// The span distance (m) that moves the station's edge point `px` pixels along the image edge
+    /// (the edge's image speed varies ~1/r^2 along the span), clamped to the blade.
+    pub(super) fn span_for_px(&self, edge: Edge, p: &Params, px: f64) -> f64 {
+        let speed = match (
+            self.edge_px(edge, self.station_m - 0.5, p),
+            self.edge_px(edge, self.station_m + 0.5, p),
+        ) {
+            (Some(a), Some(b)) => (b - a).norm(),
+            _ => 1.0,
+        };
+        (px / speed.max(1e-3)).min(self.coning.span_m)
+    }
+
+    /// The sampled half-length along an edge (px): `window_half_px`, or less where that would span
+    /// more than `window_half_span_m` of blade.
+    pub(super) fn window_px(&self, edge: Edge, p: &Params) -> f64 {
+        let px_per_m = self.config.window_half_px
+            / self
+                .span_for_px(edge, p, self.config.window_half_px)
+                .max(1e-9);
+        self.config
+            .window_half_px
+            .min(self.config.window_half_span_m * px_per_m)
+            .max(8.0)
+    }
+
+    /// Spans from r_s - half to r_s + half, clamped inside the blade (and in front of the camera).
+    pub(super) fn span_samples(&self, half: f64, n: usize) -> Vec<f64> {
+        let lo = (self.station_m - half).max(0.5);
+        let hi = (self.station_m + half).min(self.coning.span_m);
+        (0..=n)
+            .map(|k| lo + (hi - lo) * k as f64 / n as f64)
+            .collect()
+    }
+
+    /// Predicted station point and unit image tangent of an edge (toward increasing span).
+    pub(super) fn edge_frame(&self, edge: Edge, p: &Params) -> Option<(Point2<f64>, Vector2<f64>)> {
+        let q0 = self.edge_px(edge, self.station_m, p)?;
+        let a = self.edge_px(edge, self.station_m - 0.5, p)?;
+        let b = self.edge_px(edge, self.station_m + 0.5, p)?;
+        let t = b - a;
+        let n = t.norm();
+        (n > 0.0 && n.is_finite()).then(|| (q0, t / n))
+    }
+
+    /// Measure a frame. `prior` is the last valid estimate (None: the defaults).
+    pub fn measure(&self, frame: &Frame, prior: Option<Prior>) -> MeasureResult {
+        let (w, h) = frame.dimensions();
+        let (cw, ch) = (self.camera.model.width_px, self.camera.model.height_px);
+        if (w, h) != (cw, ch) {
+            return reject(
+                InvalidReason::WrongSize {
+                    width: w,
+                    height: h,
+                    expected_width: cw,
+                    expected_height: ch,
+                },
+                Quality::default(),
+            );
+        }
+        // Bit depth: every 61st pixel of the frame (a 10-bit frame scaled to 16 bits fails at once).
+        let data = frame.as_raw();
+        let max_value = data.iter().step_by(61).copied().max().unwrap_or(0);
+        if max_value > self.max_dn {
+            return reject(
+                InvalidReason::WrongBitDepth {
+                    max_value,
+                    bit_depth: self.camera.model.bit_depth,
+                    max_allowed: self.max_dn,
+                },
+                Quality::default(),
+            );
+        }
+        let start = prior.unwrap_or_else(|| self.default_prior());
+        let first_quality = match self.measure_from(frame, start, false) {
+            Err(Rejection {
+                reason:
+                    InvalidReason::WeakEdges { .. }
+                    | InvalidReason::FitFailed { .. }
+                    | InvalidReason::NoEdges,
+                quality,
+            }) => quality,
+            done => return done,
+        };
+        // Fallback: search the region the station can occupy.
+        match self.search(frame) {
+            Some(best) => self.measure_from(frame, best, true),
+            None => reject(
+                InvalidReason::NoEdges,
+                Quality {
+                    fallback_used: true,
+                    ..first_quality
+                },
+            ),
+        }
+    }
+
+    /// Steps 3-5 from a given prior.
+    fn measure_from(&self, frame: &Frame, prior: Prior, fallback: bool) -> MeasureResult {
+        let mut quality = Quality {
+            fallback_used: fallback,
+            ..Quality::default()
+        };
+        let mut params = Params {
+            theta: prior.differential_twist_rad,
+            gradient: 0.0,
+            curvature: 0.0,
+            pressure: prior.solar_pressure_pa,
+        };
+        // Two passes: points from the prior's prediction, then again from the first fit (so a
+        // prior a few degrees off still centres the profiles on the edges).
+        let mut result = None;
+        for pass in 0..2 {
+            let mut points = Vec::new();
+            let mut contrasts = Vec::new();
+            let mut saturated = (0usize, 0usize);
+            for edge in [Edge::Leading, Edge::Trailing] {
+                let Some((q0, t)) = self.edge_frame(edge, &params) else {
+                    return reject(InvalidReason::NoEdges, quality);
+                };
+                let pts =
+                    self.edge_points(frame, edge, q0, t, &params, &mut contrasts, &mut saturated);
+                points.push(reject_outliers(pts));
+            }
+            if saturated.1 > 0 && saturated.0 * 2 > saturated.1 {
+                return reject(
+                    InvalidReason::Saturated {
+                        percent: 100.0 * saturated.0 as f64 / saturated.1 as f64,
+                    },
+                    quality,
+                );
+            }
+            let (le, te) = (&points[0], &points[1]);
+            let need = self.config.min_points_per_edge;
+            quality.edge_points = le.len() + te.len();
+            quality.contrast_dn = median(&mut contrasts);
+            if le.is_empty() && te.is_empty() {
+                return reject(InvalidReason::NoEdges, quality);
+            }
+            if le.len() < need || te.len() < need {
+                return reject(
+                    InvalidReason::WeakEdges {
+                        leading: le.len(),
+                        trailing: te.len(),
+                        needed: need,
+                    },
+                    quality,
+                );
+            }
+            let fit = self.fit(le, te, params);
+            let fitted = fit.params;
+            quality.fit_residual_px = fit.rms;
+            quality.iterations += fit.iterations;
+            params = fitted;
+            result = Some((le.clone(), te.clone()));
+            if pass == 0 && (fitted.theta - prior.differential_twist_rad).abs() < 1e-4 {
+                break;
+            }
+        }
+        let Some((le, te)) = result else {
+            return reject(InvalidReason::NoEdges, quality);
+        };
+        if quality.fit_residual_px.is_nan()
+            || quality.fit_residual_px > self.config.max_residual_px
+            || !params.theta.is_finite()
+        {
+            return reject(
+                InvalidReason::FitFailed {
+                    residual_px: quality.fit_residual_px,
+                },
+                quality,
+            );
+        }
+        Ok(TwistMeasurement {
+            differential_twist_rad: params.theta,
+            twist_gradient_rad_per_m: params.gradient,
+            solar_pressure_pa: params.pressure,
+            quality,
+            leading_edge_points_px: le,
+            trailing_edge_points_px: te,
+        })
+    }
+}
+
+fn reject(reason: InvalidReason, quality: Quality) -> MeasureResult {
+    Err(Rejection { reason, quality })
+}

@@ -1,0 +1,245 @@
+//! The scenario turned into the stages' values: the only place where TOML sections become a blade,
+//! a camera, a scene, a measurer, an actuator, a controller, a maneuver or a sensor.
+
+use std::path::PathBuf;
+
+use super::{Scenario, ScenarioError};
+use crate::actuator::{Actuator, FrictionModel, LuGre, MotorGear, StictionKind};
+use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel};
+use crate::camera::mount::CameraMount;
+use crate::camera::{CameraFileError, CameraModel, MountedCamera};
+use crate::control::{LagCompensator, Reference};
+use crate::geometry::{BladeGeometry, Coning};
+use crate::measure::Measurer;
+use crate::render::noise::SensorNoise;
+use crate::render::Scene;
+use crate::sensing::image::{ImageSensor, ImageSensorConfig};
+use crate::sensing::{IdealSensor, QuantizedSensor};
+use crate::sim::{ClosedLoop, RunOptions};
+
+impl Scenario {
+    /// The blade parameters in SI units for [`crate::blade::LadderModel`].
+    pub fn blade_params(&self) -> BladeParams {
+        let b = &self.blade;
+        BladeParams {
+            elements: b.elements,
+            spin_rate_rad_s: rpm_to_rad_s(b.spin_rate_rpm),
+            span_m: b.span_m,
+            chord_m: b.chord_m,
+            tip_mass_kg: b.tip_mass_kg,
+            thickness_m: b.thickness_m,
+            density_kg_m3: b.density_kg_m3,
+            damping_n_m2_s_per_rad: b.damping_n_m2_s_per_rad,
+        }
+    }
+
+    /// The membrane ladder of `[blade]`.
+    pub fn ladder(&self) -> LadderModel {
+        LadderModel::new(&self.blade_params())
+    }
+
+    /// The coning of Eq. 4.1 for this blade and solar pressure.
+    pub fn coning(&self) -> Coning {
+        Coning {
+            solar_pressure_pa: self.geometry.solar_pressure_pa,
+            thickness_m: self.blade.thickness_m,
+            density_kg_m3: self.blade.density_kg_m3,
+            spin_rate_rad_s: rpm_to_rad_s(self.blade.spin_rate_rpm),
+            span_m: self.blade.span_m,
+        }
+    }
+
+    /// What the camera's view of the blade is built on: `[geometry]` elements, the chord, the coning.
+    pub fn blade_geometry(&self) -> BladeGeometry {
+        BladeGeometry {
+            elements: self.geometry.elements,
+            chord_m: self.blade.chord_m,
+            coning: self.coning(),
+        }
+    }
+
+    /// The camera model path: relative to the scenario file's directory if it exists there, else
+    /// as given (relative to the working directory).
+    pub fn camera_model_path(&self) -> PathBuf {
+        let beside = self.base_dir.join(&self.camera.model);
+        if beside.exists() {
+            beside
+        } else {
+            PathBuf::from(&self.camera.model)
+        }
+    }
+
+    /// The camera model file, loaded and validated. The two shipped models are compiled in and used
+    /// when `camera.model` names one of them and no such file is on disk.
+    pub fn camera_model(&self) -> Result<CameraModel, CameraFileError> {
+        CameraModel::load(&self.camera_model_path())
+    }
+
+    /// The camera's mount at the root (Eqs. 4.3-4.4).
+    pub fn camera_mount(&self) -> CameraMount {
+        CameraMount {
+            offset_m: self.camera.offset_m,
+            tilt_rad: self.camera.tilt_deg.to_radians(),
+        }
+    }
+
+    /// The camera on its root mount (reads the camera model file).
+    pub fn mounted_camera(&self) -> Result<MountedCamera, ScenarioError> {
+        Ok(MountedCamera {
+            model: self.camera_model()?,
+            mount: self.camera_mount(),
+        })
+    }
+
+    /// The synthetic frames' scene for a sensor whose largest value is `max_dn`.
+    pub fn scene(&self, max_dn: u16, noise: bool) -> Scene {
+        let r = &self.render;
+        Scene {
+            exposure_ms: r.exposure_ms,
+            membrane_dn_per_ms: r.membrane_dn_per_ms,
+            tape_dn_per_ms: r.tape_dn_per_ms,
+            edge_tape_width_m: r.edge_tape_width_m,
+            batten_width_m: r.batten_width_m,
+            stars: r.stars,
+            star_dn: r.star_dn,
+            psf_sigma_px: r.psf_sigma_px,
+            sensor: SensorNoise {
+                gain_e_per_dn: r.gain_e_per_dn,
+                read_noise_dn: r.read_noise_dn,
+                dark_offset_dn: r.dark_offset_dn,
+                max_dn,
+            },
+            noise,
+        }
+    }
+
+    /// The measurement pipeline for a camera on this scenario's blade and station.
+    pub fn measurer_for(&self, camera: MountedCamera) -> Measurer {
+        Measurer::new(camera, self.blade.chord_m, self.coning(), self.station_m())
+    }
+
+    /// The measurement pipeline for this scenario's camera, blade and station.
+    pub fn measurer(&self) -> Result<Measurer, ScenarioError> {
+        Ok(self.measurer_for(self.mounted_camera()?))
+    }
+
+    /// The image sensor: frames of this scenario's blade and scene at `sensing.camera_rate_hz`,
+    /// measured by [`Scenario::measurer`]; frame k uses seed `seed + k`, a frame is lost with
+    /// probability `drop_probability`.
+    pub fn image_sensor(
+        &self,
+        seed: u64,
+        drop_probability: f64,
+    ) -> Result<ImageSensor<'static>, ScenarioError> {
+        let measurer = self.measurer()?;
+        let scene = self.scene(measurer.max_dn, true);
+        Ok(ImageSensor::new(
+            ImageSensorConfig {
+                geometry: self.blade_geometry(),
+                scene,
+                frame_rate_hz: self.sensing.camera_rate_hz,
+                seed,
+                drop_probability,
+            },
+            measurer,
+        ))
+    }
+
+    /// `sensing.sample_rate_hz` as a sensor's rate: 0 means every integration step.
+    fn sample_rate(&self) -> Option<f64> {
+        (self.sensing.sample_rate_hz > 0.0).then_some(self.sensing.sample_rate_hz)
+    }
+
+    /// The true differential twist, at `sensing.sample_rate_hz`.
+    pub fn ideal_sensor(&self) -> IdealSensor {
+        IdealSensor {
+            sample_rate_hz: self.sample_rate(),
+        }
+    }
+
+    /// The quantiser of `sensing.quantizer_step_deg`, at `sensing.sample_rate_hz`.
+    pub fn quantized_sensor(&self) -> QuantizedSensor {
+        QuantizedSensor {
+            step_rad: self.sensing.quantizer_step_deg.to_radians(),
+            sample_rate_hz: self.sample_rate(),
+        }
+    }
+
+    /// The root actuator of `[actuator]`, with its friction law.
+    pub fn actuator(&self) -> Actuator {
+        let a = &self.actuator;
+        let friction = match a.stiction {
+            StictionKind::Off => FrictionModel::SaturatedViscous {
+                limit_nm: a.kinetic_friction_limit_root_nm,
+            },
+            StictionKind::Lugre => FrictionModel::LuGre(LuGre {
+                coulomb_nm: a.kinetic_friction_limit_root_nm,
+                static_nm: a.static_friction_root_nm,
+                stribeck_rad_s: a.stribeck_velocity_rad_s,
+                sigma0_nm_per_rad: a.bristle_stiffness_nm_per_rad,
+                sigma1_nm_s_per_rad: a.bristle_damping_nm_s_per_rad,
+            }),
+        };
+        Actuator::referred_to_root(
+            &MotorGear {
+                terminal_resistance_ohm: a.terminal_resistance_ohm,
+                torque_constant_nm_per_a: a.torque_constant_nm_per_a,
+                gear_ratio: a.gear_ratio,
+                rotor_inertia_kg_m2: a.rotor_inertia_kg_m2,
+                viscous_friction_motor_nm_s_per_rad: a.viscous_friction_motor_nm_s_per_rad,
+            },
+            friction,
+        )
+    }
+
+    /// The outer loop's lag compensator of `[controller]`.
+    pub fn lag_compensator(&self) -> LagCompensator {
+        let c = &self.controller;
+        LagCompensator {
+            gain: c.outer_gain,
+            zero_rad_s: c.lag_zero_rad_s,
+            pole_rad_s: c.lag_pole_rad_s,
+        }
+    }
+
+    /// Blade, actuator and both loops: the closed loop the simulation integrates.
+    pub fn closed_loop(&self) -> ClosedLoop {
+        ClosedLoop {
+            ladder: self.ladder(),
+            actuator: self.actuator(),
+            inner_gain_a_per_rad: self.controller.inner_gain_a_per_rad,
+            lag: self.lag_compensator(),
+            station_index: self.sensing.station_rung - 1,
+        }
+    }
+
+    /// The reference maneuver of `[maneuver]` on this blade's spin.
+    pub fn reference(&self) -> Reference {
+        let m = &self.maneuver;
+        Reference::per_rev(
+            m.kind,
+            m.amplitude_deg.to_radians(),
+            m.frequency_per_rev,
+            m.phase_deg.to_radians(),
+            m.ramp_revs,
+            rpm_to_rad_s(self.blade.spin_rate_rpm),
+        )
+    }
+
+    /// The maneuver run's options: `simulation.duration_s`, `simulation.step_s`, `sensing.delay_s`.
+    pub fn run_options(&self) -> RunOptions {
+        RunOptions {
+            duration_s: self.simulation.duration_s,
+            step_s: self.simulation.step_s,
+            delay_s: self.sensing.delay_s,
+        }
+    }
+
+    /// The free-decay run's options: as the maneuver's, for `simulation.free_decay_duration_s`.
+    pub fn free_decay_options(&self) -> RunOptions {
+        RunOptions {
+            duration_s: self.simulation.free_decay_duration_s,
+            ..self.run_options()
+        }
+    }
+}

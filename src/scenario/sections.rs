@@ -1,0 +1,297 @@
+//! The scenario file's sections: one struct per `[table]`, units in the key names, thesis defaults.
+
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::StictionKind;
+use crate::blade::{BladeParams, THESIS_SPIN_RATE_RPM};
+use crate::control::ManeuverKind;
+use crate::render::Scene;
+
+/// Default lag compensator zero (rad/s); see docs/validation.md for how it was chosen.
+pub const LAG_ZERO_DEFAULT: f64 = 0.2;
+/// Default lag compensator pole (rad/s).
+pub const LAG_POLE_DEFAULT: f64 = 0.001;
+
+/// `[blade]`: thesis Table 2.1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BladeSection {
+    /// Membrane elements N (rungs = N + 1), 2 to 5000.
+    pub elements: usize,
+    /// Spin rate Omega (rpm).
+    pub spin_rate_rpm: f64,
+    /// Span R (m).
+    pub span_m: f64,
+    /// Chord c (m).
+    pub chord_m: f64,
+    /// Tip mass (kg), zero allowed.
+    pub tip_mass_kg: f64,
+    /// Membrane thickness (m).
+    pub thickness_m: f64,
+    /// Membrane density (kg/m^3).
+    pub density_kg_m3: f64,
+    /// Material damping d (N m^2 s/rad), zero allowed.
+    pub damping_n_m2_s_per_rad: f64,
+}
+
+/// `[actuator]`: the MAXON EC32 and its 531:1 gear head (Table 3.1). The unit choices for the two
+/// values the thesis prints unphysically are explained in docs/validation.md.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorSection {
+    /// Terminal resistance R_m (ohm).
+    pub terminal_resistance_ohm: f64,
+    /// Torque constant k_tau (N m/A), motor side.
+    pub torque_constant_nm_per_a: f64,
+    /// Gear ratio N (motor turns per root turn).
+    pub gear_ratio: f64,
+    /// No-load current I_0 (A).
+    pub no_load_current_a: f64,
+    /// Rotor (armature) inertia J_a (kg m^2), motor side.
+    pub rotor_inertia_kg_m2: f64,
+    /// Viscous friction B_m (N m s/rad), motor side; the root sees N^2 B_m.
+    pub viscous_friction_motor_nm_s_per_rad: f64,
+    /// Kinetic (Coulomb) friction limit at the root (N m).
+    pub kinetic_friction_limit_root_nm: f64,
+    /// Static friction: `off` (the thesis's saturated viscous model) or `lugre`.
+    pub stiction: StictionKind,
+    /// LuGre: breakaway (static) friction at the root (N m), above the kinetic limit.
+    pub static_friction_root_nm: f64,
+    /// LuGre: Stribeck velocity at the root (rad/s).
+    pub stribeck_velocity_rad_s: f64,
+    /// LuGre: bristle stiffness sigma_0 at the root (N m/rad).
+    pub bristle_stiffness_nm_per_rad: f64,
+    /// LuGre: bristle damping sigma_1 at the root (N m s/rad).
+    pub bristle_damping_nm_s_per_rad: f64,
+}
+
+/// `[controller]`: gains of the inner position loop and the outer differential-twist loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// Inner-loop gain: motor current per radian of root tracking error (A/rad).
+    pub inner_gain_a_per_rad: f64,
+    /// Outer-loop gain on the differential twist (dimensionless); zero switches the outer loop off.
+    pub outer_gain: f64,
+    /// Lag compensator zero (rad/s): C(s) = (s / zero + 1) / (s / pole + 1), pole < zero.
+    pub lag_zero_rad_s: f64,
+    /// Lag compensator pole (rad/s).
+    pub lag_pole_rad_s: f64,
+}
+
+/// `[maneuver]`: the reference pitch theta_ref(t).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ManeuverSection {
+    /// Which maneuver.
+    pub kind: ManeuverKind,
+    /// Amplitude (deg); any finite value, sign gives direction.
+    pub amplitude_deg: f64,
+    /// Frequency of the sine maneuvers in cycles per revolution (half-p 0.5, cyclic 1).
+    pub frequency_per_rev: f64,
+    /// Phase of the sine maneuvers (deg).
+    pub phase_deg: f64,
+    /// Collective only: time of the ramp to the held pitch, in revolutions.
+    pub ramp_revs: f64,
+}
+
+/// `[sensing]`: where and how the differential twist is sensed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensingSection {
+    /// 1-based rung index of the sensing station (rung 1 is the root), 2 to N + 1.
+    pub station_rung: usize,
+    /// Quantiser step of the `quantized` sensor (deg); 0.71 deg is the thesis's one-pixel figure.
+    pub quantizer_step_deg: f64,
+    /// Sample rate of the outer-loop sensor (Hz); 0 samples at every integration step.
+    pub sample_rate_hz: f64,
+    /// Transport delay of the measurement (s).
+    pub delay_s: f64,
+    /// Frame rate of the image sensor (Hz): each frame is rendered and measured.
+    pub camera_rate_hz: f64,
+}
+
+/// `[camera]`: the camera model file and its mount at the root (Eqs. 4.3-4.4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSection {
+    /// Path of the camera model TOML, relative to the scenario file.
+    pub model: String,
+    /// Height of the camera above the blade plane at the root (m), D_N of Eq. 4.3.
+    pub offset_m: f64,
+    /// Tilt of the optical axis from the span direction toward the blade (deg), -45 to 45.
+    pub tilt_deg: f64,
+}
+
+/// `[render]`: the radiometric scene and the sensor model of synthetic frames.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    /// Exposure (ms).
+    pub exposure_ms: f64,
+    /// Membrane signal per ms of exposure (DN/ms): a diffuse fraction of the aluminised film.
+    pub membrane_dn_per_ms: f64,
+    /// Edge tape and batten signal per ms (DN/ms).
+    pub tape_dn_per_ms: f64,
+    /// Reflective tape along each edge, width along the chord (m); 0 for none.
+    pub edge_tape_width_m: f64,
+    /// Batten of tape across the chord at the sensing station, width along the span (m); 0 for none.
+    pub batten_width_m: f64,
+    /// Stars in the frame.
+    pub stars: usize,
+    /// Peak signal of a star (DN).
+    pub star_dn: f64,
+    /// Gaussian PSF sigma (px).
+    pub psf_sigma_px: f64,
+    /// Conversion gain (e-/DN); shot-noise variance is signal / gain.
+    pub gain_e_per_dn: f64,
+    /// Read noise (DN rms).
+    pub read_noise_dn: f64,
+    /// Dark offset (DN).
+    pub dark_offset_dn: f64,
+}
+
+impl Default for RenderSection {
+    /// From [`Scene::thesis`] (the one place the default scene is written).
+    fn default() -> Self {
+        let s = Scene::thesis(1023);
+        Self {
+            exposure_ms: s.exposure_ms,
+            membrane_dn_per_ms: s.membrane_dn_per_ms,
+            tape_dn_per_ms: s.tape_dn_per_ms,
+            edge_tape_width_m: s.edge_tape_width_m,
+            batten_width_m: s.batten_width_m,
+            stars: s.stars,
+            star_dn: s.star_dn,
+            psf_sigma_px: s.psf_sigma_px,
+            gain_e_per_dn: s.sensor.gain_e_per_dn,
+            read_noise_dn: s.sensor.read_noise_dn,
+            dark_offset_dn: s.sensor.dark_offset_dn,
+        }
+    }
+}
+
+/// `[geometry]`: the deformed 3D blade (Eqs. 4.1-4.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GeometrySection {
+    /// Number of geometry elements (rungs - 1), 1 to 5000.
+    pub elements: usize,
+    /// Normal solar pressure p_n (Pa) of Eq. 4.1, zero for a flat blade.
+    pub solar_pressure_pa: f64,
+}
+
+/// `[simulation]`: run length and step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSection {
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Fixed integration step (s).
+    pub step_s: f64,
+    /// Length of the free-decay run that measures the first mode's damping (s).
+    pub free_decay_duration_s: f64,
+    /// Initial tip twist of the free-decay run, in the closed loop's first mode (deg).
+    pub free_decay_tip_amplitude_deg: f64,
+}
+
+impl Default for BladeSection {
+    /// Table 2.1, from [`BladeParams::thesis`] (the one place the thesis's blade is written).
+    fn default() -> Self {
+        let b = BladeParams::thesis();
+        Self {
+            elements: b.elements,
+            spin_rate_rpm: THESIS_SPIN_RATE_RPM,
+            span_m: b.span_m,
+            chord_m: b.chord_m,
+            tip_mass_kg: b.tip_mass_kg,
+            thickness_m: b.thickness_m,
+            density_kg_m3: b.density_kg_m3,
+            damping_n_m2_s_per_rad: b.damping_n_m2_s_per_rad,
+        }
+    }
+}
+
+impl Default for ActuatorSection {
+    fn default() -> Self {
+        Self {
+            terminal_resistance_ohm: 13.7,
+            torque_constant_nm_per_a: 0.05,
+            gear_ratio: 531.0,
+            no_load_current_a: 0.0369,
+            rotor_inertia_kg_m2: 1.6e-5,
+            viscous_friction_motor_nm_s_per_rad: 7.85e-4,
+            kinetic_friction_limit_root_nm: 0.9,
+            stiction: StictionKind::Off,
+            static_friction_root_nm: 1.2,
+            stribeck_velocity_rad_s: 1e-3,
+            bristle_stiffness_nm_per_rad: 1e3,
+            bristle_damping_nm_s_per_rad: 30.0,
+        }
+    }
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            inner_gain_a_per_rad: 1.0,
+            outer_gain: 0.4,
+            lag_zero_rad_s: LAG_ZERO_DEFAULT,
+            lag_pole_rad_s: LAG_POLE_DEFAULT,
+        }
+    }
+}
+
+impl Default for ManeuverSection {
+    fn default() -> Self {
+        Self {
+            kind: ManeuverKind::HalfP,
+            amplitude_deg: 15.0,
+            frequency_per_rev: 0.5,
+            phase_deg: 0.0,
+            ramp_revs: 0.5,
+        }
+    }
+}
+
+impl Default for SensingSection {
+    fn default() -> Self {
+        Self {
+            station_rung: 6,
+            quantizer_step_deg: 0.71,
+            sample_rate_hz: 0.0,
+            delay_s: 0.0,
+            camera_rate_hz: 1.0,
+        }
+    }
+}
+
+impl Default for CameraSection {
+    fn default() -> Self {
+        Self {
+            model: "camera-models/nanocam-c1u.toml".to_string(),
+            offset_m: 0.2,
+            tilt_deg: -2.35,
+        }
+    }
+}
+
+impl Default for GeometrySection {
+    fn default() -> Self {
+        Self {
+            elements: 51,
+            solar_pressure_pa: crate::geometry::THESIS_SOLAR_PRESSURE_PA,
+        }
+    }
+}
+
+impl Default for SimulationSection {
+    fn default() -> Self {
+        Self {
+            duration_s: 6000.0,
+            step_s: 0.05,
+            free_decay_duration_s: 6000.0,
+            free_decay_tip_amplitude_deg: 10.0,
+        }
+    }
+}

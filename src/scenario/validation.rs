@@ -1,0 +1,201 @@
+//! Every value of a scenario checked against what makes physical sense; the first problem found
+//! is returned, naming the dotted key, the value and what is allowed.
+
+use super::{Scenario, ELEMENTS_RANGE};
+use crate::actuator::StictionKind;
+use crate::validate::{check_finite, check_non_negative, check_positive, InvalidValue};
+
+impl Scenario {
+    /// Check every value; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let b = &self.blade;
+        let (lo, hi) = ELEMENTS_RANGE;
+        if b.elements < lo || b.elements > hi {
+            return Err(InvalidValue::new(
+                "blade.elements",
+                b.elements,
+                format!("an integer from {lo} to {hi}"),
+            ));
+        }
+        check_positive("blade.spin_rate_rpm", b.spin_rate_rpm)?;
+        check_positive("blade.span_m", b.span_m)?;
+        check_positive("blade.chord_m", b.chord_m)?;
+        check_non_negative("blade.tip_mass_kg", b.tip_mass_kg)?;
+        check_positive("blade.thickness_m", b.thickness_m)?;
+        check_positive("blade.density_kg_m3", b.density_kg_m3)?;
+        check_non_negative("blade.damping_n_m2_s_per_rad", b.damping_n_m2_s_per_rad)?;
+
+        let a = &self.actuator;
+        check_positive(
+            "actuator.terminal_resistance_ohm",
+            a.terminal_resistance_ohm,
+        )?;
+        check_positive(
+            "actuator.torque_constant_nm_per_a",
+            a.torque_constant_nm_per_a,
+        )?;
+        check_positive("actuator.gear_ratio", a.gear_ratio)?;
+        check_non_negative("actuator.no_load_current_a", a.no_load_current_a)?;
+        check_positive("actuator.rotor_inertia_kg_m2", a.rotor_inertia_kg_m2)?;
+        check_non_negative(
+            "actuator.viscous_friction_motor_nm_s_per_rad",
+            a.viscous_friction_motor_nm_s_per_rad,
+        )?;
+        check_positive(
+            "actuator.kinetic_friction_limit_root_nm",
+            a.kinetic_friction_limit_root_nm,
+        )?;
+        if a.stiction == StictionKind::Lugre {
+            if !(a.static_friction_root_nm.is_finite()
+                && a.static_friction_root_nm >= a.kinetic_friction_limit_root_nm)
+            {
+                return Err(InvalidValue::new(
+                    "actuator.static_friction_root_nm",
+                    a.static_friction_root_nm,
+                    "a finite value >= actuator.kinetic_friction_limit_root_nm",
+                ));
+            }
+            check_positive(
+                "actuator.stribeck_velocity_rad_s",
+                a.stribeck_velocity_rad_s,
+            )?;
+            check_positive(
+                "actuator.bristle_stiffness_nm_per_rad",
+                a.bristle_stiffness_nm_per_rad,
+            )?;
+            check_non_negative(
+                "actuator.bristle_damping_nm_s_per_rad",
+                a.bristle_damping_nm_s_per_rad,
+            )?;
+        }
+
+        let c = &self.controller;
+        check_positive("controller.inner_gain_a_per_rad", c.inner_gain_a_per_rad)?;
+        check_non_negative("controller.outer_gain", c.outer_gain)?;
+        check_positive("controller.lag_zero_rad_s", c.lag_zero_rad_s)?;
+        check_positive("controller.lag_pole_rad_s", c.lag_pole_rad_s)?;
+        if c.lag_pole_rad_s >= c.lag_zero_rad_s {
+            return Err(InvalidValue::new(
+                "controller.lag_pole_rad_s",
+                c.lag_pole_rad_s,
+                format!(
+                    "a pole below controller.lag_zero_rad_s = {} (a lag compensator)",
+                    c.lag_zero_rad_s
+                ),
+            ));
+        }
+
+        let m = &self.maneuver;
+        check_finite("maneuver.amplitude_deg", m.amplitude_deg)?;
+        if m.amplitude_deg.abs() > 90.0 {
+            return Err(InvalidValue::new(
+                "maneuver.amplitude_deg",
+                m.amplitude_deg,
+                "a pitch amplitude from -90 to 90 deg",
+            ));
+        }
+        check_positive("maneuver.frequency_per_rev", m.frequency_per_rev)?;
+        check_finite("maneuver.phase_deg", m.phase_deg)?;
+        check_positive("maneuver.ramp_revs", m.ramp_revs)?;
+
+        let rungs = b.elements + 1;
+        let s = self.sensing.station_rung;
+        if s < 2 || s > rungs {
+            return Err(InvalidValue::new(
+                "sensing.station_rung",
+                s,
+                format!(
+                    "a rung from 2 to {rungs} (rung 1 is the root; N + 1 = {rungs} is the tip)"
+                ),
+            ));
+        }
+        check_positive(
+            "sensing.quantizer_step_deg",
+            self.sensing.quantizer_step_deg,
+        )?;
+        check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
+        check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
+        check_positive("sensing.camera_rate_hz", self.sensing.camera_rate_hz)?;
+        if self.camera.model.trim().is_empty() {
+            return Err(InvalidValue::new(
+                "camera.model",
+                "\"\"",
+                "a path to a camera model file",
+            ));
+        }
+        check_positive("camera.offset_m", self.camera.offset_m)?;
+        check_finite("camera.tilt_deg", self.camera.tilt_deg)?;
+        if self.camera.tilt_deg.abs() > 45.0 {
+            return Err(InvalidValue::new(
+                "camera.tilt_deg",
+                self.camera.tilt_deg,
+                "-45 to 45 deg",
+            ));
+        }
+        let g = &self.geometry;
+        if g.elements < 1 || g.elements > hi {
+            return Err(InvalidValue::new(
+                "geometry.elements",
+                g.elements,
+                format!("an integer from 1 to {hi}"),
+            ));
+        }
+        check_non_negative("geometry.solar_pressure_pa", g.solar_pressure_pa)?;
+
+        let r = &self.render;
+        check_positive("render.exposure_ms", r.exposure_ms)?;
+        check_non_negative("render.membrane_dn_per_ms", r.membrane_dn_per_ms)?;
+        check_non_negative("render.tape_dn_per_ms", r.tape_dn_per_ms)?;
+        check_non_negative("render.edge_tape_width_m", r.edge_tape_width_m)?;
+        if r.edge_tape_width_m > self.blade.chord_m / 2.0 {
+            return Err(InvalidValue::new(
+                "render.edge_tape_width_m",
+                r.edge_tape_width_m,
+                format!("0 to half the chord ({} m)", self.blade.chord_m / 2.0),
+            ));
+        }
+        check_non_negative("render.batten_width_m", r.batten_width_m)?;
+        check_non_negative("render.star_dn", r.star_dn)?;
+        check_non_negative("render.psf_sigma_px", r.psf_sigma_px)?;
+        if r.psf_sigma_px > 10.0 {
+            return Err(InvalidValue::new(
+                "render.psf_sigma_px",
+                r.psf_sigma_px,
+                "0 to 10 px",
+            ));
+        }
+        check_positive("render.gain_e_per_dn", r.gain_e_per_dn)?;
+        check_non_negative("render.read_noise_dn", r.read_noise_dn)?;
+        check_non_negative("render.dark_offset_dn", r.dark_offset_dn)?;
+
+        let sim = &self.simulation;
+        check_positive("simulation.duration_s", sim.duration_s)?;
+        check_positive("simulation.step_s", sim.step_s)?;
+        check_positive(
+            "simulation.free_decay_duration_s",
+            sim.free_decay_duration_s,
+        )?;
+        check_positive(
+            "simulation.free_decay_tip_amplitude_deg",
+            sim.free_decay_tip_amplitude_deg,
+        )?;
+        if sim.free_decay_tip_amplitude_deg > 45.0 {
+            return Err(InvalidValue::new(
+                "simulation.free_decay_tip_amplitude_deg",
+                sim.free_decay_tip_amplitude_deg,
+                "0 to 45 deg (the model is linearised in twist)",
+            ));
+        }
+        if sim.step_s > sim.duration_s {
+            return Err(InvalidValue::new(
+                "simulation.step_s",
+                sim.step_s,
+                format!(
+                    "a step no longer than simulation.duration_s = {}",
+                    sim.duration_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

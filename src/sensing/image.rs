@@ -1,0 +1,245 @@
+//! The image-based sensor of the outer loop: at each camera sample, render the blade's current
+//! state as the NanoCam sees it (sensor noise, a per-frame seed), measure the frame with the OpenCV
+//! pipeline, and return the estimate. It plugs into the same [`Sensor`] interface as the ideal and
+//! quantised sensors, so the loop is exactly the same; only the sensor differs.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::{BladeSnapshot, Measurement, Sensor, SensorKind};
+use crate::camera::{EdgePixels, Pixel};
+use crate::geometry::{BladeGeometry, DeformedBlade};
+use crate::measure::{MeasureResult, Measurer, Prior};
+use crate::render::noise::Rng;
+use crate::render::{Frame, Renderer, Scene};
+
+/// One camera sample, for statistics and visualisation.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameRecord {
+    /// Time (s).
+    pub t_s: f64,
+    /// Frame index (its seed is the base seed plus this).
+    pub index: u64,
+    /// Dropped by the injected frame loss.
+    pub dropped: bool,
+    /// True differential twist (rad).
+    pub true_differential_twist_rad: f64,
+    /// Measured differential twist (rad), if the frame gave one.
+    pub measured_differential_twist_rad: Option<f64>,
+    /// Detected edge points (px), leading then trailing.
+    #[serde(skip)]
+    pub edge_points_px: Vec<Pixel>,
+    /// True station edge pixels.
+    #[serde(skip)]
+    pub true_edges: EdgePixels,
+    /// Absolute rung angles at the sample (rad), for the 3D view.
+    #[serde(skip)]
+    pub rung_angle_rad: Vec<f64>,
+}
+
+/// Per-stage wall time, summed over the frames (s).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Rendering.
+    pub render_s: f64,
+    /// Measuring.
+    pub measure_s: f64,
+}
+
+/// Called with every rendered frame (for example to log some of them to rerun).
+pub type FrameHook<'a> = Box<dyn FnMut(&FrameRecord, &Frame, &MeasureResult) + Send + 'a>;
+
+/// What the image sensor renders and how often.
+#[derive(Debug, Clone)]
+pub struct ImageSensorConfig {
+    /// The blade's shape parameters (geometry elements, chord, coning).
+    pub geometry: BladeGeometry,
+    /// The scene and sensor noise of the frames.
+    pub scene: Scene,
+    /// Frame rate (Hz): each frame is rendered and measured.
+    pub frame_rate_hz: f64,
+    /// Seed of frame 0; frame k uses seed + k.
+    pub seed: u64,
+    /// Probability that a frame is lost (0 to 1), drawn from its own seeded stream.
+    pub drop_probability: f64,
+}
+
+/// Render-and-measure sensor. The camera and station are the measurer's.
+pub struct ImageSensor<'a> {
+    config: ImageSensorConfig,
+    measurer: Measurer,
+    renderer: Renderer,
+    frame: Frame,
+    prior: Option<Prior>,
+    drop_rng: Rng,
+    index: u64,
+    /// Every camera sample so far.
+    pub records: Vec<FrameRecord>,
+    /// Time spent per stage.
+    pub times: StageTimes,
+    hook: Option<FrameHook<'a>>,
+}
+
+impl<'a> ImageSensor<'a> {
+    /// The sensor that renders frames for `measurer`'s camera and measures them with it.
+    pub fn new(config: ImageSensorConfig, measurer: Measurer) -> Self {
+        let model = &measurer.camera.model;
+        let frame = Frame::new(model.width_px, model.height_px);
+        let drop_rng = Rng::new(config.seed ^ 0x5DEE_CE66_D1CE_4E5B);
+        Self {
+            config: ImageSensorConfig {
+                drop_probability: config.drop_probability.clamp(0.0, 1.0),
+                ..config
+            },
+            measurer,
+            renderer: Renderer::new(),
+            frame,
+            prior: None,
+            drop_rng,
+            index: 0,
+            records: Vec::new(),
+            times: StageTimes::default(),
+            hook: None,
+        }
+    }
+
+    /// A fresh sensor of the same configuration whose frame 0 has seed `seed` (no hook, no
+    /// records): the free-decay run's, after the maneuver's frames.
+    pub fn fresh(&self, seed: u64) -> ImageSensor<'static> {
+        ImageSensor::new(
+            ImageSensorConfig {
+                seed,
+                ..self.config.clone()
+            },
+            self.measurer.clone(),
+        )
+    }
+
+    /// Call `hook` with every rendered frame.
+    pub fn with_hook(mut self, hook: FrameHook<'a>) -> Self {
+        self.hook = Some(hook);
+        self
+    }
+
+    /// The measurer (and through it the camera on its mount and the station).
+    pub fn measurer(&self) -> &Measurer {
+        &self.measurer
+    }
+
+    /// The sensor's configuration.
+    pub fn config(&self) -> &ImageSensorConfig {
+        &self.config
+    }
+}
+
+impl Sensor for ImageSensor<'_> {
+    fn kind(&self) -> SensorKind {
+        SensorKind::Image
+    }
+
+    fn sample_rate_hz(&self) -> Option<f64> {
+        Some(self.config.frame_rate_hz)
+    }
+
+    fn measure(&mut self, t_s: f64, blade: &BladeSnapshot<'_>) -> Measurement {
+        let index = self.index;
+        self.index += 1;
+        let dropped = self.drop_rng.uniform() < self.config.drop_probability;
+        let mut record = FrameRecord {
+            t_s,
+            index,
+            dropped,
+            true_differential_twist_rad: blade.true_differential_twist_rad(),
+            measured_differential_twist_rad: None,
+            edge_points_px: Vec::new(),
+            true_edges: EdgePixels {
+                leading_edge_px: None,
+                trailing_edge_px: None,
+            },
+            rung_angle_rad: blade.rung_angle_rad.to_vec(),
+        };
+        let none = Measurement {
+            differential_twist_rad: None,
+        };
+        if dropped {
+            self.records.push(record);
+            return none;
+        }
+        let Ok(shape) = DeformedBlade::from_rung_angles(
+            &self.config.geometry,
+            blade.rung_span_m,
+            blade.rung_angle_rad,
+        ) else {
+            self.records.push(record);
+            return none;
+        };
+        let station_m = self.measurer.station_m;
+        let t0 = Instant::now();
+        self.renderer.render_into(
+            &self.measurer.camera,
+            &shape,
+            &self.config.scene,
+            station_m,
+            self.config.seed + index,
+            &mut self.frame,
+        );
+        let t1 = Instant::now();
+        let result = self.measurer.measure(&self.frame, self.prior);
+        let t2 = Instant::now();
+        self.times.render_s += (t1 - t0).as_secs_f64();
+        self.times.measure_s += (t2 - t1).as_secs_f64();
+        if let Ok(m) = &result {
+            self.prior = Some(m.as_prior());
+            record.measured_differential_twist_rad = Some(m.differential_twist_rad);
+            record.edge_points_px = m.edge_points_px().copied().collect();
+        }
+        record.true_edges = self.measurer.camera.edge_pixels(&shape.edges_at(station_m));
+        if let Some(hook) = self.hook.as_mut() {
+            hook(&record, &self.frame, &result);
+        }
+        let measured = record.measured_differential_twist_rad;
+        self.records.push(record);
+        Measurement {
+            differential_twist_rad: measured,
+        }
+    }
+}
+
+/// Statistics of an image-sensing run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ImageStats {
+    /// Camera samples (frames requested).
+    pub frames: usize,
+    /// Frames that gave no valid measurement (dropped or invalid).
+    pub invalid_frames: usize,
+    /// Of those, dropped by the injected frame loss.
+    pub dropped_frames: usize,
+    /// RMS of estimate - truth over the valid frames (deg).
+    pub measurement_rms_error_deg: f64,
+    /// Frames with a valid measurement.
+    pub valid_frames: usize,
+}
+
+impl ImageSensor<'_> {
+    /// Summarise the records so far.
+    pub fn stats(&self) -> ImageStats {
+        let errors: Vec<f64> = self
+            .records
+            .iter()
+            .filter_map(|r| {
+                r.measured_differential_twist_rad
+                    .map(|e| (e - r.true_differential_twist_rad).to_degrees())
+            })
+            .collect();
+        ImageStats {
+            frames: self.records.len(),
+            invalid_frames: self.records.len() - errors.len(),
+            dropped_frames: self.records.iter().filter(|r| r.dropped).count(),
+            measurement_rms_error_deg: (errors.iter().map(|e| e * e).sum::<f64>()
+                / errors.len().max(1) as f64)
+                .sqrt(),
+            valid_frames: errors.len(),
+        }
+    }
+}

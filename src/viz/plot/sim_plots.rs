@@ -1,0 +1,154 @@
+//! Time histories of a simulation (thesis Figs. 3.14-3.21): twist, differential twist, current,
+//! power, friction, and the free decay.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{write_chart, Chart, PlotError, Series};
+use crate::sim::SimulationRecords;
+
+/// Decimate a record to about `max_points` points for plotting.
+fn xy(t: &[f64], y: &[f64], scale: f64, max_points: usize) -> Vec<(f64, f64)> {
+    let every = (t.len() / max_points.max(1)).max(1);
+    t.iter()
+        .zip(y)
+        .step_by(every)
+        .map(|(t, y)| (*t, y * scale))
+        .collect()
+}
+
+/// Time-history plots of a simulation (thesis Figs. 3.14, 3.15, 3.19, 3.20, 3.21) into `dir`.
+pub fn time_history_plots(
+    records: &SimulationRecords,
+    sensor: &str,
+    dir: &Path,
+) -> Result<(), PlotError> {
+    let r = &records.maneuver;
+    let deg = 180.0 / std::f64::consts::PI;
+    let n = 4000;
+    write_chart(
+        &Chart {
+            title: &format!("Twist time histories ({sensor} sensor)"),
+            x_label: "time (s)",
+            y_label: "twist (deg)",
+            log_x: false,
+            range: None,
+            series: vec![
+                Series {
+                    label: "theta_ref",
+                    points: xy(&r.t_s, &r.theta_ref_rad, deg, n),
+                    colour: BLACK,
+                    markers: false,
+                },
+                Series {
+                    label: "theta_1 (root)",
+                    points: xy(&r.t_s, &r.theta_1_rad, deg, n),
+                    colour: BLUE,
+                    markers: false,
+                },
+                Series {
+                    label: "theta_station",
+                    points: xy(&r.t_s, &r.theta_station_rad, deg, n),
+                    colour: GREEN,
+                    markers: false,
+                },
+                Series {
+                    label: "theta_tip",
+                    points: xy(&r.t_s, &r.theta_tip_rad, deg, n),
+                    colour: RED,
+                    markers: false,
+                },
+            ],
+        },
+        &dir.join("twist"),
+    )?;
+    let err: Vec<f64> = r
+        .theta_ref_rad
+        .iter()
+        .zip(&r.theta_1_rad)
+        .map(|(a, b)| a - b)
+        .collect();
+    write_chart(
+        &Chart {
+            title: "Root tracking error theta_ref - theta_1",
+            x_label: "time (s)",
+            y_label: "error (rad)",
+            log_x: false,
+            range: None,
+            series: vec![Series {
+                label: "theta_ref - theta_1",
+                points: xy(&r.t_s, &err, 1.0, n),
+                colour: BLUE,
+                markers: false,
+            }],
+        },
+        &dir.join("root-error"),
+    )?;
+    write_chart(
+        &Chart {
+            title: "Root torques",
+            x_label: "time (s)",
+            y_label: "torque (N m)",
+            log_x: false,
+            range: None,
+            series: vec![
+                Series {
+                    label: "friction at the root",
+                    points: xy(&r.t_s, &r.friction_nm, 1.0, n),
+                    colour: RED,
+                    markers: false,
+                },
+                Series {
+                    label: "torque on the blade",
+                    points: xy(&r.t_s, &r.root_torque_nm, 1.0, n),
+                    colour: BLUE,
+                    markers: false,
+                },
+            ],
+        },
+        &dir.join("torques"),
+    )?;
+    write_chart(
+        &Chart {
+            title: "Differential twist theta_station - theta_1",
+            x_label: "time (s)",
+            y_label: "differential twist (deg)",
+            log_x: false,
+            range: None,
+            series: vec![
+                Series {
+                    label: "true",
+                    points: xy(&r.t_s, &r.differential_twist_true_rad, deg, n),
+                    colour: BLACK,
+                    markers: false,
+                },
+                Series {
+                    label: "measured",
+                    points: xy(&r.t_s, &r.differential_twist_measured_rad, deg, n),
+                    colour: RED,
+                    markers: false,
+                },
+            ],
+        },
+        &dir.join("differential-twist"),
+    )?;
+    let d = &records.free_decay;
+    write_chart(
+        &Chart {
+            title: "Free decay of the first mode: tip twist",
+            x_label: "time (s)",
+            y_label: "theta_tip (deg)",
+            log_x: false,
+            range: None,
+            series: vec![Series {
+                label: "theta_tip",
+                points: xy(&d.t_s, &d.theta_tip_rad, deg, n),
+                colour: RED,
+                markers: false,
+            }],
+        },
+        &dir.join("free-decay-tip"),
+    )?;
+    Ok(())
+}
