@@ -20,11 +20,7 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
-        let mut scenario = ctx.scenario()?;
-        if let Some(d) = self.duration {
-            scenario.simulation.duration_s = d;
-            scenario.validate()?;
-        }
+        let scenario = ctx.scenario_for(self.duration)?;
         let summary = run_demo(&scenario, &self.out, &mut |line| eprintln!("{line}"))?;
         print!("{}", summary.to_table());
         Ok(())

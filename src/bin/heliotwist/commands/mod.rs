@@ -28,6 +28,17 @@ impl Context {
     pub fn scenario(&self) -> anyhow::Result<Scenario> {
         Ok(Scenario::load_or_default(self.config.as_deref())?)
     }
+
+    /// The scenario with `--duration S` applied to `simulation.duration_s` and re-validated (so a
+    /// bad duration is reported against that key).
+    pub fn scenario_for(&self, duration_s: Option<f64>) -> anyhow::Result<Scenario> {
+        let mut scenario = self.scenario()?;
+        if let Some(d) = duration_s {
+            scenario.simulation.duration_s = d;
+            scenario.validate()?;
+        }
+        Ok(scenario)
+    }
 }
 
 /// An error the user can fix in their input: exit status 2.

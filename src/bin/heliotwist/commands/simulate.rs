@@ -48,11 +48,7 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
-        let mut scenario = ctx.scenario()?;
-        if let Some(d) = self.duration {
-            scenario.simulation.duration_s = d;
-            scenario.validate()?;
-        }
+        let mut scenario = ctx.scenario_for(self.duration)?;
         if self.inner_only {
             scenario.controller.outer_gain = 0.0;
         }
