@@ -1,7 +1,7 @@
 //! `heliotwist resolution`: the camera's resolution at the station, optionally measured.
 
-use heliotwist::analysis::resolution::resolution_report;
-use heliotwist::experiment::accuracy::{monte_carlo, PriorMode};
+use heliotwist::analysis::resolution::{resolution_report, ResolutionReport};
+use heliotwist::experiment::accuracy::{monte_carlo, AccuracyReport, PriorMode};
 
 use super::{CameraFlag, Context, JsonFlag, UsageError};
 
@@ -38,6 +38,19 @@ pub struct Args {
     json: JsonFlag,
 }
 
+/// `resolution --json`: the geometric report, with the measured figures when `--measured`.
+#[derive(serde::Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    report: &'a ResolutionReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    measured_rms_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    measured_bias_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    measured: Option<&'a AccuracyReport>,
+}
+
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
@@ -61,13 +74,13 @@ impl Args {
             None
         };
         if self.json.json {
-            let mut v = serde_json::to_value(&report)?;
-            if let (Some(m), Some(obj)) = (&mc, v.as_object_mut()) {
-                obj.insert("measured_rms_deg".into(), m.measured_rms_deg.into());
-                obj.insert("measured_bias_deg".into(), m.measured_bias_deg.into());
-                obj.insert("measured".into(), serde_json::to_value(m)?);
-            }
-            println!("{}", serde_json::to_string_pretty(&v)?);
+            let out = Output {
+                report: &report,
+                measured_rms_deg: mc.as_ref().map(|m| m.measured_rms_deg),
+                measured_bias_deg: mc.as_ref().map(|m| m.measured_bias_deg),
+                measured: mc.as_ref(),
+            };
+            println!("{}", serde_json::to_string_pretty(&out)?);
         } else {
             print!("{}", report.to_table());
             if let Some(m) = &mc {
