@@ -1,10 +1,10 @@
 //! The library without the CLI or a scenario file: build the NanoCam and its mount, render one
 //! frame of a twisted blade, measure it, then close the image-sensed loop around the thesis blade
 //! with a controller of our own gains. Run: `cargo run --release --example library_loop`.
-use heliotwist::actuator::{Actuator, FrictionModel, MotorGear};
+use heliotwist::actuator::{Actuator, FrictionModel, MotorGear, MotorLimits};
 use heliotwist::blade::{BladeParams, LadderModel};
 use heliotwist::camera::{mount::CameraMount, CameraModel, MountedCamera};
-use heliotwist::control::{LagCompensator, ManeuverKind, Reference};
+use heliotwist::control::{FrictionCompensation, LagCompensator, ManeuverKind, Reference};
 use heliotwist::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
 use heliotwist::measure::Measurer;
 use heliotwist::render::{render_frame, Scene};
@@ -60,6 +60,7 @@ fn main() {
         actuator: Actuator::referred_to_root(
             &motor,
             FrictionModel::SaturatedViscous { limit_nm: 0.9 },
+            MotorLimits { max_current_a: 1.0, supply_voltage_v: 24.0 },
         ),
         inner_gain_a_per_rad: 1.0,
         lag: LagCompensator {
@@ -68,6 +69,7 @@ fn main() {
             pole_rad_s: 0.001,
         },
         station_index: 5,
+        compensation: FrictionCompensation::None,
     };
     let reference = Reference::per_rev(
         ManeuverKind::HalfP,
@@ -90,7 +92,7 @@ fn main() {
         step_s: 0.05,
         delay_s: 0.0,
     };
-    let heliotwist::sim::RunOutput { record, stats } =
+    let heliotwist::sim::RunOutput { record, stats, .. } =
         run(&system, &reference, &mut sensor, &opts, None, &mut |_| {}).expect("stable");
     let rms = sensor.stats().measurement_rms_error_deg;
     println!(

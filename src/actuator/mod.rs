@@ -30,6 +30,15 @@ pub struct MotorGear {
     pub viscous_friction_motor_nm_s_per_rad: f64,
 }
 
+/// The motor's electrical limits: the drive clips the commanded current to these.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorLimits {
+    /// Largest current magnitude the drive delivers (A): the winding's thermal limit.
+    pub max_current_a: f64,
+    /// Supply voltage (V): the terminal voltage `R I + k_tau N thetadot` stays within +/- this.
+    pub supply_voltage_v: f64,
+}
+
 /// Static-friction model of the root actuator, as a scenario names it (`[actuator] stiction`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -82,6 +91,8 @@ pub struct Actuator {
     pub root_viscous_nm_s_per_rad: f64,
     /// The friction law.
     pub friction: FrictionModel,
+    /// The drive's current and voltage limits.
+    pub limits: MotorLimits,
 }
 
 /// Internal state of the friction model (the LuGre bristle deflection; unused otherwise).
@@ -94,7 +105,7 @@ pub struct FrictionState {
 impl Actuator {
     /// The motor and gear referred to the root (inertia and viscous friction times N^2), with a
     /// friction law at the root.
-    pub fn referred_to_root(motor: &MotorGear, friction: FrictionModel) -> Self {
+    pub fn referred_to_root(motor: &MotorGear, friction: FrictionModel, limits: MotorLimits) -> Self {
         let n2 = motor.gear_ratio * motor.gear_ratio;
         Self {
             resistance_ohm: motor.terminal_resistance_ohm,
@@ -103,6 +114,7 @@ impl Actuator {
             reflected_inertia_kg_m2: n2 * motor.rotor_inertia_kg_m2,
             root_viscous_nm_s_per_rad: n2 * motor.viscous_friction_motor_nm_s_per_rad,
             friction,
+            limits,
         }
     }
 
@@ -115,6 +127,33 @@ impl Actuator {
     pub fn voltage_v(&self, current_a: f64, root_rate_rad_s: f64) -> f64 {
         self.resistance_ohm * current_a
             + self.torque_constant_nm_per_a * self.gear_ratio * root_rate_rad_s
+    }
+
+    /// The current the drive delivers for a commanded `current_a` at root rate `root_rate_rad_s`:
+    /// clipped to the current limit and to what the supply voltage can push against the back-EMF.
+    pub fn limit_current(&self, current_a: f64, root_rate_rad_s: f64) -> f64 {
+        let back_emf = self.torque_constant_nm_per_a * self.gear_ratio * root_rate_rad_s;
+        let v = self.limits.supply_voltage_v;
+        let by_voltage_hi = (v - back_emf) / self.resistance_ohm;
+        let by_voltage_lo = (-v - back_emf) / self.resistance_ohm;
+        let i_max = self.limits.max_current_a;
+        current_a
+            .clamp(-i_max, i_max)
+            .clamp(by_voltage_lo.min(by_voltage_hi), by_voltage_hi.max(by_voltage_lo))
+    }
+
+    /// Whether the root is stuck: for LuGre, the bristles carry less than 90 % of the sliding
+    /// friction `g(v)` (the contact deflects elastically instead of slipping); the viscous law never
+    /// sticks.
+    pub fn is_stuck(&self, v: f64, state: &FrictionState) -> bool {
+        match self.friction {
+            FrictionModel::SaturatedViscous { .. } => false,
+            FrictionModel::LuGre(p) => {
+                let g = p.coulomb_nm
+                    + (p.static_nm - p.coulomb_nm) * (-(v / p.stribeck_rad_s).powi(2)).exp();
+                p.sigma0_nm_per_rad * state.bristle_rad.abs() < 0.9 * g
+            }
+        }
     }
 
     /// The friction torque opposing motion at root rate `v` (N m), and, for LuGre, the bristle rate.
@@ -188,7 +227,24 @@ mod tests {
                 viscous_friction_motor_nm_s_per_rad: 7.85e-4,
             },
             friction,
+            MotorLimits {
+                max_current_a: 1.0,
+                supply_voltage_v: 24.0,
+            },
         )
+    }
+
+    /// The drive's limits: 1 A at rest; at 0.5 rad/s of root rate the back-EMF is
+    /// 0.05 x 531 x 0.5 = 13.3 V, leaving (24 - 13.3) / 13.7 = 0.78 A forward and the full 1 A back.
+    #[test]
+    fn current_and_voltage_limits() {
+        let a = ec32(FrictionModel::SaturatedViscous { limit_nm: 0.9 });
+        assert_eq!(a.limit_current(5.0, 0.0), 1.0);
+        assert_eq!(a.limit_current(-5.0, 0.0), -1.0);
+        assert_eq!(a.limit_current(0.3, 0.0), 0.3);
+        let fwd = (24.0 - 0.05 * 531.0 * 0.5) / 13.7;
+        assert!((a.limit_current(5.0, 0.5) - fwd).abs() < 1e-12);
+        assert_eq!(a.limit_current(-5.0, 0.5), -1.0);
     }
 
     /// Table 3.1 prints the mechanical time constant J_a / B_m as 20 ms: the gear's N^2 cancels in

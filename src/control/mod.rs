@@ -27,6 +27,62 @@ pub enum ManeuverKind {
     Cyclic,
 }
 
+/// How the inner loop fights the root's friction, as a scenario names it
+/// (`[controller] friction_compensation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CompensationKind {
+    /// None: the thesis's proportional inner loop alone.
+    #[default]
+    None,
+    /// Integral action on the root error, with conditional-integration anti-windup.
+    Integral,
+    /// A friction observer (the actuator's own friction model run on the measured root rate, after
+    /// Canudas de Wit et al. 1995) whose estimate is fed forward as current.
+    Observer,
+    /// A sinusoidal dither current that keeps the contact from sticking.
+    Dither,
+}
+
+/// Friction compensation in the inner loop, with its parameters. The current it asks for is added
+/// to the proportional loop's `k_i (theta_cmd - theta_1)` before the drive's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum FrictionCompensation {
+    /// None.
+    None,
+    /// `I += k_I * integral of (theta_cmd - theta_1) dt`, frozen while the drive saturates.
+    Integral {
+        /// Integral gain (A per rad s).
+        gain_a_per_rad_s: f64,
+    },
+    /// `I += F_hat / (k_tau N)`, `F_hat` the friction model's nonlinear torque on an observed
+    /// bristle state `z_hat' = v - sigma_0 |v| / g(v) z_hat - k (theta_1 - theta_cmd)`.
+    Observer {
+        /// The observer's correction gain k on the root error (1/s); 0 runs the model open loop.
+        correction_gain_per_s: f64,
+    },
+    /// `I += A sin(2 pi f t)`.
+    Dither {
+        /// Amplitude (A).
+        amplitude_a: f64,
+        /// Frequency (Hz).
+        frequency_hz: f64,
+    },
+}
+
+impl FrictionCompensation {
+    /// The scenario name of the kind (`none`, `integral`, `observer`, `dither`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Integral { .. } => "integral",
+            Self::Observer { .. } => "observer",
+            Self::Dither { .. } => "dither",
+        }
+    }
+}
+
 /// The reference pitch theta_ref(t) of a maneuver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Reference {

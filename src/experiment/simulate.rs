@@ -24,6 +24,17 @@ pub struct SimulationReport {
     pub step_s: f64,
     /// Whether the outer loop is on (outer gain > 0).
     pub outer_loop: bool,
+    /// False when a run diverged, the free decay grew, or the linearised loop has an unstable
+    /// eigenvalue; the damping figures are then null.
+    pub stable: bool,
+    /// Why the run is not stable, or what else the reader should know.
+    pub warnings: Vec<String>,
+    /// The root's friction law (`saturated-viscous`, `lugre`).
+    pub friction_model: String,
+    /// The inner loop's friction compensation (`none`, `integral`, `observer`, `dither`).
+    pub friction_compensation: String,
+    /// Share of the maneuver during which the root was stuck (0 to 1).
+    pub stick_fraction: f64,
     /// Maneuver figures.
     #[serde(flatten)]
     pub summary: RunSummary,
@@ -35,6 +46,11 @@ pub struct SimulationReport {
     pub first_mode_damping_ratio_eig: Option<f64>,
     /// First-mode frequency (cycles per rev), from the free decay.
     pub first_mode_freq_per_rev: Option<f64>,
+    /// The mode `first_mode_damping_ratio_eig` belongs to: the linearised loop's oscillatory
+    /// eigenvalue of lowest frequency (cycles per rev).
+    pub first_mode_eig_freq_per_rev: Option<f64>,
+    /// Eigenvalues of the linearised loop with a positive real part (any mode).
+    pub unstable_eigen_modes: usize,
     /// Details of the envelope fit.
     pub free_decay: Option<EnvelopeFit>,
     /// Sensor counters over the maneuver run.
@@ -251,24 +267,60 @@ pub fn simulate_with_sensors(
         (maneuver, decay.join())
     });
     let maneuver_run = maneuver_result?;
-    let (maneuver, stats) = (maneuver_run.record, maneuver_run.stats);
-    let free_decay = match decay_result {
-        Ok(r) => r?.record,
+    let decay_run = match decay_result {
+        Ok(r) => r?,
         Err(panic) => std::panic::resume_unwind(panic),
     };
-    let summary = summarise(&maneuver, &reference);
-    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad);
-    let eig = linear.then(|| system.first_mode_damping_eig()).flatten();
+    let summary = summarise(&maneuver_run.record, &reference);
+    let eigenvalues = system.closed_loop_eigenvalues();
+    let unstable_eigen_modes = eigenvalues.iter().filter(|z| z.re > 0.0).count();
+    let mut warnings = Vec::new();
+    for (name, r) in [("maneuver", &maneuver_run), ("free decay", &decay_run)] {
+        if let Some(t) = r.diverged_at_s {
+            warnings.push(format!(
+                "the {name} diverged: twist beyond 100 rad at t = {t:.1} s"
+            ));
+        }
+    }
+    if decay_grows(&decay_run.record.theta_tip_rad) {
+        warnings.push(
+            "the free decay grows: the tip twist's last quarter peaks above 1.5 times its first"
+                .into(),
+        );
+    }
+    if unstable_eigen_modes > 0 {
+        warnings.push(format!(
+            "the linearised closed loop has {unstable_eigen_modes} eigenvalue(s) with a positive real part"
+        ));
+    }
+    let stable = warnings.is_empty();
+    let free_decay = decay_run.record;
+    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad).filter(|_| stable);
+    let eig = (linear && stable)
+        .then(|| system.first_mode_damping_eig())
+        .flatten();
+    let (maneuver, stats) = (maneuver_run.record, maneuver_run.stats);
     Ok(SimulationRun {
         report: SimulationReport {
             sensor: name,
             duration_s: opts.duration_s,
             step_s: opts.step_s,
             outer_loop: system.lag.gain > 0.0,
+            stable,
+            warnings,
+            friction_model: match system.actuator.friction {
+                crate::actuator::FrictionModel::SaturatedViscous { .. } => "saturated-viscous",
+                crate::actuator::FrictionModel::LuGre(_) => "lugre",
+            }
+            .to_string(),
+            friction_compensation: system.compensation.name().to_string(),
+            stick_fraction: maneuver_run.stick_fraction,
             summary,
             first_mode_damping_ratio: fit.map(|f| f.damping_ratio),
             first_mode_damping_ratio_eig: eig,
             first_mode_freq_per_rev: fit.map(|f| f.damped_freq_rad_s / spin),
+            first_mode_eig_freq_per_rev: system.first_mode().map(|z| z.im / spin),
+            unstable_eigen_modes,
             free_decay: fit,
             sensor_stats: stats,
             image: None,
@@ -281,6 +333,19 @@ pub fn simulate_with_sensors(
     })
 }
 
+/// Whether a free decay grows: the largest |tip twist| over its last quarter above 1.5 times that
+/// over its first (a stable decay, however lightly damped, only shrinks; 1.5 leaves room for a
+/// quantised or image-sensed loop's bounded limit cycle).
+fn decay_grows(tip_rad: &[f64]) -> bool {
+    let q = tip_rad.len() / 4;
+    if q == 0 {
+        return false;
+    }
+    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let (first, last) = (peak(&tip_rad[..q]), peak(&tip_rad[tip_rad.len() - q..]));
+    !(last <= 1.5 * first)
+}
+
 impl SimulationReport {
     /// A readable summary.
     pub fn to_table(&self) -> String {
@@ -291,11 +356,24 @@ impl SimulationReport {
                 i.frames, i.invalid_frames, i.dropped_frames, i.measurement_rms_error_deg, i.render_ms_per_frame, i.measure_ms_per_frame, i.control_ms_per_frame
             )
         });
-        image + &format!(
+        let warnings: String = self
+            .warnings
+            .iter()
+            .map(|w| format!("UNSTABLE: {w}\n"))
+            .collect();
+        let friction = format!(
+            "friction: {} (compensation: {}), root stuck {:.1} % of the maneuver; peak motor current {:.4} A; power drawn {:.4} W\n",
+            self.friction_model,
+            self.friction_compensation,
+            100.0 * self.stick_fraction,
+            self.summary.peak_motor_current_a,
+            self.summary.avg_power_drawn_w
+        );
+        warnings + &image + &friction + &format!(
             "sensor: {} ({} loop), {:.0} s simulated, step {} s\n\
              root tracking error (steady amplitude of theta_ref - theta_1): {:.4} rad\n\
              first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\
-             average power V I: {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
+             average power V I (net): {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
              sensor samples {}, invalid {}\n",
             self.sensor,
             if self.outer_loop { "inner + outer" } else { "inner only" },

@@ -4,11 +4,11 @@
 use std::path::PathBuf;
 
 use super::{Scenario, ScenarioError};
-use crate::actuator::{Actuator, FrictionModel, LuGre, MotorGear, StictionKind};
+use crate::actuator::{Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StictionKind};
 use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel};
 use crate::camera::mount::CameraMount;
 use crate::camera::{CameraFileError, CameraModel, MountedCamera};
-use crate::control::{LagCompensator, Reference};
+use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::Measurer;
 use crate::render::noise::SensorNoise;
@@ -189,6 +189,10 @@ impl Scenario {
                 viscous_friction_motor_nm_s_per_rad: a.viscous_friction_motor_nm_s_per_rad,
             },
             friction,
+            MotorLimits {
+                max_current_a: a.max_current_a,
+                supply_voltage_v: a.supply_voltage_v,
+            },
         )
     }
 
@@ -210,6 +214,25 @@ impl Scenario {
             inner_gain_a_per_rad: self.controller.inner_gain_a_per_rad,
             lag: self.lag_compensator(),
             station_index: self.sensing.station_rung - 1,
+            compensation: self.friction_compensation(),
+        }
+    }
+
+    /// The inner loop's friction compensation of `[controller]`.
+    pub fn friction_compensation(&self) -> FrictionCompensation {
+        let c = &self.controller;
+        match c.friction_compensation {
+            CompensationKind::None => FrictionCompensation::None,
+            CompensationKind::Integral => FrictionCompensation::Integral {
+                gain_a_per_rad_s: c.integral_gain_a_per_rad_s,
+            },
+            CompensationKind::Observer => FrictionCompensation::Observer {
+                correction_gain_per_s: c.observer_correction_gain_per_s,
+            },
+            CompensationKind::Dither => FrictionCompensation::Dither {
+                amplitude_a: c.dither_amplitude_a,
+                frequency_hz: c.dither_frequency_hz,
+            },
         }
     }
 

@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::StictionKind;
 use crate::blade::{BladeParams, THESIS_SPIN_RATE_RPM};
-use crate::control::ManeuverKind;
+use crate::control::{CompensationKind, ManeuverKind};
 use crate::render::Scene;
 
 /// Default lag compensator zero (rad/s); see docs/validation.md for how it was chosen.
@@ -63,6 +63,10 @@ pub struct ActuatorSection {
     pub bristle_stiffness_nm_per_rad: f64,
     /// LuGre: bristle damping sigma_1 at the root (N m s/rad).
     pub bristle_damping_nm_s_per_rad: f64,
+    /// The drive's current limit (A).
+    pub max_current_a: f64,
+    /// The supply voltage (V) the terminal voltage stays within.
+    pub supply_voltage_v: f64,
 }
 
 /// `[controller]`: gains of the inner position loop and the outer differential-twist loop.
@@ -77,6 +81,16 @@ pub struct ControllerSection {
     pub lag_zero_rad_s: f64,
     /// Lag compensator pole (rad/s).
     pub lag_pole_rad_s: f64,
+    /// Friction compensation in the inner loop: `none`, `integral`, `observer` or `dither`.
+    pub friction_compensation: CompensationKind,
+    /// `integral`: gain on the integral of the root error (A per rad s).
+    pub integral_gain_a_per_rad_s: f64,
+    /// `observer`: correction gain on the root error (1/s); 0 runs the friction model open loop.
+    pub observer_correction_gain_per_s: f64,
+    /// `dither`: amplitude of the dither current (A).
+    pub dither_amplitude_a: f64,
+    /// `dither`: its frequency (Hz).
+    pub dither_frequency_hz: f64,
 }
 
 /// `[maneuver]`: the reference pitch theta_ref(t).
@@ -227,6 +241,8 @@ impl Default for ActuatorSection {
             stribeck_velocity_rad_s: 1e-3,
             bristle_stiffness_nm_per_rad: 1e3,
             bristle_damping_nm_s_per_rad: 30.0,
+            max_current_a: 1.0,
+            supply_voltage_v: 24.0,
         }
     }
 }
@@ -238,6 +254,11 @@ impl Default for ControllerSection {
             outer_gain: 0.4,
             lag_zero_rad_s: LAG_ZERO_DEFAULT,
             lag_pole_rad_s: LAG_POLE_DEFAULT,
+            friction_compensation: CompensationKind::None,
+            integral_gain_a_per_rad_s: 0.05,
+            observer_correction_gain_per_s: 0.0,
+            dither_amplitude_a: 0.04,
+            dither_frequency_hz: 2.0,
         }
     }
 }

@@ -69,7 +69,27 @@ impl Scenario {
             )?;
         }
 
+        check_positive("actuator.max_current_a", a.max_current_a)?;
+        check_positive("actuator.supply_voltage_v", a.supply_voltage_v)?;
+
         let c = &self.controller;
+        check_non_negative(
+            "controller.integral_gain_a_per_rad_s",
+            c.integral_gain_a_per_rad_s,
+        )?;
+        check_non_negative(
+            "controller.observer_correction_gain_per_s",
+            c.observer_correction_gain_per_s,
+        )?;
+        check_non_negative("controller.dither_amplitude_a", c.dither_amplitude_a)?;
+        check_positive("controller.dither_frequency_hz", c.dither_frequency_hz)?;
+        if c.dither_frequency_hz > 50.0 {
+            return Err(InvalidValue::new(
+                "controller.dither_frequency_hz",
+                c.dither_frequency_hz,
+                "0 to 50 Hz (each period is resolved by 16 sub-steps)",
+            ));
+        }
         check_positive("controller.inner_gain_a_per_rad", c.inner_gain_a_per_rad)?;
         check_non_negative("controller.outer_gain", c.outer_gain)?;
         check_positive("controller.lag_zero_rad_s", c.lag_zero_rad_s)?;

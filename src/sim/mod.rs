@@ -21,6 +21,7 @@
 //! its measurement delayed by [`RunOptions::delay_s`] and held; an invalid measurement holds the
 //! last valid one and is counted.
 
+pub mod compensator;
 pub mod damping;
 pub mod record;
 
@@ -31,7 +32,8 @@ use serde::Serialize;
 
 use crate::actuator::{Actuator, FrictionModel, FrictionState};
 use crate::blade::LadderModel;
-use crate::control::{LagCompensator, Reference};
+use crate::control::{FrictionCompensation, LagCompensator, Reference};
+use compensator::Compensator;
 use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
 pub use record::{Record, SimulationRecords};
 
@@ -53,6 +55,11 @@ pub enum SimError {
 const IN_REF: usize = 0;
 const IN_Y: usize = 1;
 const IN_TAU: usize = 2;
+const IN_CUR: usize = 3;
+/// Inputs of the linear model.
+const INPUTS: usize = 4;
+/// A twist beyond this (rad) is no blade the linear model describes: the run has diverged.
+const DIVERGED_RAD: f64 = 100.0;
 
 /// The blade, the actuator and the two loops, with their linear model.
 #[derive(Debug, Clone)]
@@ -67,6 +74,8 @@ pub struct ClosedLoop {
     pub lag: LagCompensator,
     /// 0-based index of the sensing rung.
     pub station_index: usize,
+    /// Friction compensation in the inner loop.
+    pub compensation: FrictionCompensation,
 }
 
 /// Counters of a run.
@@ -111,7 +120,7 @@ impl ClosedLoop {
     }
 
     /// The linear closed loop for simulation: `xdot = A x + B w`, x = [theta, thetadot, q],
-    /// w = [theta_ref, y, tau_nl].
+    /// w = [theta_ref, y, tau_nl, i_extra] (i_extra: compensation and the drive's clipping).
     pub fn linear_model(&self) -> LoopModel {
         let (a, b) = self.linear_model_with(true);
         LoopModel { a, b }
@@ -131,10 +140,11 @@ impl ClosedLoop {
         }
         let p = self.lag.pole_rad_s;
         a[(2 * n, 2 * n)] = -p;
-        let mut b = DMatrix::zeros(m, 3);
+        let mut b = DMatrix::zeros(m, INPUTS);
         for r in 0..2 * n {
             b[(r, IN_REF)] = bp[r] * ki;
             b[(r, IN_Y)] = bp[r] * ki * self.lag.feedthrough();
+            b[(r, IN_CUR)] = bp[r];
         }
         b[(2 * n, IN_Y)] = p;
         b[(n, IN_TAU)] = 1.0 / self.root_inertia_kg_m2();
@@ -227,10 +237,14 @@ pub struct LoopModel {
 /// One run's time histories and its sensor's counters.
 #[derive(Debug, Clone)]
 pub struct RunOutput {
-    /// The time histories.
+    /// The time histories (up to the divergence, if the run diverged).
     pub record: Record,
     /// Samples taken, invalid samples.
     pub stats: SensorStats,
+    /// Share of the recorded instants at which the root was stuck (0 to 1).
+    pub stick_fraction: f64,
+    /// When the twist passed 100 rad or became non-finite (s): the loop is unstable.
+    pub diverged_at_s: Option<f64>,
 }
 
 /// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `x+ = Phi x + Gamma w`.
@@ -302,10 +316,15 @@ pub fn run(
     let started = std::time::Instant::now();
     let n = system.rungs();
     let h = opts.step_s;
-    let substeps = system
-        .actuator
-        .max_substep_s(system.root_inertia_kg_m2())
-        .map_or(1, |dt| (h / dt).ceil().max(1.0) as usize);
+    let mut comp = Compensator::new(system.compensation);
+    let substep_limit = [
+        system.actuator.max_substep_s(system.root_inertia_kg_m2()),
+        comp.max_substep_s(),
+    ]
+    .into_iter()
+    .flatten()
+    .reduce(f64::min);
+    let substeps = substep_limit.map_or(1, |dt| (h / dt).ceil().max(1.0) as usize);
     let hs = h / substeps as f64;
     // Two exact discretisations: with the viscous friction (friction below its limit, or LuGre,
     // whose viscous term is linear too) and without it (friction saturated: a constant torque).
@@ -333,7 +352,9 @@ pub fn run(
     let mut rec = Record::default();
     // The held measurement starts at the true value of the initial state.
     let mut y_hold = x[system.station_index] - x[0];
-    let mut w = DVector::zeros(3);
+    let mut w = DVector::zeros(INPUTS);
+    let mut stuck = 0usize;
+    let mut diverged_at_s = None;
     let mut tmp = DVector::zeros(2 * n + 1);
     let report_every = (steps / 100).max(1);
     for step in 0..=steps {
@@ -361,8 +382,9 @@ pub fn run(
         let theta_ref = reference.theta_ref(t);
         let theta_cmd =
             theta_ref + system.lag.feedthrough() * y_hold + system.lag.state_gain() * x[2 * n];
-        let current = ki * (theta_cmd - x[0]);
         let v = x[n];
+        let current = act.limit_current(ki * (theta_cmd - x[0]) + comp.current_a(act, t, v), v);
+        stuck += act.is_stuck(v, &fstate) as usize;
         let friction = act.friction_torque_nm(v, &fstate);
         let motor = act.root_torque_per_amp() * current;
         let blade_load =
@@ -389,6 +411,14 @@ pub fn run(
         for sub in 0..substeps {
             let ts = t + sub as f64 * hs;
             let v = x[n];
+            // The compensation's current and the drive's clipping, held over the sub-step.
+            let error = reference.theta_ref(ts)
+                + system.lag.feedthrough() * y_hold
+                + system.lag.state_gain() * x[2 * n]
+                - x[0];
+            let wanted = ki * error + comp.current_a(act, ts, v);
+            let delivered = act.limit_current(wanted, v);
+            w[IN_CUR] = delivered - ki * error;
             let regime =
                 |v: f64| saturation_limit.filter(|limit| (root_viscous * v).abs() > *limit);
             let start_regime = regime(v);
@@ -428,9 +458,11 @@ pub fn run(
             }
             std::mem::swap(&mut x, &mut tmp);
             act.advance_friction(&mut fstate, v, hs);
+            comp.advance(act, v, error, hs, delivered != wanted);
         }
-        if !x[0].is_finite() || !x[n - 1].is_finite() {
-            return Err(SimError::Diverged { t_s: t });
+        if !(x[0].abs() < DIVERGED_RAD && x[n - 1].abs() < DIVERGED_RAD) {
+            diverged_at_s = Some(t + h);
+            break;
         }
         if step % report_every == 0 {
             progress(step as f64 / steps as f64);
@@ -438,7 +470,12 @@ pub fn run(
     }
     progress(1.0);
     rec.wall_s = started.elapsed().as_secs_f64();
-    Ok(RunOutput { record: rec, stats })
+    Ok(RunOutput {
+        stick_fraction: stuck as f64 / rec.t_s.len().max(1) as f64,
+        record: rec,
+        stats,
+        diverged_at_s,
+    })
 }
 
 /// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it): an
@@ -451,6 +488,7 @@ pub fn loop_is_linear(system: &ClosedLoop, sensor: &dyn Sensor, opts: &RunOption
             system.actuator.friction,
             FrictionModel::SaturatedViscous { .. }
         )
+        && system.compensation == FrictionCompensation::None
 }
 
 /// The summary figures of a maneuver run.
@@ -458,8 +496,12 @@ pub fn loop_is_linear(system: &ClosedLoop, sensor: &dyn Sensor, opts: &RunOption
 pub struct RunSummary {
     /// Steady-state amplitude of theta_ref - theta_1 over the last reference period (rad).
     pub root_tracking_error_rad: f64,
-    /// Mean electrical power V I (W), Eq. 3.6.
+    /// Mean electrical power V I (W), Eq. 3.6: net, regeneration credited.
     pub avg_power_w: f64,
+    /// Mean power drawn from the bus, max(V I, 0) (W): no credit for regeneration.
+    pub avg_power_drawn_w: f64,
+    /// Largest |motor current| (A).
+    pub peak_motor_current_a: f64,
     /// Largest |friction torque| at the root (N m).
     pub peak_friction_torque_nm: f64,
     /// Largest |torque on the blade| at the root (N m).
@@ -486,6 +528,9 @@ pub fn summarise(rec: &Record, reference: &Reference) -> RunSummary {
     RunSummary {
         root_tracking_error_rad: if err.is_empty() { 0.0 } else { 0.5 * (hi - lo) },
         avg_power_w: rec.power_w.iter().sum::<f64>() / rec.power_w.len().max(1) as f64,
+        avg_power_drawn_w: rec.power_w.iter().map(|p| p.max(0.0)).sum::<f64>()
+            / rec.power_w.len().max(1) as f64,
+        peak_motor_current_a: peak(&rec.current_a),
         peak_friction_torque_nm: peak(&rec.friction_nm),
         peak_root_torque_nm: peak(&rec.root_torque_nm),
     }

@@ -1,6 +1,7 @@
 //! The `heliotwist` command line: parses flags, loads the scenario, calls the library, prints.
 //! One file per subcommand under `commands/`; no physics here. Exit status: 0 success, 2 for an
-//! input the user can fix (a bad flag, scenario value, camera file or frame), 1 for anything else.
+//! input the user can fix (a bad flag, scenario value, camera file or frame), 3 for a simulation
+//! whose closed loop is unstable (its report is printed first), 1 for anything else.
 
 mod commands;
 
@@ -11,7 +12,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     analyze, config, dataset, demo, export, measure, modes, project, render, resolution, simulate,
-    Context, UsageError,
+    Context, UnstableRun, UsageError,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -75,7 +76,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");
-            if is_input_error(&err) {
+            if err.downcast_ref::<UnstableRun>().is_some() {
+                ExitCode::from(3)
+            } else if is_input_error(&err) {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)

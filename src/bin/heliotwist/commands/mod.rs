@@ -46,6 +46,11 @@ impl Context {
 #[error("{0}")]
 pub struct UsageError(pub String);
 
+/// A run that completed but whose closed loop is unstable: exit status 3 (the report was printed).
+#[derive(Debug, thiserror::Error)]
+#[error("the closed loop is unstable: {0} (the report above holds no damping figure; pass --keep-going to exit 0)")]
+pub struct UnstableRun(pub String);
+
 /// `--json`.
 #[derive(Debug, Clone, Copy, clap::Args)]
 pub struct JsonFlag {

@@ -6,7 +6,7 @@ use heliotwist::experiment::simulate::{simulate_recorded, SensorChoice};
 use heliotwist::sensing::SensorKind;
 use heliotwist::viz::rerun_adapter::Recorder;
 
-use super::{create_dir, parse_probability, Context, JsonFlag};
+use super::{create_dir, parse_probability, Context, JsonFlag, UnstableRun};
 
 /// `simulate`'s flags.
 #[derive(Debug, clap::Args)]
@@ -43,6 +43,10 @@ pub struct Args {
     /// Log a full camera frame (and the 3D blade) every N camera samples (at least 1).
     #[arg(long, value_name = "N", default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..))]
     rrd_frame_every: u64,
+    /// Exit 0 even when the closed loop is unstable (the report says `stable: false` either way;
+    /// without this flag an unstable run exits with status 3).
+    #[arg(long)]
+    keep_going: bool,
 }
 
 impl Args {
@@ -79,6 +83,14 @@ impl Args {
             println!("{}", serde_json::to_string_pretty(&run.report)?);
         } else {
             print!("{}", run.report.to_table());
+        }
+        if !run.report.stable {
+            let why = run.report.warnings.join("; ");
+            if self.keep_going {
+                eprintln!("warning: the closed loop is unstable: {why}");
+            } else {
+                return Err(UnstableRun(why).into());
+            }
         }
         Ok(())
     }
