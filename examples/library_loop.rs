@@ -60,7 +60,10 @@ fn main() {
         actuator: Actuator::referred_to_root(
             &motor,
             FrictionModel::SaturatedViscous { limit_nm: 0.9 },
-            MotorLimits { max_current_a: 1.0, supply_voltage_v: 24.0 },
+            MotorLimits {
+                max_current_a: 1.0,
+                supply_voltage_v: 24.0,
+            },
         ),
         inner_gain_a_per_rad: 1.0,
         lag: LagCompensator {

@@ -637,3 +637,48 @@ fn measure_json_keys_error_and_rrd() {
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// An unstable loop (outer gain 80): the report says `stable: false` with no damping figure, and
+/// the command exits 3 unless `--keep-going`.
+#[test]
+fn unstable_simulation_exits_3_unless_keep_going() {
+    let f = scenario_file("[controller]\nouter_gain = 80.0\n");
+    let out = heliotwist()
+        .arg("--config")
+        .arg(f.path())
+        .args(["simulate", "--json"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(3));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["stable"], false);
+    assert!(v["first_mode_damping_ratio"].is_null());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unstable"));
+    let out = heliotwist()
+        .arg("--config")
+        .arg(f.path())
+        .args(["simulate", "--json", "--keep-going"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(0));
+    let out = heliotwist()
+        .arg("--config")
+        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stiction.toml"))
+        .args(["simulate", "--json", "--duration", "600"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in [
+        "stable",
+        "friction_model",
+        "friction_compensation",
+        "stick_fraction",
+        "peak_motor_current_a",
+        "avg_power_drawn_w",
+        "avg_power_w",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    assert_eq!(v["friction_model"], "lugre");
+}

@@ -7,8 +7,12 @@
 //! not enter; the voltage `V = R_m I + k_tau N thetadot_1` (back-EMF constant = torque constant in SI)
 //! gives the electrical power `V I` of Eq. 3.6.
 //!
-//! Friction (`FrictionModel`):
+//! Friction (`FrictionModel`), a family with its parameters at the root:
 //! * `SaturatedViscous` (default, thesis Fig. 3.9): `N^2 B_m thetadot_1`, clipped to the kinetic limit.
+//! * `StaticMap` (Coulomb + viscous + Stribeck, Armstrong-Helouvry et al. 1994):
+//!   `F = g(v) sign(v) + N^2 B_m v` while sliding, `g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)`;
+//!   below the stick velocity the root sticks while the torque applied to it stays within the
+//!   breakaway torque `F_s` (Karnopp's stick-slip model; the simulation evaluates the applied torque).
 //! * `LuGre` (off by default, the thesis's future work): Canudas de Wit et al.'s bristle model,
 //!   `F = sigma_0 z + sigma_1 zdot + N^2 B_m v`, `zdot = v - sigma_0 |v| z / g(v)`,
 //!   `g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)`, which sticks below the breakaway torque F_s.
@@ -45,6 +49,8 @@ pub struct MotorLimits {
 pub enum StictionKind {
     /// No stiction: viscous friction saturating at the kinetic limit (thesis Fig. 3.9).
     Off,
+    /// The Coulomb + viscous + Stribeck static map with stick-slip.
+    Stribeck,
     /// The LuGre bristle model with a Stribeck curve (the thesis's future work).
     Lugre,
 }
@@ -64,6 +70,27 @@ pub struct LuGre {
     pub sigma1_nm_s_per_rad: f64,
 }
 
+/// Coulomb + viscous + Stribeck static map with stiction (parameters at the root).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticMap {
+    /// Coulomb (kinetic) friction F_c (N m).
+    pub coulomb_nm: f64,
+    /// Breakaway (static) friction F_s (N m).
+    pub static_nm: f64,
+    /// Stribeck velocity v_s (rad/s).
+    pub stribeck_rad_s: f64,
+    /// Below this root rate the root can stick (rad/s).
+    pub stick_velocity_rad_s: f64,
+}
+
+impl StaticMap {
+    /// The sliding friction magnitude g(v) (N m).
+    pub fn sliding_nm(&self, v: f64) -> f64 {
+        self.coulomb_nm
+            + (self.static_nm - self.coulomb_nm) * (-(v / self.stribeck_rad_s).powi(2)).exp()
+    }
+}
+
 /// Which friction law acts at the root.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FrictionModel {
@@ -72,8 +99,43 @@ pub enum FrictionModel {
         /// Kinetic friction limit (N m).
         limit_nm: f64,
     },
+    /// Coulomb + viscous + Stribeck, with stick-slip.
+    StaticMap(StaticMap),
     /// The LuGre bristle model.
     LuGre(LuGre),
+}
+
+impl FrictionModel {
+    /// The scenario name (`saturated-viscous`, `stribeck`, `lugre`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::SaturatedViscous { .. } => "saturated-viscous",
+            Self::StaticMap(_) => "stribeck",
+            Self::LuGre(_) => "lugre",
+        }
+    }
+
+    /// The same law with every torque (and the bristle stiffness and damping) times `scale`: a
+    /// model that over- or under-estimates the real friction, for an observer's model error.
+    pub fn scaled(&self, scale: f64) -> Self {
+        match *self {
+            Self::SaturatedViscous { limit_nm } => Self::SaturatedViscous {
+                limit_nm: limit_nm * scale,
+            },
+            Self::StaticMap(p) => Self::StaticMap(StaticMap {
+                coulomb_nm: p.coulomb_nm * scale,
+                static_nm: p.static_nm * scale,
+                ..p
+            }),
+            Self::LuGre(p) => Self::LuGre(LuGre {
+                coulomb_nm: p.coulomb_nm * scale,
+                static_nm: p.static_nm * scale,
+                sigma0_nm_per_rad: p.sigma0_nm_per_rad * scale,
+                sigma1_nm_s_per_rad: p.sigma1_nm_s_per_rad * scale,
+                ..p
+            }),
+        }
+    }
 }
 
 /// The actuator, referred to the root.
@@ -95,17 +157,35 @@ pub struct Actuator {
     pub limits: MotorLimits,
 }
 
-/// Internal state of the friction model (the LuGre bristle deflection; unused otherwise).
+/// Internal state of the friction model: the LuGre bristle deflection; for the static map, whether
+/// the root is stuck and the friction torque holding it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FrictionState {
     /// Bristle deflection z (rad).
     pub bristle_rad: f64,
+    /// Static map: the root is stuck.
+    pub stuck: bool,
+    /// Static map: the friction's nonlinear part last applied (N m, opposing +v when positive).
+    pub held_nonlinear_nm: f64,
+}
+
+/// The static map's friction for one sub-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StickSlip {
+    /// The nonlinear friction torque (N m), opposing positive motion when positive.
+    pub nonlinear_nm: f64,
+    /// Whether the root sticks.
+    pub stuck: bool,
 }
 
 impl Actuator {
     /// The motor and gear referred to the root (inertia and viscous friction times N^2), with a
     /// friction law at the root.
-    pub fn referred_to_root(motor: &MotorGear, friction: FrictionModel, limits: MotorLimits) -> Self {
+    pub fn referred_to_root(
+        motor: &MotorGear,
+        friction: FrictionModel,
+        limits: MotorLimits,
+    ) -> Self {
         let n2 = motor.gear_ratio * motor.gear_ratio;
         Self {
             resistance_ohm: motor.terminal_resistance_ohm,
@@ -137,9 +217,10 @@ impl Actuator {
         let by_voltage_hi = (v - back_emf) / self.resistance_ohm;
         let by_voltage_lo = (-v - back_emf) / self.resistance_ohm;
         let i_max = self.limits.max_current_a;
-        current_a
-            .clamp(-i_max, i_max)
-            .clamp(by_voltage_lo.min(by_voltage_hi), by_voltage_hi.max(by_voltage_lo))
+        current_a.clamp(-i_max, i_max).clamp(
+            by_voltage_lo.min(by_voltage_hi),
+            by_voltage_hi.max(by_voltage_lo),
+        )
     }
 
     /// Whether the root is stuck: for LuGre, the bristles carry less than 90 % of the sliding
@@ -148,6 +229,7 @@ impl Actuator {
     pub fn is_stuck(&self, v: f64, state: &FrictionState) -> bool {
         match self.friction {
             FrictionModel::SaturatedViscous { .. } => false,
+            FrictionModel::StaticMap(_) => state.stuck,
             FrictionModel::LuGre(p) => {
                 let g = p.coulomb_nm
                     + (p.static_nm - p.coulomb_nm) * (-(v / p.stribeck_rad_s).powi(2)).exp();
@@ -162,6 +244,9 @@ impl Actuator {
             FrictionModel::SaturatedViscous { limit_nm } => {
                 (self.root_viscous_nm_s_per_rad * v).clamp(-limit_nm, limit_nm)
             }
+            FrictionModel::StaticMap(_) => {
+                state.held_nonlinear_nm + self.root_viscous_nm_s_per_rad * v
+            }
             FrictionModel::LuGre(p) => {
                 let zdot = v - lugre_rate(&p, v) * state.bristle_rad;
                 p.sigma0_nm_per_rad * state.bristle_rad
@@ -175,6 +260,30 @@ impl Actuator {
     /// simulation's exact linear step already contains.
     pub fn nonlinear_friction_nm(&self, v: f64, state: &FrictionState) -> f64 {
         self.friction_torque_nm(v, state) - self.root_viscous_nm_s_per_rad * v
+    }
+
+    /// The static map at root rate `v` with `applied_nm` the torque the motor and the blade put on
+    /// the root (friction aside): stuck while `|v|` is below the stick velocity and the applied torque
+    /// (less the viscous term) is within the breakaway torque, the friction then balancing it; else
+    /// sliding (or breaking away) at `g(v)` against the motion (or the applied torque).
+    pub fn stick_slip(&self, p: &StaticMap, v: f64, applied_nm: f64) -> StickSlip {
+        let net = applied_nm - self.root_viscous_nm_s_per_rad * v;
+        if v.abs() < p.stick_velocity_rad_s {
+            if net.abs() <= p.static_nm {
+                return StickSlip {
+                    nonlinear_nm: net,
+                    stuck: true,
+                };
+            }
+            return StickSlip {
+                nonlinear_nm: p.sliding_nm(v) * net.signum(),
+                stuck: false,
+            };
+        }
+        StickSlip {
+            nonlinear_nm: p.sliding_nm(v) * v.signum(),
+            stuck: false,
+        }
     }
 
     /// Advance the friction state over `dt` at constant root rate `v` (exact for the LuGre bristle
@@ -197,6 +306,8 @@ impl Actuator {
     pub fn max_substep_s(&self, root_inertia_kg_m2: f64) -> Option<f64> {
         match self.friction {
             FrictionModel::SaturatedViscous { .. } => None,
+            // Sliding friction held over 5 ms; a zero crossing of the root rate ends in a stick.
+            FrictionModel::StaticMap(_) => Some(5e-3),
             FrictionModel::LuGre(p) => {
                 let omega = (p.sigma0_nm_per_rad / root_inertia_kg_m2).sqrt();
                 let damping_rate = p.sigma1_nm_s_per_rad / root_inertia_kg_m2;

@@ -61,6 +61,9 @@ pub enum FrictionCompensation {
     Observer {
         /// The observer's correction gain k on the root error (1/s); 0 runs the model open loop.
         correction_gain_per_s: f64,
+        /// The observer's friction model is the actuator's with every torque times this (1: an
+        /// exact model; 0.8: it under-estimates the friction by 20 %).
+        model_scale: f64,
     },
     /// `I += A sin(2 pi f t)`.
     Dither {

@@ -308,11 +308,7 @@ pub fn simulate_with_sensors(
             outer_loop: system.lag.gain > 0.0,
             stable,
             warnings,
-            friction_model: match system.actuator.friction {
-                crate::actuator::FrictionModel::SaturatedViscous { .. } => "saturated-viscous",
-                crate::actuator::FrictionModel::LuGre(_) => "lugre",
-            }
-            .to_string(),
+            friction_model: system.actuator.friction.name().to_string(),
             friction_compensation: system.compensation.name().to_string(),
             stick_fraction: maneuver_run.stick_fraction,
             summary,

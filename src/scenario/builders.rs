@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 
 use super::{Scenario, ScenarioError};
-use crate::actuator::{Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StictionKind};
+use crate::actuator::{
+    Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StaticMap, StictionKind,
+};
 use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel};
 use crate::camera::mount::CameraMount;
 use crate::camera::{CameraFileError, CameraModel, MountedCamera};
@@ -172,6 +174,12 @@ impl Scenario {
             StictionKind::Off => FrictionModel::SaturatedViscous {
                 limit_nm: a.kinetic_friction_limit_root_nm,
             },
+            StictionKind::Stribeck => FrictionModel::StaticMap(StaticMap {
+                coulomb_nm: a.kinetic_friction_limit_root_nm,
+                static_nm: a.static_friction_root_nm,
+                stribeck_rad_s: a.stribeck_velocity_rad_s,
+                stick_velocity_rad_s: a.stick_velocity_rad_s,
+            }),
             StictionKind::Lugre => FrictionModel::LuGre(LuGre {
                 coulomb_nm: a.kinetic_friction_limit_root_nm,
                 static_nm: a.static_friction_root_nm,
@@ -228,6 +236,7 @@ impl Scenario {
             },
             CompensationKind::Observer => FrictionCompensation::Observer {
                 correction_gain_per_s: c.observer_correction_gain_per_s,
+                model_scale: c.observer_model_scale,
             },
             CompensationKind::Dither => FrictionCompensation::Dither {
                 amplitude_a: c.dither_amplitude_a,

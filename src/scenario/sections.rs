@@ -63,6 +63,8 @@ pub struct ActuatorSection {
     pub bristle_stiffness_nm_per_rad: f64,
     /// LuGre: bristle damping sigma_1 at the root (N m s/rad).
     pub bristle_damping_nm_s_per_rad: f64,
+    /// Stribeck map: below this root rate the root can stick (rad/s).
+    pub stick_velocity_rad_s: f64,
     /// The drive's current limit (A).
     pub max_current_a: f64,
     /// The supply voltage (V) the terminal voltage stays within.
@@ -87,6 +89,8 @@ pub struct ControllerSection {
     pub integral_gain_a_per_rad_s: f64,
     /// `observer`: correction gain on the root error (1/s); 0 runs the friction model open loop.
     pub observer_correction_gain_per_s: f64,
+    /// `observer`: its friction model is the actuator's times this (1 exact; 0.8 under-estimates).
+    pub observer_model_scale: f64,
     /// `dither`: amplitude of the dither current (A).
     pub dither_amplitude_a: f64,
     /// `dither`: its frequency (Hz).
@@ -241,6 +245,7 @@ impl Default for ActuatorSection {
             stribeck_velocity_rad_s: 1e-3,
             bristle_stiffness_nm_per_rad: 1e3,
             bristle_damping_nm_s_per_rad: 30.0,
+            stick_velocity_rad_s: 1e-6,
             max_current_a: 1.0,
             supply_voltage_v: 24.0,
         }
@@ -257,6 +262,7 @@ impl Default for ControllerSection {
             friction_compensation: CompensationKind::None,
             integral_gain_a_per_rad_s: 0.05,
             observer_correction_gain_per_s: 0.0,
+            observer_model_scale: 1.0,
             dither_amplitude_a: 0.04,
             dither_frequency_hz: 2.0,
         }

@@ -3,7 +3,9 @@
 
 use super::{Scenario, ELEMENTS_RANGE};
 use crate::actuator::StictionKind;
-use crate::validate::{check_finite, check_non_negative, check_positive, InvalidValue};
+use crate::validate::{
+    check_finite, check_non_negative, check_positive, check_range, InvalidValue,
+};
 
 impl Scenario {
     /// Check every value; the first problem found is returned.
@@ -45,7 +47,10 @@ impl Scenario {
             "actuator.kinetic_friction_limit_root_nm",
             a.kinetic_friction_limit_root_nm,
         )?;
-        if a.stiction == StictionKind::Lugre {
+        if a.stiction == StictionKind::Stribeck {
+            check_positive("actuator.stick_velocity_rad_s", a.stick_velocity_rad_s)?;
+        }
+        if a.stiction != StictionKind::Off {
             if !(a.static_friction_root_nm.is_finite()
                 && a.static_friction_root_nm >= a.kinetic_friction_limit_root_nm)
             {
@@ -80,6 +85,13 @@ impl Scenario {
         check_non_negative(
             "controller.observer_correction_gain_per_s",
             c.observer_correction_gain_per_s,
+        )?;
+        check_range(
+            "controller.observer_model_scale",
+            c.observer_model_scale,
+            0.0,
+            10.0,
+            "",
         )?;
         check_non_negative("controller.dither_amplitude_a", c.dither_amplitude_a)?;
         check_positive("controller.dither_frequency_hz", c.dither_frequency_hz)?;

@@ -2,7 +2,7 @@
 //! bristle estimate, the dither phase. Each gives an extra motor current, added to the proportional
 //! loop's before the drive's current and voltage limits.
 
-use crate::actuator::{Actuator, FrictionState};
+use crate::actuator::{Actuator, FrictionModel, FrictionState};
 use crate::control::FrictionCompensation;
 
 /// The running state of a [`FrictionCompensation`].
@@ -13,15 +13,25 @@ pub struct Compensator {
     integral_rad_s: f64,
     /// The observer's bristle state.
     observed: FrictionState,
+    /// The friction model the observer runs (the actuator's, scaled by its model error).
+    model: Actuator,
 }
 
 impl Compensator {
-    /// A compensator at rest.
-    pub fn new(kind: FrictionCompensation) -> Self {
+    /// A compensator at rest for the actuator `act`.
+    pub fn new(kind: FrictionCompensation, act: &Actuator) -> Self {
+        let scale = match kind {
+            FrictionCompensation::Observer { model_scale, .. } => model_scale,
+            _ => 1.0,
+        };
         Self {
             kind,
             integral_rad_s: 0.0,
             observed: FrictionState::default(),
+            model: Actuator {
+                friction: act.friction.scaled(scale),
+                ..*act
+            },
         }
     }
 
@@ -34,7 +44,17 @@ impl Compensator {
                 gain_a_per_rad_s * self.integral_rad_s
             }
             FrictionCompensation::Observer { .. } => {
-                act.nonlinear_friction_nm(v, &self.observed) / act.root_torque_per_amp()
+                let model = &self.model;
+                let estimate = match model.friction {
+                    // A static map has no state to observe: feed forward the sliding friction while
+                    // the root slides; at a stick the direction of the friction is unknown.
+                    FrictionModel::StaticMap(p) if v.abs() >= p.stick_velocity_rad_s => {
+                        p.sliding_nm(v) * v.signum()
+                    }
+                    FrictionModel::StaticMap(_) => 0.0,
+                    _ => model.nonlinear_friction_nm(v, &self.observed),
+                };
+                estimate / act.root_torque_per_amp()
             }
             FrictionCompensation::Dither {
                 amplitude_a,
@@ -45,15 +65,16 @@ impl Compensator {
 
     /// Advance over `dt` at root rate `v` and root error `error_rad`. `saturated`: the drive
     /// clipped the current, so the integral is frozen (conditional integration, the anti-windup).
-    pub fn advance(&mut self, act: &Actuator, v: f64, error_rad: f64, dt: f64, saturated: bool) {
+    pub fn advance(&mut self, v: f64, error_rad: f64, dt: f64, saturated: bool) {
         match self.kind {
             FrictionCompensation::Integral { .. } if !saturated => {
                 self.integral_rad_s += error_rad * dt;
             }
             FrictionCompensation::Observer {
                 correction_gain_per_s,
+                ..
             } => {
-                act.advance_friction(&mut self.observed, v, dt);
+                self.model.advance_friction(&mut self.observed, v, dt);
                 // Canudas de Wit et al.'s correction -k e, with e = theta_1 - theta_cmd.
                 self.observed.bristle_rad += correction_gain_per_s * error_rad * dt;
             }

@@ -33,8 +33,8 @@ use serde::Serialize;
 use crate::actuator::{Actuator, FrictionModel, FrictionState};
 use crate::blade::LadderModel;
 use crate::control::{FrictionCompensation, LagCompensator, Reference};
-use compensator::Compensator;
 use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
+use compensator::Compensator;
 pub use record::{Record, SimulationRecords};
 
 /// Why a simulation cannot run.
@@ -316,7 +316,7 @@ pub fn run(
     let started = std::time::Instant::now();
     let n = system.rungs();
     let h = opts.step_s;
-    let mut comp = Compensator::new(system.compensation);
+    let mut comp = Compensator::new(system.compensation, &system.actuator);
     let substep_limit = [
         system.actuator.max_substep_s(system.root_inertia_kg_m2()),
         comp.max_substep_s(),
@@ -330,7 +330,11 @@ pub fn run(
     // whose viscous term is linear too) and without it (friction saturated: a constant torque).
     let saturation_limit = match system.actuator.friction {
         FrictionModel::SaturatedViscous { limit_nm } => Some(limit_nm),
-        FrictionModel::LuGre(_) => None,
+        FrictionModel::StaticMap(_) | FrictionModel::LuGre(_) => None,
+    };
+    let static_map = match system.actuator.friction {
+        FrictionModel::StaticMap(p) => Some(p),
+        _ => None,
     };
     let coarse = Discrete::new(system, hs, saturation_limit.is_some());
     let fine = Discrete::new(system, hs / FINE as f64, saturation_limit.is_some());
@@ -347,6 +351,10 @@ pub fn run(
     let act = &system.actuator;
     let ki = system.inner_gain_a_per_rad;
     let mut fstate = FrictionState::default();
+    if let Some(p) = static_map {
+        // A root at rest starts stuck.
+        fstate.stuck = x[n].abs() < p.stick_velocity_rad_s;
+    }
     let mut pending: VecDeque<(f64, Option<f64>)> = VecDeque::new();
     let mut stats = SensorStats::default();
     let mut rec = Record::default();
@@ -419,6 +427,14 @@ pub fn run(
             let wanted = ki * error + comp.current_a(act, ts, v);
             let delivered = act.limit_current(wanted, v);
             w[IN_CUR] = delivered - ki * error;
+            if let Some(p) = static_map {
+                // The torque on the root but friction's: the motor's less the blade's reaction.
+                let applied = act.root_torque_per_amp() * delivered
+                    - (k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1]);
+                let slip = act.stick_slip(&p, v, applied);
+                fstate.stuck = slip.stuck;
+                fstate.held_nonlinear_nm = slip.nonlinear_nm;
+            }
             let regime =
                 |v: f64| saturation_limit.filter(|limit| (root_viscous * v).abs() > *limit);
             let start_regime = regime(v);
@@ -456,9 +472,21 @@ pub fn run(
                 }
                 tmp.copy_from(&xf);
             }
+            let root_before = x[0];
             std::mem::swap(&mut x, &mut tmp);
+            if static_map.is_some() {
+                if fstate.stuck {
+                    // Stuck: the root holds its angle (Karnopp), whatever the blade does.
+                    x[0] = root_before;
+                    x[n] = 0.0;
+                } else if x[n] * v < 0.0 {
+                    // The root rate crossed zero within the sub-step: the root stops there, and the
+                    // next sub-step decides between sticking and breaking away.
+                    x[n] = 0.0;
+                }
+            }
             act.advance_friction(&mut fstate, v, hs);
-            comp.advance(act, v, error, hs, delivered != wanted);
+            comp.advance(v, error, hs, delivered != wanted);
         }
         if !(x[0].abs() < DIVERGED_RAD && x[n - 1].abs() < DIVERGED_RAD) {
             diverged_at_s = Some(t + h);
