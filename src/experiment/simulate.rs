@@ -293,9 +293,16 @@ pub fn simulate_with_sensors(
             "the linearised closed loop has {unstable_eigen_modes} eigenvalue(s) with a positive real part"
         ));
     }
-    let stable = warnings.is_empty();
     let free_decay = decay_run.record;
-    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad).filter(|_| stable);
+    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad);
+    if let Some(f) = fit.filter(|f| f.damping_ratio < 0.0) {
+        warnings.push(format!(
+            "the free decay's envelope grows (fitted damping ratio {:.3e} < 0)",
+            f.damping_ratio
+        ));
+    }
+    let stable = warnings.is_empty();
+    let fit = fit.filter(|_| stable);
     let eig = (linear && stable)
         .then(|| system.first_mode_damping_eig())
         .flatten();
@@ -339,7 +346,7 @@ fn decay_grows(tip_rad: &[f64]) -> bool {
     }
     let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let (first, last) = (peak(&tip_rad[..q]), peak(&tip_rad[tip_rad.len() - q..]));
-    !(last <= 1.5 * first)
+    last.is_nan() || last > 1.5 * first
 }
 
 impl SimulationReport {

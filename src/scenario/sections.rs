@@ -260,11 +260,11 @@ impl Default for ControllerSection {
             lag_zero_rad_s: LAG_ZERO_DEFAULT,
             lag_pole_rad_s: LAG_POLE_DEFAULT,
             friction_compensation: CompensationKind::None,
-            integral_gain_a_per_rad_s: 0.05,
-            observer_correction_gain_per_s: 0.0,
+            integral_gain_a_per_rad_s: 5.0,
+            observer_correction_gain_per_s: 0.1,
             observer_model_scale: 1.0,
-            dither_amplitude_a: 0.04,
-            dither_frequency_hz: 2.0,
+            dither_amplitude_a: 0.08,
+            dither_frequency_hz: 1.0,
         }
     }
 }
