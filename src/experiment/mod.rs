@@ -8,6 +8,7 @@ pub mod dataset;
 pub mod demo;
 pub mod frame;
 pub mod simulate;
+pub mod sweep;
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]

@@ -14,7 +14,7 @@ use serde::Serialize;
 pub use ideal::{IdealSensor, QuantizedSensor};
 
 /// Which sensor closes the outer loop (the CLI's `--sensor`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum SensorKind {
     /// The true differential twist.

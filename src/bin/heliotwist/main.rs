@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     analyze, config, dataset, demo, export, measure, modes, project, render, resolution, simulate,
-    Context, UnstableRun, UsageError,
+    sweep, Context, UnstableRun, UsageError,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -52,6 +52,8 @@ enum Command {
     /// The end-to-end demo: the closed loop with ideal, quantised and image sensing, a summary,
     /// the JSON, the plots and a rerun recording in one folder.
     Demo(demo::Args),
+    /// Scenario keys over a grid or a Monte Carlo, sharded for a cluster; `merge`, `plot`.
+    Sweep(sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -71,6 +73,7 @@ fn main() -> ExitCode {
         Command::Dataset(a) => a.run(&ctx),
         Command::Simulate(a) => a.run(&ctx),
         Command::Demo(a) => a.run(&ctx),
+        Command::Sweep(a) => a.run(&ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -89,6 +92,7 @@ fn main() -> ExitCode {
 
 /// Whether the error is in something the user gave (exit status 2).
 fn is_input_error(err: &anyhow::Error) -> bool {
+    use heliotwist::experiment::sweep::SweepError;
     use heliotwist::experiment::ExperimentError;
     err.downcast_ref::<UsageError>().is_some()
         || err
@@ -106,5 +110,15 @@ fn is_input_error(err: &anyhow::Error) -> bool {
         || matches!(
             err.downcast_ref::<ExperimentError>(),
             Some(ExperimentError::Scenario(_))
+        )
+        || matches!(
+            err.downcast_ref::<SweepError>(),
+            Some(
+                SweepError::Plan { .. }
+                    | SweepError::Case { .. }
+                    | SweepError::Shard(_)
+                    | SweepError::Scenario(_)
+                    | SweepError::Conflict { .. }
+            )
         )
 }

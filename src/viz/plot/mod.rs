@@ -4,6 +4,7 @@
 pub mod camera_view;
 pub mod loop_plots;
 pub mod sim_plots;
+pub mod sweep_plots;
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -13,6 +14,7 @@ use plotters::prelude::*;
 pub use camera_view::camera_view;
 pub use loop_plots::loop_plots;
 pub use sim_plots::time_history_plots;
+pub use sweep_plots::{sweep_heat_map, sweep_line};
 
 /// Where the DejaVu font is looked for (Debian's fonts-dejavu-core, installed by scripts/setup.sh).
 pub const FONT_PATHS: [&str; 2] = [
@@ -44,7 +46,7 @@ pub enum PlotError {
     },
 }
 
-fn ensure_font() -> Result<(), PlotError> {
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static FONT: OnceLock<bool> = OnceLock::new();
     let ok = *FONT.get_or_init(|| {
         FONT_PATHS.iter().any(|p| match std::fs::read(p) {

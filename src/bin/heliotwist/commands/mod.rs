@@ -11,6 +11,7 @@ pub mod project;
 pub mod render;
 pub mod resolution;
 pub mod simulate;
+pub mod sweep;
 
 use std::path::{Path, PathBuf};
 
