@@ -5,7 +5,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: setup demo test lint bench doc
+.PHONY: setup demo test lint bench doc slurm-test
 
 setup:
 	@bash scripts/setup.sh
@@ -29,3 +29,8 @@ bench: setup
 
 doc: setup
 	$(CARGO) doc --release --no-deps
+
+# A single-node Slurm from Debian's packages: a sweep as an array job and a dependent merge,
+# compared with the unsharded run (scripts/slurm-test.sh).
+slurm-test: setup
+	@bash scripts/slurm-test.sh
