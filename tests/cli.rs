@@ -682,3 +682,65 @@ fn unstable_simulation_exits_3_unless_keep_going() {
     }
     assert_eq!(v["friction_model"], "lugre");
 }
+
+/// `sweep`: a plan with a misspelt key exits 2 naming it; a one-key plan runs, shards, merges
+/// and plots from the command line.
+#[test]
+fn sweep_from_the_command_line() {
+    let dir = tempfile::tempdir().expect("dir");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[grid]\n\"controller.outer_gian\" = [0.4]\n").expect("write");
+    let out = heliotwist()
+        .args(["sweep", "--plan"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("x"))
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("controller.outer_gian"));
+    let plan = dir.path().join("plan.toml");
+    std::fs::write(&plan, "[grid]\n\"controller.outer_gain\" = [0.2, 0.4]\n").expect("write");
+    for k in 1..=2 {
+        let out = heliotwist()
+            .args(["sweep", "--plan"])
+            .arg(&plan)
+            .arg("--out")
+            .arg(dir.path().join(format!("s{k}")))
+            .args(["--shard", &format!("{k}/2"), "--jobs", "1"])
+            .output()
+            .expect("runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let merged = dir.path().join("m");
+    let out = heliotwist()
+        .args(["sweep", "merge"])
+        .arg(dir.path().join("s1"))
+        .arg(dir.path().join("s2"))
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(merged.join("results.csv")).expect("csv");
+    assert_eq!(text.lines().count(), 3);
+    let out = heliotwist()
+        .args(["sweep", "plot"])
+        .arg(&merged)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(merged.join("plot-first_mode_damping_ratio.png").exists());
+}
