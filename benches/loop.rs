@@ -1,0 +1,162 @@
+//! One frame of the image loop, timed in one run: heliotwist (render + measure with the last
+//! estimate as prior, buffers reused, as `simulate --sensor image` does) against a baseline written
+//! with OpenCV calls as a user would write it (the blade's outline filled anti-aliased with
+//! `fill_poly` into an 8-bit frame, `randn` noise, then Canny and `fit_line` in the station's region
+//! of interest). Prints both mean times and their ratio. Run: `cargo bench --bench loop`.
+//!
+//! The baseline's twist estimate (from the fitted edge lines' separation at the station) is a
+//! timing stand-in: it is returned so the work is not optimised away, not scored.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::render::{Frame, Renderer};
+use heliotwist::scenario::Scenario;
+use opencv::core::{self, Mat, Point, Point2f, Rect, Scalar, Vector};
+use opencv::prelude::*;
+
+const FRAMES: usize = 120;
+
+fn main() -> opencv::Result<()> {
+    let s = Scenario::default();
+    let measurer = s.measurer().expect("default scenario");
+    let camera = measurer.camera.clone();
+    let scene = s.scene(camera.model.max_dn(), true);
+    let geometry = s.blade_geometry();
+    let station = measurer.station_m;
+    let blades: Vec<DeformedBlade> = (0..FRAMES)
+        .map(|k| {
+            let amp = 10.0 * (k as f64 * 0.1).sin();
+            DeformedBlade::from_profile(&geometry, TwistProfile::Collective, amp.to_radians())
+        })
+        .collect();
+
+    // heliotwist.
+    let mut renderer = Renderer::new();
+    let mut frame = Frame::new(camera.model.width_px, camera.model.height_px);
+    let mut prior = None;
+    let mut run_ours = |b: &DeformedBlade, seed: u64| {
+        renderer.render_into(&camera, b, &scene, station, seed, &mut frame);
+        let m = measurer.measure(&frame, prior);
+        if let Ok(m) = &m {
+            prior = Some(m.as_prior());
+        }
+        black_box(m.map(|m| m.differential_twist_rad).ok())
+    };
+    for (k, b) in blades.iter().enumerate().take(10) {
+        run_ours(b, k as u64);
+    }
+    let t = Instant::now();
+    for (k, b) in blades.iter().enumerate() {
+        run_ours(b, k as u64);
+    }
+    let ours_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
+
+    // The OpenCV baseline.
+    let (w, h) = (camera.model.width_px as i32, camera.model.height_px as i32);
+    let zero_width = {
+        let flat = DeformedBlade::from_profile(&geometry, TwistProfile::Uniform, 0.0);
+        let e = camera
+            .edge_pixels(&flat.edges_at(station))
+            .both()
+            .expect("in view");
+        (e[0] - e[1]).norm()
+    };
+    let mut img = Mat::new_rows_cols_with_default(h, w, core::CV_8U, Scalar::all(0.0))?;
+    let mut noise = Mat::new_rows_cols_with_default(h, w, core::CV_32F, Scalar::all(0.0))?;
+    let mut noisy = Mat::default();
+    let mut signal = Mat::default();
+    let mut roi8 = Mat::default();
+    let mut edges = Mat::default();
+    let mut run_baseline = |b: &DeformedBlade| -> opencv::Result<f64> {
+        img.set_to_def(&Scalar::all(0.0))?;
+        // The outline, 1/16 px sub-pixel vertices: the leading edge out, the trailing edge back.
+        let spans: Vec<f64> = (0..=400).map(|i| 8.0 + 192.0 * i as f64 / 400.0).collect();
+        let mut poly: Vector<Point> = Vector::new();
+        let mut push = |s_m: f64, r: f64| {
+            if let Ok(p) = camera.pixel_from_blade_unbounded(&b.point_in_blade(r, s_m)) {
+                poly.push(Point::new((p.x * 16.0) as i32, (p.y * 16.0) as i32));
+            }
+        };
+        for &r in &spans {
+            push(b.chord_m / 2.0, r);
+        }
+        for &r in spans.iter().rev() {
+            push(-b.chord_m / 2.0, r);
+        }
+        let mut polys: Vector<Vector<Point>> = Vector::new();
+        polys.push(poly);
+        opencv::imgproc::fill_poly(
+            &mut img,
+            &polys,
+            Scalar::all(145.0),
+            opencv::imgproc::LINE_AA,
+            4,
+            Point::default(),
+        )?;
+        // Sensor: signal x 4 + dark 20 DN + Gaussian noise (2 DN read, shot noise ignored).
+        img.convert_to(&mut signal, core::CV_32F, 4.0, 20.0)?;
+        core::randn(&mut noise, &Scalar::all(0.0), &Scalar::all(2.0))?;
+        core::add_def(&signal, &noise, &mut noisy)?;
+        // The station's region of interest, edges, lines.
+        let e = camera
+            .edge_pixels(&b.edges_at(station))
+            .both()
+            .expect("in view");
+        let (x0, y0) = (
+            (e[0].x.min(e[1].x) - 40.0).max(0.0),
+            (e[0].y.min(e[1].y) - 40.0).max(0.0),
+        );
+        let (x1, y1) = (
+            (e[0].x.max(e[1].x) + 40.0).min(w as f64 - 1.0),
+            (e[0].y.max(e[1].y) + 40.0).min(h as f64 - 1.0),
+        );
+        let rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
+        let roi = Mat::roi(&noisy, rect)?;
+        roi.convert_to(&mut roi8, core::CV_8U, 0.25, 0.0)?;
+        opencv::imgproc::canny(&roi8, &mut edges, 20.0, 60.0, 3, false)?;
+        let mut idx: Vector<Point> = Vector::new();
+        core::find_non_zero(&edges, &mut idx)?;
+        let mid = (e[0] + e[1].coords) / 2.0;
+        let (mut le, mut te): (Vector<Point2f>, Vector<Point2f>) = (Vector::new(), Vector::new());
+        for p in idx.iter() {
+            let q = Point2f::new(p.x as f32 + x0 as f32, p.y as f32 + y0 as f32);
+            if (q.x as f64) > mid.x {
+                le.push(q)
+            } else {
+                te.push(q)
+            }
+        }
+        let fit = |pts: &Vector<Point2f>| -> opencv::Result<[f32; 4]> {
+            let mut line = core::Vec4f::default();
+            if pts.len() >= 2 {
+                opencv::imgproc::fit_line(
+                    pts,
+                    &mut line,
+                    opencv::imgproc::DIST_L2,
+                    0.0,
+                    0.01,
+                    0.01,
+                )?;
+            }
+            Ok([line[0], line[1], line[2], line[3]])
+        };
+        let (a, c) = (fit(&le)?, fit(&te)?);
+        let width = ((a[2] - c[2]).powi(2) + (a[3] - c[3]).powi(2)).sqrt() as f64;
+        Ok((width / zero_width).clamp(-1.0, 1.0).acos())
+    };
+    for b in blades.iter().take(10) {
+        black_box(run_baseline(b)?);
+    }
+    let t = Instant::now();
+    for b in &blades {
+        black_box(run_baseline(b)?);
+    }
+    let baseline_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
+    println!("heliotwist frame (render + measure with prior): {ours_ms:.3} ms");
+    println!("OpenCV baseline (fill_poly AA, randn, Canny, fit_line): {baseline_ms:.3} ms");
+    println!("ratio baseline / heliotwist: {:.1}", baseline_ms / ours_ms);
+    Ok(())
+}
