@@ -18,6 +18,7 @@ fn main() {
         mount: CameraMount {
             offset_m: 0.2,
             tilt_rad: (-2.35f64).to_radians(),
+            roll_rad: 0.0,
         },
     };
     let coning = Coning {

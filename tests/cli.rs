@@ -744,3 +744,68 @@ fn sweep_from_the_command_line() {
     );
     assert!(merged.join("plot-first_mode_damping_ratio.png").exists());
 }
+
+/// `calibrate` on a frame rendered with a 0.2 deg roll writes a fragment that `--config` takes,
+/// and with it `measure` of a twisted frame from the same mount is within 0.02 deg of the truth
+/// (without it, -0.94 deg).
+#[test]
+fn calibrate_writes_a_fragment_that_measure_uses() {
+    let dir = tempfile::tempdir().expect("dir");
+    let rolled = scenario_file("[camera]\nroll_deg = 0.2\n");
+    let render = |twist: &str, name: &str| {
+        let out = heliotwist()
+            .arg("--config")
+            .arg(rolled.path())
+            .args(["render", "--twist-deg", twist, "--out"])
+            .arg(dir.path().join(name))
+            .output()
+            .expect("runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    render("0", "flat.png");
+    render("15", "twisted.png");
+    let cal = dir.path().join("cal.toml");
+    let out = heliotwist()
+        .arg("calibrate")
+        .arg(dir.path().join("flat.png"))
+        .args(["--json", "--out"])
+        .arg(&cal)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!((v["roll_deg"].as_f64().expect("roll") - 0.2).abs() < 0.005);
+    let out = heliotwist()
+        .arg("--config")
+        .arg(&cal)
+        .args(["measure", "--json", "--truth"])
+        .arg(dir.path().join("twisted.json"))
+        .arg(dir.path().join("twisted.png"))
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(v["error_deg"].as_f64().expect("error").abs() < 0.02, "{v}");
+    let blank = dir.path().join("blank.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(2048, 1536, image::Luma([20]))
+        .save(&blank)
+        .expect("save");
+    let out = heliotwist()
+        .arg("calibrate")
+        .arg(&blank)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -19,7 +19,10 @@
 //! ```
 //!
 //! so `point_in_camera = camera_from_blade * point_in_blade = R_BN (point_in_blade - D_N)`, Eq. 4.4's
-//! rotation about the chord axis written in OpenCV's axes.
+//! rotation about the chord axis written in OpenCV's axes. A camera rolled on its mount by `roll`
+//! about its optical axis has `R = R_z(roll) R_BN`, with
+//! `R_z(roll) = [[cos, sin, 0], [-sin, cos, 0], [0, 0, 1]]`: the whole image turns about the
+//! principal point by `roll` (`measure::calibrate` estimates it).
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
@@ -31,13 +34,21 @@ pub struct CameraMount {
     pub offset_m: f64,
     /// Tilt of the optical axis from the span direction toward the blade (rad); negative tilts away.
     pub tilt_rad: f64,
+    /// Roll of the camera about its optical axis (rad): a mounting error, 0 when aligned.
+    pub roll_rad: f64,
 }
 
 impl CameraMount {
     /// Rotation taking blade-frame vectors into the camera frame (rows: the camera axes in N).
     pub fn camera_from_blade_rotation(&self) -> Rotation3<f64> {
         let (s, c) = self.tilt_rad.sin_cos();
-        Rotation3::from_matrix_unchecked(Matrix3::new(1.0, 0.0, 0.0, 0.0, -s, -c, 0.0, c, -s))
+        let tilt = Matrix3::new(1.0, 0.0, 0.0, 0.0, -s, -c, 0.0, c, -s);
+        if self.roll_rad == 0.0 {
+            return Rotation3::from_matrix_unchecked(tilt);
+        }
+        let (sr, cr) = self.roll_rad.sin_cos();
+        let roll = Matrix3::new(cr, sr, 0.0, -sr, cr, 0.0, 0.0, 0.0, 1.0);
+        Rotation3::from_matrix_unchecked(roll * tilt)
     }
 
     /// Camera position in the blade frame (m).
@@ -76,6 +87,7 @@ mod tests {
         let m = CameraMount {
             offset_m: 0.2,
             tilt_rad: 0.3,
+            roll_rad: 0.01,
         };
         let r = m.camera_from_blade_rotation();
         assert!((r.matrix().determinant() - 1.0).abs() < 1e-12);
@@ -96,6 +108,7 @@ mod tests {
         let m = CameraMount {
             offset_m: 0.2,
             tilt_rad: 0.0,
+            roll_rad: 0.0,
         };
         let p = m.point_in_camera(&Point3::new(0.375, 50.0, 0.0));
         assert!(

@@ -16,7 +16,7 @@
 //!
 //! let camera = MountedCamera {
 //!     model: CameraModel::nanocam_c1u(),
-//!     mount: CameraMount { offset_m: 0.2, tilt_rad: (-2.35f64).to_radians() },
+//!     mount: CameraMount { offset_m: 0.2, tilt_rad: (-2.35f64).to_radians(), roll_rad: 0.0 },
 //! };
 //! let coning = Coning {
 //!     solar_pressure_pa: 9.23e-7,
@@ -36,6 +36,7 @@
 //! assert!((measured.differential_twist_rad - truth).abs().to_degrees() < 0.05);
 //! ```
 
+pub mod calibrate;
 pub mod cv;
 pub mod edges;
 pub mod estimate;

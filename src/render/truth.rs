@@ -56,6 +56,9 @@ pub struct FrameTruth {
     pub camera_in_blade_m: [f64; 3],
     /// Camera tilt toward the blade (deg).
     pub camera_tilt_deg: f64,
+    /// Camera roll about its optical axis (deg); absent in files written before it existed.
+    #[serde(default)]
+    pub camera_roll_deg: f64,
     /// Blade span (m).
     pub span_m: f64,
     /// Chord (m).
@@ -121,6 +124,7 @@ impl FrameTruth {
             cam_t_b2c_m: [t.x, t.y, t.z],
             camera_in_blade_m: [c.x, c.y, c.z],
             camera_tilt_deg: camera.mount.tilt_rad.to_degrees(),
+            camera_roll_deg: camera.mount.roll_rad.to_degrees(),
             span_m: blade.coning.span_m,
             chord_m: blade.chord_m,
             rung_span_m: blade.rung_span_m.clone(),

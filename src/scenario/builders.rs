@@ -82,6 +82,7 @@ impl Scenario {
         CameraMount {
             offset_m: self.camera.offset_m,
             tilt_rad: self.camera.tilt_deg.to_radians(),
+            roll_rad: self.camera.roll_deg.to_radians(),
         }
     }
 

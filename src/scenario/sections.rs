@@ -139,6 +139,9 @@ pub struct CameraSection {
     pub offset_m: f64,
     /// Tilt of the optical axis from the span direction toward the blade (deg), -45 to 45.
     pub tilt_deg: f64,
+    /// Roll of the camera about its optical axis on the mount (deg), -10 to 10; 0 when aligned
+    /// (`heliotwist calibrate` estimates it from frames).
+    pub roll_deg: f64,
 }
 
 /// `[render]`: the radiometric scene and the sensor model of synthetic frames.
@@ -299,6 +302,7 @@ impl Default for CameraSection {
             model: "camera-models/nanocam-c1u.toml".to_string(),
             offset_m: 0.2,
             tilt_deg: -2.35,
+            roll_deg: 0.0,
         }
     }
 }

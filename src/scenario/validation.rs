@@ -164,6 +164,7 @@ impl Scenario {
                 "-45 to 45 deg",
             ));
         }
+        check_range("camera.roll_deg", self.camera.roll_deg, -10.0, 10.0, "deg")?;
         let g = &self.geometry;
         if g.elements < 1 || g.elements > hi {
             return Err(InvalidValue::new(

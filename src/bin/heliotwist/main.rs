@@ -11,8 +11,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    analyze, config, dataset, demo, export, measure, modes, project, render, resolution, simulate,
-    sweep, Context, UnstableRun, UsageError,
+    analyze, calibrate, config, dataset, demo, export, measure, modes, project, render, resolution,
+    simulate, sweep, Context, UnstableRun, UsageError,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -45,6 +45,8 @@ enum Command {
     Render(render::Args),
     /// Measure the differential twist at the sensing station in a frame.
     Measure(measure::Args),
+    /// Estimate the camera's roll on its mount from frames of a settled blade.
+    Calibrate(calibrate::Args),
     /// Generate a dataset of frames over a documented range of states and noise levels.
     Dataset(dataset::Args),
     /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
@@ -70,6 +72,7 @@ fn main() -> ExitCode {
         Command::ExportStateSpace(a) => a.run(&ctx),
         Command::Render(a) => a.run(&ctx),
         Command::Measure(a) => a.run(&ctx),
+        Command::Calibrate(a) => a.run(&ctx),
         Command::Dataset(a) => a.run(&ctx),
         Command::Simulate(a) => a.run(&ctx),
         Command::Demo(a) => a.run(&ctx),

@@ -1,6 +1,7 @@
 //! One module per subcommand, each an `Args` struct with `run`; the flags they share.
 
 pub mod analyze;
+pub mod calibrate;
 pub mod config;
 pub mod dataset;
 pub mod demo;

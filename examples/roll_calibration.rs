@@ -1,0 +1,56 @@
+//! The roll table of docs/validation.md: frames rendered with the camera rolled on its mount,
+//! the roll estimated from an untwisted frame, and a twisted frame's error measured without and
+//! with the calibration. Run: `cargo run --release --example roll_calibration`.
+use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::measure::calibrate::RollCalibrator;
+use heliotwist::render::render_frame;
+use heliotwist::scenario::Scenario;
+
+fn main() {
+    let s = Scenario::default();
+    let calibrator = RollCalibrator::new(
+        s.mounted_camera().expect("camera"),
+        s.blade.chord_m,
+        s.coning(),
+    );
+    println!("| roll (deg) | estimated (deg) | sigma (deg) | rows | twist error, uncalibrated (deg) | calibrated (deg) |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    for roll in [0.0, 0.05, 0.1, 0.2, 0.5] {
+        let mut rolled = s.clone();
+        rolled.camera.roll_deg = roll;
+        let camera = rolled.mounted_camera().expect("camera");
+        let scene = rolled.scene(camera.model.max_dn(), true);
+        let render = |deg: f64, seed| {
+            let b = DeformedBlade::from_profile(
+                &s.blade_geometry(),
+                TwistProfile::Collective,
+                f64::to_radians(deg),
+            );
+            (
+                render_frame(&camera, &b, &scene, s.station_m(), seed),
+                b.twist_at(s.station_m()),
+            )
+        };
+        let (flat, _) = render(0.0, 21);
+        let est = calibrator.estimate(&flat).expect("calibrates");
+        let mut errors = [0.0f64; 2];
+        for (k, twist) in [-20.0, -5.0, 5.0, 20.0].into_iter().enumerate() {
+            let (frame, truth) = render(twist, 30 + k as u64);
+            for (i, cal_roll) in [0.0, est.roll_deg].into_iter().enumerate() {
+                let mut c = s.clone();
+                c.camera.roll_deg = cal_roll;
+                let m = c
+                    .measurer()
+                    .expect("measurer")
+                    .measure(&frame, None)
+                    .expect("valid");
+                let e = (m.differential_twist_rad - truth).to_degrees();
+                errors[i] = errors[i].max(e.abs());
+            }
+        }
+        println!(
+            "| {roll} | {:.5} | {:.5} | {} | {:.4} (max over 4 twists) | {:.4} |",
+            est.roll_deg, est.sigma_deg, est.rows, errors[0], errors[1]
+        );
+    }
+}
