@@ -16,8 +16,8 @@ fn main() {
         let t = std::time::Instant::now();
         let r = monte_carlo(&s, count, 1000, prior).expect("scenario");
         println!(
-            "{prior:?}: {}/{} valid, RMS {:.4} deg, bias {:+.4} deg, max {:.4} deg, {} fallbacks ({:.1} s)",
-            r.valid, r.count, r.measured_rms_deg, r.measured_bias_deg, r.max_abs_error_deg, r.fallbacks, t.elapsed().as_secs_f64()
+            "{prior:?}: {}/{} valid, RMS {:.4} deg, bias {:+.4} deg, max {:.4} deg, {} fallbacks, mean sigma {:.4} deg, z-score variance {:.3} ({:.1} s)",
+            r.valid, r.count, r.measured_rms_deg, r.measured_bias_deg, r.max_abs_error_deg, r.fallbacks, r.mean_sigma_deg, r.z_score_variance, t.elapsed().as_secs_f64()
         );
         for tr in r
             .trials

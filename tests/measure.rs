@@ -130,3 +130,20 @@ fn corrupt_and_colour_files_are_clear_errors() {
     let e = heliotwist::measure::read_frame(&rgb).expect_err("colour");
     assert!(e.to_string().contains("single-channel"));
 }
+
+/// Honest uncertainty (issue 13): over 400 frames with a near-truth prior (twist -45..45 deg,
+/// collective and cyclic, random coning, default noise), the z-scores (estimate - truth) / sigma
+/// have variance 1 within 20 % (measured 0.81: the fit's covariance slightly over-states the
+/// error, as it should rather than under-state it).
+#[test]
+fn reported_sigma_is_honest() {
+    let r = monte_carlo(&Scenario::default(), 400, 1000, PriorMode::NearTruth).expect("scenario");
+    assert_eq!(r.valid, 400);
+    assert!(
+        (0.8..=1.2).contains(&r.z_score_variance),
+        "z-score variance {} (mean sigma {} deg, RMS {} deg)",
+        r.z_score_variance,
+        r.mean_sigma_deg,
+        r.measured_rms_deg
+    );
+}

@@ -28,6 +28,8 @@ pub struct Trial {
     pub true_deg: f64,
     /// Estimate (deg), if valid.
     pub estimate_deg: Option<f64>,
+    /// Its standard error from the fit (deg), if valid.
+    pub sigma_deg: Option<f64>,
     /// Whether the fallback search ran.
     pub fallback: bool,
     /// Why the frame was invalid.
@@ -53,6 +55,11 @@ pub struct AccuracyReport {
     pub max_abs_error_deg: f64,
     /// Frames that needed the fallback search.
     pub fallbacks: usize,
+    /// Variance of the z-scores (estimate - truth) / sigma over the valid frames: 1 when the
+    /// reported uncertainty is honest.
+    pub z_score_variance: f64,
+    /// Mean reported sigma (deg).
+    pub mean_sigma_deg: f64,
     /// How priors were chosen.
     pub prior: PriorMode,
     /// Every trial.
@@ -116,6 +123,7 @@ pub fn monte_carlo(
                         .as_ref()
                         .ok()
                         .map(|m| m.differential_twist_rad.to_degrees()),
+                    sigma_deg: result.as_ref().ok().map(|m| m.sigma_rad.to_degrees()),
                     fallback: quality.fallback_used,
                     reason: result.as_ref().err().map(|r| r.reason.to_string()),
                     residual_px: quality.fit_residual_px,
@@ -136,6 +144,17 @@ pub fn monte_carlo(
         measured_bias_deg: errors.iter().sum::<f64>() / n,
         max_abs_error_deg: errors.iter().fold(0.0, |m, e| m.max(e.abs())),
         fallbacks: trials.iter().filter(|t| t.fallback).count(),
+        z_score_variance: {
+            let z: Vec<f64> = trials
+                .iter()
+                .filter_map(|t| Some((t.estimate_deg? - t.true_deg) / t.sigma_deg?))
+                .collect();
+            z.iter().map(|v| v * v).sum::<f64>() / z.len().max(1) as f64
+        },
+        mean_sigma_deg: {
+            let s: Vec<f64> = trials.iter().filter_map(|t| t.sigma_deg).collect();
+            s.iter().sum::<f64>() / s.len().max(1) as f64
+        },
         prior,
         trials,
     })

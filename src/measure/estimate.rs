@@ -87,6 +87,9 @@ pub struct Quality {
 pub struct TwistMeasurement {
     /// Differential twist theta_station - theta_1 (rad).
     pub differential_twist_rad: f64,
+    /// Its standard error from the fit's covariance (rad): the sensor noise's share; a bias of
+    /// the model (a few thousandths of a degree, docs/validation.md) is not in it.
+    pub sigma_rad: f64,
     /// Twist gradient along the span at the station (rad/m).
     pub twist_gradient_rad_per_m: f64,
     /// Solar pressure of the fitted coning (Pa).
@@ -136,6 +139,8 @@ pub struct MeasureReport {
     pub valid: bool,
     /// The differential twist (deg); null when invalid.
     pub differential_twist_deg: Option<f64>,
+    /// Its standard error (deg); null when invalid.
+    pub sigma_deg: Option<f64>,
     /// Span position of the station (m).
     pub station_m: f64,
     /// The truth file's differential twist (deg), when one was given.
@@ -166,6 +171,7 @@ impl MeasureReport {
         Self {
             valid: result.is_ok(),
             differential_twist_deg: deg,
+            sigma_deg: result.as_ref().ok().map(|m| m.sigma_rad.to_degrees()),
             station_m,
             true_differential_twist_deg: true_deg,
             error_deg: deg.zip(true_deg).map(|(a, b)| a - b),

@@ -98,6 +98,47 @@ pub fn levenberg_marquardt<P: Copy>(
 }
 
 impl Measurer {
+    /// The standard error of the fitted twist (rad): the residual variance (over n - 4 degrees of
+    /// freedom) times the twist's diagonal of `(J^T J)^-1` at `p`, the textbook covariance of a
+    /// least-squares fit. A dataset study (docs/validation.md) finds the z-scores' variance 0.82:
+    /// honest within 20 %, slightly conservative. None when the normal matrix is singular.
+    pub(super) fn twist_sigma_rad(
+        &self,
+        le: &[Point2<f64>],
+        te: &[Point2<f64>],
+        p: &Params,
+        rms_px: f64,
+    ) -> Option<f64> {
+        let (r0, _) = self.residuals(le, te, p);
+        let probe = [1e-6, 1e-7, 1e-8, 1e-3];
+        let mut jtj = Matrix4::zeros();
+        let mut cols: Vec<Vec<f64>> = Vec::new();
+        for (j, h) in probe.iter().enumerate() {
+            let mut d = Vector4::zeros();
+            d[j] = *h;
+            let q = Params {
+                theta: p.theta + d[0],
+                gradient: p.gradient + d[1],
+                curvature: p.curvature + d[2],
+                pressure: p.pressure + d[3] * PRESSURE_SCALE,
+            };
+            let (r, _) = self.residuals(le, te, &q);
+            if r.len() != r0.len() {
+                return None;
+            }
+            cols.push(r.iter().zip(&r0).map(|(a, b)| (a - b) / h).collect());
+        }
+        for i in 0..r0.len() {
+            let g = Vector4::new(cols[0][i], cols[1][i], cols[2][i], cols[3][i]);
+            jtj += g * g.transpose();
+        }
+        let n = r0.len() as f64;
+        let variance = rms_px * rms_px * n / (n - 4.0).max(1.0);
+        let cov = jtj.try_inverse()?;
+        let var = cov[(0, 0)] * variance;
+        (var.is_finite() && var >= 0.0).then(|| var.sqrt())
+    }
+
     /// Levenberg-Marquardt on (theta, gradient, curvature, pressure) over the normal distances of
     /// both edges' points to the projected model curves. The twist's span curvature matters: over
     /// the +/-18 m of span the edge windows cover, a 45 deg collective bends 0.36 deg away from its

@@ -330,8 +330,12 @@ impl Measurer {
                 quality,
             );
         }
+        let sigma = self
+            .twist_sigma_rad(&le, &te, &params, quality.fit_residual_px)
+            .unwrap_or(f64::NAN);
         Ok(TwistMeasurement {
             differential_twist_rad: params.theta,
+            sigma_rad: sigma,
             twist_gradient_rad_per_m: params.gradient,
             solar_pressure_pa: params.pressure,
             quality,
