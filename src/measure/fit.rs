@@ -128,8 +128,8 @@ impl Measurer {
             }
             cols.push(r.iter().zip(&r0).map(|(a, b)| (a - b) / h).collect());
         }
-        for i in 0..r0.len() {
-            let g = Vector4::new(cols[0][i], cols[1][i], cols[2][i], cols[3][i]);
+        for (((a, b), c), d) in cols[0].iter().zip(&cols[1]).zip(&cols[2]).zip(&cols[3]) {
+            let g = Vector4::new(*a, *b, *c, *d);
             jtj += g * g.transpose();
         }
         let n = r0.len() as f64;
