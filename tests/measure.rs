@@ -147,3 +147,44 @@ fn reported_sigma_is_honest() {
         r.measured_rms_deg
     );
 }
+
+/// The whole span from one frame (issue 13): on a linear and a sine twist profile of 10 deg, every
+/// rung of the dynamics model from 10 to 150 m is measured with an RMS error of at most 0.03 deg,
+/// and the sensing rung reads exactly what the single-station measurement reads.
+#[test]
+fn all_stations_along_the_span() {
+    let s = Scenario::default();
+    let m = s.measurer().expect("measurer");
+    let cam = s.mounted_camera().expect("camera");
+    let ladder = s.ladder();
+    let stations: Vec<(usize, f64)> = ladder
+        .rung_span_m
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(i, &r)| (i + 1, r))
+        .collect();
+    for (profile, seed) in [(TwistProfile::Uniform, 41), (TwistProfile::Cyclic, 42)] {
+        let blade = DeformedBlade::from_profile(&s.blade_geometry(), profile, 10f64.to_radians());
+        let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), seed);
+        let reports = m.measure_stations(&frame, &stations);
+        let errors: Vec<f64> = reports
+            .iter()
+            .filter(|r| (10.0..=150.0).contains(&r.station_m))
+            .map(|r| {
+                r.differential_twist_deg.expect("in view")
+                    - blade.twist_at(r.station_m).to_degrees()
+            })
+            .collect();
+        assert_eq!(errors.len(), 14);
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        assert!(rms <= 0.03, "{profile:?}: RMS {rms} deg over {errors:?}");
+        let single = m
+            .measure(&frame, None)
+            .expect("valid")
+            .differential_twist_rad
+            .to_degrees();
+        let at_station = reports.iter().find(|r| r.rung == 6).expect("rung 6");
+        assert_eq!(at_station.differential_twist_deg, Some(single));
+    }
+}

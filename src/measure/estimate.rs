@@ -132,6 +132,40 @@ pub struct Rejection {
 /// The outcome of measuring one frame.
 pub type MeasureResult = Result<TwistMeasurement, Rejection>;
 
+/// One station of `measure --all-stations`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StationReport {
+    /// Rung number (1 = root) of the dynamics model.
+    pub rung: usize,
+    /// Span position (m).
+    pub station_m: f64,
+    /// Differential twist theta_rung - theta_1 (deg); null when invalid.
+    pub differential_twist_deg: Option<f64>,
+    /// Its standard error (deg); null when invalid.
+    pub sigma_deg: Option<f64>,
+    /// Whether it was measured.
+    pub valid: bool,
+    /// Why not.
+    pub reason: Option<String>,
+}
+
+impl StationReport {
+    /// The report of one station's result.
+    pub fn new(rung: usize, station_m: f64, result: &MeasureResult) -> Self {
+        Self {
+            rung,
+            station_m,
+            differential_twist_deg: result
+                .as_ref()
+                .ok()
+                .map(|m| m.differential_twist_rad.to_degrees()),
+            sigma_deg: result.as_ref().ok().map(|m| m.sigma_rad.to_degrees()),
+            valid: result.is_ok(),
+            reason: result.as_ref().err().map(|r| r.reason.to_string()),
+        }
+    }
+}
+
 /// `measure --json`: the outcome in degrees, with the error against a truth file when given.
 #[derive(Debug, Clone, Serialize)]
 pub struct MeasureReport {
@@ -153,6 +187,9 @@ pub struct MeasureReport {
     pub reason: Option<String>,
     /// The measurement (or rejection) in full.
     pub estimate: serde_json::Value,
+    /// With `--all-stations`: every rung in view, the sensing station among them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stations: Option<Vec<StationReport>>,
 }
 
 impl MeasureReport {
@@ -177,6 +214,7 @@ impl MeasureReport {
             error_deg: deg.zip(true_deg).map(|(a, b)| a - b),
             reason: result.as_ref().err().map(|r| r.reason.to_string()),
             estimate,
+            stations: None,
         }
     }
 

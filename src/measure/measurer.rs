@@ -32,7 +32,9 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use super::edges::{median, reject_outliers};
-use super::estimate::{InvalidReason, MeasureResult, Prior, Quality, Rejection, TwistMeasurement};
+use super::estimate::{
+    InvalidReason, MeasureResult, Prior, Quality, Rejection, StationReport, TwistMeasurement,
+};
 use crate::camera::MountedCamera;
 use crate::geometry::Coning;
 use crate::render::Frame;
@@ -130,6 +132,27 @@ impl Measurer {
             station_m,
             config: MeasureConfig::default(),
         }
+    }
+
+    /// Measure the frame at each `(rung, span_m)` station, each with no prior: the twist along the
+    /// whole span from one frame. A station out of view is a rejection, not an error.
+    pub fn measure_stations(&self, frame: &Frame, stations: &[(usize, f64)]) -> Vec<StationReport> {
+        stations
+            .iter()
+            .map(|&(rung, span_m)| {
+                // The sensing station itself, however its span was computed, reads as `measure`.
+                let span_m = if (span_m - self.station_m).abs() < 1e-9 {
+                    self.station_m
+                } else {
+                    span_m
+                };
+                let at = Self {
+                    station_m: span_m,
+                    ..self.clone()
+                };
+                StationReport::new(rung, span_m, &at.measure(frame, None))
+            })
+            .collect()
     }
 
     /// The default prior: no twist, the blade's default coning.

@@ -45,7 +45,8 @@ pub mod measurer;
 pub mod search;
 
 pub use estimate::{
-    InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, TwistMeasurement,
+    InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,
+    TwistMeasurement,
 };
 pub use measurer::{MeasureConfig, Measurer};
 

@@ -21,12 +21,16 @@ pub struct Args {
     /// Write a rerun recording of the frame with the detected (and, with --truth, true) edges.
     #[arg(long, value_name = "FILE.rrd")]
     rrd: Option<PathBuf>,
+    /// Also measure every rung of the dynamics model in view (the twist along the whole span).
+    #[arg(long)]
+    all_stations: bool,
 }
 
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
-        let measurer = ctx.scenario()?.measurer()?;
+        let scenario = ctx.scenario()?;
+        let measurer = scenario.measurer()?;
         let frame = read_frame(&self.frame)?;
         let truth = match &self.truth {
             Some(p) => {
@@ -47,17 +51,42 @@ impl Args {
             rec.log_estimate(0.0, &result, truth.as_ref().map(|t| &t.station.edges))?;
             rec.finish()?;
         }
-        let report = MeasureReport::new(
+        let mut report = MeasureReport::new(
             &result,
             measurer.station_m,
             truth
                 .as_ref()
                 .map(|t| t.station.true_differential_twist_rad),
         );
+        if self.all_stations {
+            let ladder = scenario.ladder();
+            let stations: Vec<(usize, f64)> = ladder
+                .rung_span_m
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(i, &r)| (i + 1, r))
+                .collect();
+            report.stations = Some(measurer.measure_stations(&frame, &stations));
+        }
         if self.json.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
         } else {
             print!("{}", report.to_text(&result));
+            for s in report.stations.iter().flatten() {
+                match (s.differential_twist_deg, s.sigma_deg) {
+                    (Some(d), Some(sd)) => println!(
+                        "  rung {:>3} at {:>7.2} m: {d:>9.4} +/- {sd:.4} deg",
+                        s.rung, s.station_m
+                    ),
+                    _ => println!(
+                        "  rung {:>3} at {:>7.2} m: invalid ({})",
+                        s.rung,
+                        s.station_m,
+                        s.reason.as_deref().unwrap_or("")
+                    ),
+                }
+            }
         }
         Ok(())
     }
