@@ -104,6 +104,8 @@ pub enum Distribution {
 pub struct Plan {
     /// The scenario every case starts from.
     pub base: Scenario,
+    /// Whether the plan named it (`run.base`).
+    pub base_given: bool,
     /// The sensor every case simulates with.
     pub sensor: SensorKind,
     /// The image sensor's seed.
@@ -141,14 +143,18 @@ fn invalid(key: &str, value: impl std::fmt::Display, allowed: &str) -> SweepErro
 }
 
 impl Plan {
-    /// Read and validate a plan file; every case's scenario is built and validated too.
-    pub fn load(path: &Path) -> Result<Self, SweepError> {
+    /// Read and validate a plan file; every case's scenario is built and validated too. Without a
+    /// `run.base`, cases start from `default_base` (the `--config` scenario, or the thesis's).
+    pub fn load(path: &Path, default_base: &Scenario) -> Result<Self, SweepError> {
         let text = std::fs::read_to_string(path).map_err(|e| SweepError::Io {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let plan = Self::from_toml_str(&text, &dir)?;
+        let mut plan = Self::from_toml_str(&text, &dir)?;
+        if !plan.base_given {
+            plan.base = default_base.clone();
+        }
         plan.cases()?;
         Ok(plan)
     }
@@ -211,6 +217,7 @@ impl Plan {
         }
         Ok(Self {
             base,
+            base_given: file.run.base.is_some(),
             sensor: file.run.sensor.unwrap_or(SensorKind::Ideal),
             seed: file.run.seed.unwrap_or(1),
             outputs,

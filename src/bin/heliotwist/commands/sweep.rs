@@ -14,7 +14,8 @@ use super::Context;
 pub struct Args {
     #[command(subcommand)]
     action: Option<Action>,
-    /// The plan (TOML: [run], [grid], [monte_carlo]; see docs/sweeps.md).
+    /// The plan (TOML: [run], [grid], [monte_carlo]; see docs/sweeps.md). Cases start from the
+    /// plan's `run.base`, else from --config, else from the thesis's scenario.
     #[arg(long, value_name = "FILE.toml", required = false)]
     plan: Option<PathBuf>,
     /// Results folder (created; cases already in it are skipped, so a run resumes).
@@ -51,7 +52,7 @@ enum Action {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, _ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
         match self.action {
             Some(Action::Merge { dirs, out }) => {
                 let n = merge(&dirs, &out)?;
@@ -75,7 +76,7 @@ impl Args {
                     )
                     .into());
                 };
-                let plan = Plan::load(&plan_path)?;
+                let plan = Plan::load(&plan_path, &ctx.scenario()?)?;
                 let shard = self.shard.as_deref().map(Shard::parse).transpose()?;
                 let bar = progress_bar(true, plan.len() as u64, "cases");
                 let summary = run_sweep(
