@@ -58,7 +58,7 @@ munged --force --key-file="$work/munge.key" --socket="$work/munge/munge.socket" 
   --pid-file="$work/munged.pid" --log-file="$work/munged.log" --seed-file="$work/munge.seed"
 munged_pid=$(cat "$work/munged.pid")
 
-host=$(hostname)
+host=$(uname -n | cut -d. -f1)
 mkdir -p "$work/state" "$work/spool"
 cat > "$work/slurm.conf" <<CONF
 ClusterName=heliotwist
@@ -91,7 +91,7 @@ PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 export SLURM_CONF="$work/slurm.conf"
 slurmctld -f "$SLURM_CONF"
-slurmd -f "$SLURM_CONF"
+slurmd -f "$SLURM_CONF" -N "$host"
 
 for _ in $(seq 60); do
   state=$(sinfo -h -o %T 2>/dev/null | head -n1 || true)
