@@ -153,6 +153,8 @@ where
             ctx.configure_mesh()
                 .x_desc(chart.x_label)
                 .y_desc(chart.y_label)
+                .x_labels(10)
+                .x_label_formatter(&|v| significant(*v))
                 .label_style(("sans-serif", 14))
                 .draw()
                 .map_err(|e| e.to_string())?;
@@ -217,6 +219,20 @@ where
     }
     root.present().map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// An axis label with at most 4 significant digits (no `0.30000000000000004`).
+fn significant(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let text = format!("{v:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
 }
 
 /// Write a chart as `stem.png` (1200 x 700) and `stem.svg`.
