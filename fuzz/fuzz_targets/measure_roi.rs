@@ -30,7 +30,10 @@ fn measurer() -> &'static Measurer {
             model: CameraModel::from_toml_str(CAMERA, "small").expect("valid camera"),
             mount: s.camera_mount(),
         };
-        s.measurer_for(camera)
+        let mut m = s.measurer_for(camera);
+        // The prior's path only: the whole-region search is the other target's (measure_frame).
+        m.config.search_on_failure = false;
+        m
     })
 }
 

@@ -57,6 +57,9 @@ pub struct MeasureConfig {
     pub min_points_per_edge: usize,
     /// Largest RMS normal residual of a valid fit (px).
     pub max_residual_px: f64,
+    /// Search the whole region the station can occupy when the prior finds no edges (tens of ms);
+    /// false rejects the frame instead (a loop that would rather hold its last value).
+    pub search_on_failure: bool,
 }
 
 impl Default for MeasureConfig {
@@ -69,6 +72,7 @@ impl Default for MeasureConfig {
             min_contrast_dn: 60.0,
             min_points_per_edge: 30,
             max_residual_px: 0.5,
+            search_on_failure: true,
         }
     }
 }
@@ -264,6 +268,9 @@ impl Measurer {
             }) => quality,
             done => return done,
         };
+        if !self.config.search_on_failure {
+            return reject(InvalidReason::NoEdges, first_quality);
+        }
         // Fallback: search the region the station can occupy.
         match self.search(frame) {
             Some(best) => self.measure_from(frame, best, true),
