@@ -188,3 +188,26 @@ fn all_stations_along_the_span() {
         assert_eq!(at_station.differential_twist_deg, Some(single));
     }
 }
+
+/// With `search_on_failure` off, a frame the default prior cannot find (a 60 deg collective: 27 deg
+/// of twist at the station, the edges 10 px from where no twist puts them) is rejected at once
+/// instead of searched; with it on (the default) it is measured.
+#[test]
+fn search_can_be_switched_off() {
+    let s = Scenario::default();
+    let cam = s.mounted_camera().expect("camera");
+    let blade = DeformedBlade::from_profile(
+        &s.blade_geometry(),
+        TwistProfile::Collective,
+        60f64.to_radians(),
+    );
+    let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), 8);
+    let truth = blade.twist_at(s.station_m());
+    let mut m = s.measurer().expect("measurer");
+    let found = m.measure(&frame, None).expect("found by the search");
+    assert!(found.quality.fallback_used);
+    assert!((found.differential_twist_rad - truth).abs().to_degrees() < 0.05);
+    m.config.search_on_failure = false;
+    let r = m.measure(&frame, None).expect_err("no search");
+    assert!(!r.quality.fallback_used);
+}
