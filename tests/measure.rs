@@ -156,14 +156,7 @@ fn all_stations_along_the_span() {
     let s = Scenario::default();
     let m = s.measurer().expect("measurer");
     let cam = s.mounted_camera().expect("camera");
-    let ladder = s.ladder();
-    let stations: Vec<(usize, f64)> = ladder
-        .rung_span_m
-        .iter()
-        .enumerate()
-        .skip(1)
-        .map(|(i, &r)| (i + 1, r))
-        .collect();
+    let stations = s.rung_stations();
     for (profile, seed) in [(TwistProfile::Uniform, 41), (TwistProfile::Cyclic, 42)] {
         let blade = DeformedBlade::from_profile(&s.blade_geometry(), profile, 10f64.to_radians());
         let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), seed);

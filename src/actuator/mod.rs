@@ -70,6 +70,14 @@ pub struct LuGre {
     pub sigma1_nm_s_per_rad: f64,
 }
 
+impl LuGre {
+    /// The steady sliding friction g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2) (N m).
+    pub fn sliding_nm(&self, v: f64) -> f64 {
+        self.coulomb_nm
+            + (self.static_nm - self.coulomb_nm) * (-(v / self.stribeck_rad_s).powi(2)).exp()
+    }
+}
+
 /// Coulomb + viscous + Stribeck static map with stiction (parameters at the root).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StaticMap {
@@ -231,9 +239,7 @@ impl Actuator {
             FrictionModel::SaturatedViscous { .. } => false,
             FrictionModel::StaticMap(_) => state.stuck,
             FrictionModel::LuGre(p) => {
-                let g = p.coulomb_nm
-                    + (p.static_nm - p.coulomb_nm) * (-(v / p.stribeck_rad_s).powi(2)).exp();
-                p.sigma0_nm_per_rad * state.bristle_rad.abs() < 0.9 * g
+                p.sigma0_nm_per_rad * state.bristle_rad.abs() < 0.9 * p.sliding_nm(v)
             }
         }
     }
@@ -319,8 +325,7 @@ impl Actuator {
 
 /// sigma_0 |v| / g(v): the LuGre bristle relaxation rate (1/s).
 fn lugre_rate(p: &LuGre, v: f64) -> f64 {
-    let g = p.coulomb_nm + (p.static_nm - p.coulomb_nm) * (-(v / p.stribeck_rad_s).powi(2)).exp();
-    p.sigma0_nm_per_rad * v.abs() / g
+    p.sigma0_nm_per_rad * v.abs() / p.sliding_nm(v)
 }
 
 #[cfg(test)]

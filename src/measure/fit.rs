@@ -14,6 +14,9 @@ pub struct LmResult<P> {
     pub rms: f64,
     /// Iterations used.
     pub iterations: usize,
+    /// `J^T J` of the last Jacobian computed (at the end, or one converged step before it), in
+    /// the step's units: its inverse times the residual variance is the parameters' covariance.
+    pub normal_matrix: Matrix4<f64>,
 }
 
 /// Levenberg-Marquardt with a forward-difference Jacobian over four parameters.
@@ -33,6 +36,7 @@ pub fn levenberg_marquardt<P: Copy>(
     let (mut r, mut cost) = residuals(&p);
     let mut iterations = 0;
     let rms = |cost: f64, n: usize| (cost / n.max(1) as f64).sqrt();
+    let mut normal_matrix = Matrix4::zeros();
     for _ in 0..30 {
         iterations += 1;
         let mut jac: Vec<Vector4<f64>> = vec![Vector4::zeros(); r.len()];
@@ -45,6 +49,7 @@ pub fn levenberg_marquardt<P: Copy>(
                     params: p,
                     rms: f64::INFINITY,
                     iterations,
+                    normal_matrix,
                 };
             }
             for (row, (a, b)) in jac.iter_mut().zip(rq.iter().zip(&r)) {
@@ -57,6 +62,7 @@ pub fn levenberg_marquardt<P: Copy>(
             jtj += jv * jv.transpose();
             jtr += jv * *res;
         }
+        normal_matrix = jtj;
         let mut improved = false;
         for _ in 0..8 {
             let mut a = jtj;
@@ -80,6 +86,7 @@ pub fn levenberg_marquardt<P: Copy>(
                         params: p,
                         rms: rms(cost, r.len()),
                         iterations,
+                        normal_matrix,
                     };
                 }
                 break;
@@ -94,51 +101,23 @@ pub fn levenberg_marquardt<P: Copy>(
         params: p,
         rms: rms(cost, r.len()),
         iterations,
+        normal_matrix,
+    }
+}
+
+impl<P> LmResult<P> {
+    /// The standard error of parameter `j` (in the step's units) from `n` residuals: the residual
+    /// variance over n - 4 degrees of freedom times the diagonal of `(J^T J)^-1`, the textbook
+    /// covariance of a least-squares fit. None when the normal matrix is singular.
+    pub fn sigma(&self, j: usize, n: usize) -> Option<f64> {
+        let n = n as f64;
+        let variance = self.rms * self.rms * n / (n - 4.0).max(1.0);
+        let var = self.normal_matrix.try_inverse()?[(j, j)] * variance;
+        (var.is_finite() && var >= 0.0).then(|| var.sqrt())
     }
 }
 
 impl Measurer {
-    /// The standard error of the fitted twist (rad): the residual variance (over n - 4 degrees of
-    /// freedom) times the twist's diagonal of `(J^T J)^-1` at `p`, the textbook covariance of a
-    /// least-squares fit. A dataset study (docs/validation.md) finds the z-scores' variance 0.82:
-    /// honest within 20 %, slightly conservative. None when the normal matrix is singular.
-    pub(super) fn twist_sigma_rad(
-        &self,
-        le: &[Point2<f64>],
-        te: &[Point2<f64>],
-        p: &Params,
-        rms_px: f64,
-    ) -> Option<f64> {
-        let (r0, _) = self.residuals(le, te, p);
-        let probe = [1e-6, 1e-7, 1e-8, 1e-3];
-        let mut jtj = Matrix4::zeros();
-        let mut cols: Vec<Vec<f64>> = Vec::new();
-        for (j, h) in probe.iter().enumerate() {
-            let mut d = Vector4::zeros();
-            d[j] = *h;
-            let q = Params {
-                theta: p.theta + d[0],
-                gradient: p.gradient + d[1],
-                curvature: p.curvature + d[2],
-                pressure: p.pressure + d[3] * PRESSURE_SCALE,
-            };
-            let (r, _) = self.residuals(le, te, &q);
-            if r.len() != r0.len() {
-                return None;
-            }
-            cols.push(r.iter().zip(&r0).map(|(a, b)| (a - b) / h).collect());
-        }
-        for (((a, b), c), d) in cols[0].iter().zip(&cols[1]).zip(&cols[2]).zip(&cols[3]) {
-            let g = Vector4::new(*a, *b, *c, *d);
-            jtj += g * g.transpose();
-        }
-        let n = r0.len() as f64;
-        let variance = rms_px * rms_px * n / (n - 4.0).max(1.0);
-        let cov = jtj.try_inverse()?;
-        let var = cov[(0, 0)] * variance;
-        (var.is_finite() && var >= 0.0).then(|| var.sqrt())
-    }
-
     /// Levenberg-Marquardt on (theta, gradient, curvature, pressure) over the normal distances of
     /// both edges' points to the projected model curves. The twist's span curvature matters: over
     /// the +/-18 m of span the edge windows cover, a 45 deg collective bends 0.36 deg away from its

@@ -144,12 +144,6 @@ impl Measurer {
         stations
             .iter()
             .map(|&(rung, span_m)| {
-                // The sensing station itself, however its span was computed, reads as `measure`.
-                let span_m = if (span_m - self.station_m).abs() < 1e-9 {
-                    self.station_m
-                } else {
-                    span_m
-                };
                 let at = Self {
                     station_m: span_m,
                     ..self.clone()
@@ -299,6 +293,7 @@ impl Measurer {
         // Two passes: points from the prior's prediction, then again from the first fit (so a
         // prior a few degrees off still centres the profiles on the edges).
         let mut result = None;
+        let mut sigma = f64::NAN;
         for pass in 0..2 {
             let mut points = Vec::new();
             let mut contrasts = Vec::new();
@@ -337,6 +332,10 @@ impl Measurer {
                 );
             }
             let fit = self.fit(le, te, params);
+            // The twist's standard error from the fit's own normal matrix (no extra residuals); a
+            // dataset study (docs/validation.md) finds the z-scores' variance 0.8: honest, a
+            // little conservative.
+            sigma = fit.sigma(0, le.len() + te.len()).unwrap_or(f64::NAN);
             let fitted = fit.params;
             quality.fit_residual_px = fit.rms;
             quality.iterations += fit.iterations;
@@ -360,9 +359,6 @@ impl Measurer {
                 quality,
             );
         }
-        let sigma = self
-            .twist_sigma_rad(&le, &te, &params, quality.fit_residual_px)
-            .unwrap_or(f64::NAN);
         Ok(TwistMeasurement {
             differential_twist_rad: params.theta,
             sigma_rad: sigma,

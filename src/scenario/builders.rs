@@ -35,6 +35,15 @@ impl Scenario {
         }
     }
 
+    /// Every rung of the dynamics model but the root, as (rung number, span in m), the span by the
+    /// same formula as [`Scenario::station_m`] so the sensing rung's is the same number.
+    pub fn rung_stations(&self) -> Vec<(usize, f64)> {
+        let b = &self.blade;
+        (2..=b.elements + 1)
+            .map(|rung| (rung, (rung - 1) as f64 * b.span_m / b.elements as f64))
+            .collect()
+    }
+
     /// The membrane ladder of `[blade]`.
     pub fn ladder(&self) -> LadderModel {
         LadderModel::new(&self.blade_params())

@@ -348,6 +348,10 @@ pub fn run(
     let ladder = &system.ladder;
     let k = ladder.stiffness();
     let c = ladder.damping();
+    // The blade's torque on the root rung (stiffness and damping to rung 2).
+    let blade_load = |x: &DVector<f64>| {
+        k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1]
+    };
     let act = &system.actuator;
     let ki = system.inner_gain_a_per_rad;
     let mut fstate = FrictionState::default();
@@ -395,9 +399,7 @@ pub fn run(
         stuck += act.is_stuck(v, &fstate) as usize;
         let friction = act.friction_torque_nm(v, &fstate);
         let motor = act.root_torque_per_amp() * current;
-        let blade_load =
-            k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1];
-        let accel = (motor - friction - blade_load) / system.root_inertia_kg_m2();
+        let accel = (motor - friction - blade_load(&x)) / system.root_inertia_kg_m2();
         let voltage = act.voltage_v(current, v);
         rec.t_s.push(t);
         rec.theta_ref_rad.push(theta_ref);
@@ -429,8 +431,7 @@ pub fn run(
             w[IN_CUR] = delivered - ki * error;
             if let Some(p) = static_map {
                 // The torque on the root but friction's: the motor's less the blade's reaction.
-                let applied = act.root_torque_per_amp() * delivered
-                    - (k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1]);
+                let applied = act.root_torque_per_amp() * delivered - blade_load(&x);
                 let slip = act.stick_slip(&p, v, applied);
                 fstate.stuck = slip.stuck;
                 fstate.held_nonlinear_nm = slip.nonlinear_nm;

@@ -59,15 +59,7 @@ impl Args {
                 .map(|t| t.station.true_differential_twist_rad),
         );
         if self.all_stations {
-            let ladder = scenario.ladder();
-            let stations: Vec<(usize, f64)> = ladder
-                .rung_span_m
-                .iter()
-                .enumerate()
-                .skip(1)
-                .map(|(i, &r)| (i + 1, r))
-                .collect();
-            report.stations = Some(measurer.measure_stations(&frame, &stations));
+            report.stations = Some(measurer.measure_stations(&frame, &scenario.rung_stations()));
         }
         if self.json.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
