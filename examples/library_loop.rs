@@ -4,6 +4,7 @@
 use heliotwist::actuator::{Actuator, FrictionModel, MotorGear, MotorLimits};
 use heliotwist::blade::{BladeParams, LadderModel};
 use heliotwist::camera::{mount::CameraMount, CameraModel, MountedCamera};
+use heliotwist::control::designs::smith_thesis;
 use heliotwist::control::{FrictionCompensation, LagCompensator, ManeuverKind, Reference};
 use heliotwist::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
 use heliotwist::measure::Measurer;
@@ -66,12 +67,15 @@ fn main() {
                 supply_voltage_v: 24.0,
             },
         ),
-        inner_gain_a_per_rad: 1.0,
-        lag: LagCompensator {
-            gain: 2.0,
-            zero_rad_s: 0.2,
-            pole_rad_s: 0.001,
-        },
+        // Smith's design with a higher outer gain of our own.
+        law: smith_thesis(
+            1.0,
+            &LagCompensator {
+                gain: 2.0,
+                zero_rad_s: 0.2,
+                pole_rad_s: 0.001,
+            },
+        ),
         station_index: 5,
         compensation: FrictionCompensation::None,
     };

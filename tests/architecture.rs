@@ -18,7 +18,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("control", &[]),
     ("sensing", &["camera", "geometry", "render", "measure"]),
     ("sim", &["blade", "actuator", "control", "sensing"]),
-    ("analysis", &["blade", "camera", "geometry", "sim"]),
+    (
+        "analysis",
+        &["blade", "camera", "geometry", "control", "sim"],
+    ),
     (
         "viz",
         &[

@@ -15,6 +15,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 
+use crate::control::law::OuterLaw;
 use crate::sim::ClosedLoop;
 
 /// Which loop.
@@ -131,7 +132,8 @@ fn open_loop<'a>(system: &'a ClosedLoop, kind: LoopKind) -> (Siso<'a>, DMatrix<f
             let (a, b) = (plant.a, plant.b_current);
             let mut c = DVector::zeros(a.nrows());
             c[0] = 1.0;
-            let ki = system.inner_gain_a_per_rad;
+            // A general (non-position) law has no inner position loop: the analysis is of the plant.
+            let ki = system.law.inner_gain().unwrap_or(0.0);
             // Closed inner loop: A - b k_i c^T.
             let closed = &a - &b * c.transpose() * ki;
             (
@@ -147,21 +149,21 @@ fn open_loop<'a>(system: &'a ClosedLoop, kind: LoopKind) -> (Siso<'a>, DMatrix<f
         }
         LoopKind::Outer => {
             let mut inner_only = system.clone();
-            inner_only.lag.gain = 0.0;
+            inner_only.law = system.law.without_outer_loop();
             let model = inner_only.linear_model();
             let (a_full, b_full) = (model.a, model.b);
-            // Drop the compensator state (decoupled when the gain is zero).
-            let n = a_full.nrows() - 1;
+            // The blade and root states (the inner loop alone has no law states).
+            let n = 2 * system.rungs();
             let a = a_full.view((0, 0), (n, n)).into_owned();
             let b: DVector<f64> = b_full.view((0, 0), (n, 1)).column(0).into_owned();
             let c: DVector<f64> = system.differential_output().rows(0, n).into_owned();
-            let lag = system.lag;
+            let outer = system.law.outer().cloned().unwrap_or_else(OuterLaw::off);
             (
                 Siso {
                     a: to_c(&a),
                     b: to_cv(&b),
                     c: to_cv(&c),
-                    gain: Box::new(move |w| -lag.response(w)),
+                    gain: Box::new(move |w| -outer.response(w)),
                 },
                 a,
                 system.ideal_closed_loop(),
@@ -397,7 +399,7 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
         }
         ExportKind::Inner => {
             let mut inner_only = system.clone();
-            inner_only.lag.gain = 0.0;
+            inner_only.law = system.law.without_outer_loop();
             let model = inner_only.linear_model();
             let (a, b) = (model.a, model.b);
             (
@@ -408,7 +410,7 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
             )
         }
         ExportKind::Outer => {
-            states.push("lag_state_rad".to_string());
+            states.extend((0..system.law.linear().states()).map(|k| format!("law_state_{k}")));
             let b = system.linear_model().b;
             (
                 "both loops closed (ideal sensor)",

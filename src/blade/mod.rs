@@ -103,6 +103,15 @@ impl BladeParams {
         }
     }
 
+    /// Speed of twist waves at the root (m/s), from the root tension of the spin and the tip mass.
+    pub fn root_wave_speed_m_s(&self) -> f64 {
+        // c = sqrt(G / I), G = T c^2 / 12, I = rho t c^3 / 12, T(0) = rho t c Omega^2 R^2 / 2
+        // + m_tip Omega^2 R: c = Omega sqrt(R^2 / 2 + m_tip R / (rho t c)).
+        let r = self.span_m;
+        let line_density = self.density_kg_m3 * self.thickness_m * self.chord_m;
+        self.spin_rate_rad_s * (0.5 * r * r + self.tip_mass_kg * r / line_density).sqrt()
+    }
+
     /// Mass of the membrane (kg), without the tip mass.
     pub fn membrane_mass_kg(&self) -> f64 {
         self.density_kg_m3 * self.thickness_m * self.chord_m * self.span_m

@@ -11,6 +11,10 @@
 //!   transfer from `theta_cmd` to `y` with the inner loop closed.
 //! * The outer loop's sensors (ideal, quantised, image) are in [`crate::sensing`].
 
+pub mod designs;
+pub mod law;
+pub mod lqg;
+
 use serde::{Deserialize, Serialize};
 
 /// The three reference maneuvers of the thesis (Section 3.2, after MacNeal).
@@ -139,6 +143,21 @@ impl Reference {
                 self.amplitude_rad * (self.omega_rad_s * t + self.phase_rad).sin()
             }
             ManeuverKind::Collective => self.amplitude_rad * (t / self.ramp_s).clamp(0.0, 1.0),
+        }
+    }
+
+    /// theta_ref'(t) (rad/s), for laws with a rate feed-forward (Guerrant's, MacNeal's dashpot).
+    pub fn theta_ref_rate(&self, t: f64) -> f64 {
+        match self.kind {
+            ManeuverKind::HalfP | ManeuverKind::Cyclic => {
+                self.amplitude_rad
+                    * self.omega_rad_s
+                    * (self.omega_rad_s * t + self.phase_rad).cos()
+            }
+            ManeuverKind::Collective if t > 0.0 && t < self.ramp_s => {
+                self.amplitude_rad / self.ramp_s
+            }
+            ManeuverKind::Collective => 0.0,
         }
     }
 

@@ -4,6 +4,7 @@
 //! runs them; nothing here rewrites the user's configuration.
 
 pub mod accuracy;
+pub mod compare;
 pub mod dataset;
 pub mod demo;
 pub mod frame;

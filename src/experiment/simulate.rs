@@ -4,10 +4,12 @@
 use serde::Serialize;
 
 use super::ExperimentError;
+use crate::scenario::FreeDecayStart;
 use crate::scenario::Scenario;
 use crate::sensing::image::{FrameHook, FrameRecord, ImageSensor};
 use crate::sensing::{Sensor, SensorKind};
 use crate::sim::damping::{envelope_fit, EnvelopeFit};
+use crate::sim::identify::{era_modes, EraOptions, IdentifiedMode};
 use crate::sim::{
     loop_is_linear, run, summarise, RunSummary, SensorStats, SimError, SimulationRecords,
 };
@@ -38,9 +40,20 @@ pub struct SimulationReport {
     /// Maneuver figures.
     #[serde(flatten)]
     pub summary: RunSummary,
-    /// First-mode damping ratio from the free-decay record of theta_tip (envelope fit); null if the
-    /// record had too few peaks.
+    /// How the free decay started (`first-mode` or `tip-twist`).
+    pub free_decay_start: String,
+    /// First-mode damping ratio from the free-decay record: the envelope fit of theta_tip after a
+    /// first-mode start, the ERA's lowest identified mode after a tip-twist start; null if neither
+    /// could be made.
     pub first_mode_damping_ratio: Option<f64>,
+    /// Second mode's damping ratio, identified by ERA from the free decay's root, station and tip
+    /// twist; null when ERA does not see a second mode.
+    pub second_mode_damping_ratio: Option<f64>,
+    /// Third mode's damping ratio (ERA).
+    pub third_mode_damping_ratio: Option<f64>,
+    /// Every mode ERA identified in the free decay (frequency order); the first, second and third
+    /// mode figures are the strongest of these near the blade's clamped-root modes.
+    pub identified_modes: Vec<IdentifiedMode>,
     /// First-mode damping ratio from the linearised closed loop's eigenvalues; null when the loop is
     /// not linear (quantised or sampled sensor, LuGre friction).
     pub first_mode_damping_ratio_eig: Option<f64>,
@@ -243,12 +256,15 @@ pub fn simulate_with_sensors(
     let decay_opts = scenario.free_decay_options();
     let name = maneuver_sensor.kind().name().to_string();
     let linear = loop_is_linear(&system, maneuver_sensor, &opts);
-    let x0 = system.first_mode_state(
-        scenario
-            .simulation
-            .free_decay_tip_amplitude_deg
-            .to_radians(),
-    )?;
+    let tip_amplitude = scenario
+        .simulation
+        .free_decay_tip_amplitude_deg
+        .to_radians();
+    let start = scenario.simulation.free_decay_start;
+    let x0 = match start {
+        FreeDecayStart::FirstMode => system.first_mode_state(tip_amplitude)?,
+        FreeDecayStart::TipTwist => system.released_tip_state(tip_amplitude),
+    };
     let hold = reference.hold();
     // The maneuver and the free decay are independent runs: the decay runs on a second thread
     // (same numbers as running them in turn; each has its own sensor and seeds).
@@ -295,14 +311,50 @@ pub fn simulate_with_sensors(
     }
     let free_decay = decay_run.record;
     let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad);
-    if let Some(f) = fit.filter(|f| f.damping_ratio < 0.0) {
+    if let Some(f) = fit.filter(|f| f.damping_ratio < 0.0 && start == FreeDecayStart::FirstMode) {
         warnings.push(format!(
             "the free decay's envelope grows (fitted damping ratio {:.3e} < 0)",
             f.damping_ratio
         ));
     }
+    let bounded = warnings.is_empty();
+    let identified: Vec<IdentifiedMode> = if bounded {
+        era_modes(
+            &free_decay.t_s,
+            &[
+                &free_decay.theta_1_rad,
+                &free_decay.theta_station_rad,
+                &free_decay.theta_tip_rad,
+            ],
+            &EraOptions::default(),
+        )
+        .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let blade_modes = pick_blade_modes(&identified, &system.ladder);
+    if let Some(m) = identified.iter().find(|m| m.damping_ratio < -1e-4) {
+        warnings.push(format!(
+            "ERA identifies a growing mode in the free decay ({:.3} cycles/rev, damping ratio {:.2e})",
+            m.freq_rad_s / spin,
+            m.damping_ratio
+        ));
+    }
     let stable = warnings.is_empty();
     let fit = fit.filter(|_| stable);
+    let identified: Vec<IdentifiedMode> = identified.into_iter().filter(|_| stable).collect();
+    let mode_zeta = |k: usize| {
+        blade_modes
+            .get(k)
+            .copied()
+            .flatten()
+            .filter(|_| stable)
+            .map(|m| m.damping_ratio)
+    };
+    let first = match start {
+        FreeDecayStart::FirstMode => fit.map(|f| f.damping_ratio),
+        FreeDecayStart::TipTwist => mode_zeta(0),
+    };
     let eig = (linear && stable)
         .then(|| system.first_mode_damping_eig())
         .flatten();
@@ -312,16 +364,31 @@ pub fn simulate_with_sensors(
             sensor: name,
             duration_s: opts.duration_s,
             step_s: opts.step_s,
-            outer_loop: system.lag.gain > 0.0,
+            outer_loop: system.law.uses_sensor(),
             stable,
             warnings,
             friction_model: system.actuator.friction.name().to_string(),
             friction_compensation: system.compensation.name().to_string(),
             stick_fraction: maneuver_run.stick_fraction,
             summary,
-            first_mode_damping_ratio: fit.map(|f| f.damping_ratio),
+            free_decay_start: match start {
+                FreeDecayStart::FirstMode => "first-mode".into(),
+                FreeDecayStart::TipTwist => "tip-twist".into(),
+            },
+            first_mode_damping_ratio: first,
+            second_mode_damping_ratio: mode_zeta(1),
+            third_mode_damping_ratio: mode_zeta(2),
             first_mode_damping_ratio_eig: eig,
-            first_mode_freq_per_rev: fit.map(|f| f.damped_freq_rad_s / spin),
+            first_mode_freq_per_rev: match start {
+                FreeDecayStart::FirstMode => fit.map(|f| f.damped_freq_rad_s / spin),
+                FreeDecayStart::TipTwist => blade_modes
+                    .first()
+                    .copied()
+                    .flatten()
+                    .filter(|_| stable)
+                    .map(|m| m.freq_rad_s / spin),
+            },
+            identified_modes: identified.clone(),
             first_mode_eig_freq_per_rev: system.first_mode().map(|z| z.im / spin),
             unstable_eigen_modes,
             free_decay: fit,
@@ -334,6 +401,37 @@ pub fn simulate_with_sensors(
         },
         images: ImageRecords::default(),
     })
+}
+
+/// The first three blade modes among ERA's: mode k is the strongest identified mode whose frequency
+/// lies in the k-th window between the midpoints of the blade's clamped-root mode frequencies
+/// (the first from 0.6 times the first clamped mode). Controller modes and stick-slip artefacts lie
+/// outside or are weaker; a window with no mode gives None.
+fn pick_blade_modes(
+    identified: &[IdentifiedMode],
+    ladder: &crate::blade::LadderModel,
+) -> Vec<Option<IdentifiedMode>> {
+    let Ok(clamped) = ladder.clamped_root_modes(4) else {
+        return vec![None; 3];
+    };
+    let w: Vec<f64> = clamped.iter().map(|m| m.omega_rad_s).collect();
+    (0..3.min(w.len()))
+        .map(|k| {
+            let lo = if k == 0 {
+                0.6 * w[0]
+            } else {
+                0.5 * (w[k - 1] + w[k])
+            };
+            let hi = w
+                .get(k + 1)
+                .map_or(f64::INFINITY, |next| 0.5 * (w[k] + next));
+            identified
+                .iter()
+                .filter(|m| m.freq_rad_s >= lo && m.freq_rad_s < hi)
+                .max_by(|a, b| a.relative_amplitude.total_cmp(&b.relative_amplitude))
+                .copied()
+        })
+        .collect()
 }
 
 /// Whether a free decay grows: the largest |tip twist| over its last quarter above 1.5 times that

@@ -10,6 +10,11 @@ use crate::actuator::{
 use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel};
 use crate::camera::mount::CameraMount;
 use crate::camera::{CameraFileError, CameraModel, MountedCamera};
+use crate::control::designs::{
+    smith_thesis, BlomquistDual, ControllerKind, GuerrantPdFf, MacNealPassive, WaveAbsorbing,
+};
+use crate::control::law::{OuterLaw, RootLaw};
+use crate::control::lqg::{self, LqgDesign, LqgError};
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::Measurer;
@@ -18,6 +23,7 @@ use crate::render::Scene;
 use crate::sensing::image::{ImageSensor, ImageSensorConfig};
 use crate::sensing::{IdealSensor, QuantizedSensor};
 use crate::sim::{ClosedLoop, RunOptions};
+use nalgebra::{DMatrix, DVector};
 
 impl Scenario {
     /// The blade parameters in SI units for [`crate::blade::LadderModel`].
@@ -198,7 +204,7 @@ impl Scenario {
                 sigma1_nm_s_per_rad: a.bristle_damping_nm_s_per_rad,
             }),
         };
-        Actuator::referred_to_root(
+        let motor = Actuator::referred_to_root(
             &MotorGear {
                 terminal_resistance_ohm: a.terminal_resistance_ohm,
                 torque_constant_nm_per_a: a.torque_constant_nm_per_a,
@@ -211,7 +217,99 @@ impl Scenario {
                 max_current_a: a.max_current_a,
                 supply_voltage_v: a.supply_voltage_v,
             },
-        )
+        );
+        if self.controller.kind.is_passive() {
+            // MacNeal's mechanism: no motor; the spring and dashpot's torque is the "command"
+            // (1 N m per unit), the root carries the holder's inertia and the mount's friction.
+            Actuator {
+                resistance_ohm: 0.0,
+                torque_constant_nm_per_a: 1.0,
+                gear_ratio: 1.0,
+                reflected_inertia_kg_m2: self.controller.macneal_holder_inertia_kg_m2,
+                limits: MotorLimits {
+                    max_current_a: f64::INFINITY,
+                    supply_voltage_v: f64::INFINITY,
+                },
+                ..motor
+            }
+        } else {
+            motor
+        }
+    }
+
+    /// The inner loop's DC gain from theta_cmd to the differential twist y (rad/rad): the static
+    /// twist a held root pitch causes at the sensing station, for inner gain `ki`.
+    pub fn static_twist_per_root_pitch(&self, ki: f64) -> f64 {
+        let inner = self.inner_loop(ki);
+        let model = inner.linear_model();
+        let b: DVector<f64> = model.b.column(0).into_owned();
+        match model.a.lu().solve(&b) {
+            Some(x) => -inner.differential_output().dot(&x),
+            None => 0.0,
+        }
+    }
+
+    /// The blade, actuator and a position loop of gain `ki` alone (no outer loop).
+    fn inner_loop(&self, ki: f64) -> ClosedLoop {
+        ClosedLoop {
+            ladder: self.ladder(),
+            actuator: self.actuator(),
+            law: RootLaw::Position {
+                inner_gain_a_per_rad: ki,
+                outer: OuterLaw::off(),
+            },
+            station_index: self.sensing.station_rung - 1,
+            compensation: FrictionCompensation::None,
+        }
+    }
+
+    /// c / L: the root's twist-wave speed over the sensing station's span (1/s), the gain of a
+    /// fully absorbing wave law (0.108 1/s for the thesis's blade and rung 6).
+    pub fn wave_rate_per_s(&self) -> f64 {
+        self.blade_params().root_wave_speed_m_s() / self.station_m()
+    }
+
+    /// The root law of `[controller] kind` for this scenario's actuator (or the frozen law).
+    pub fn root_law(&self) -> RootLaw {
+        if let Some(law) = &self.frozen_law {
+            return law.clone();
+        }
+        let c = &self.controller;
+        let torque_per_amp = self.actuator().root_torque_per_amp();
+        match c.kind {
+            ControllerKind::SmithThesis => {
+                smith_thesis(c.inner_gain_a_per_rad, &self.lag_compensator())
+            }
+            ControllerKind::WaveAbsorbing => WaveAbsorbing {
+                inner_gain_a_per_rad: c.wave_inner_gain_a_per_rad,
+                gain_per_s: c.wave_gain_fraction * self.wave_rate_per_s(),
+                filter_rad_s: c.wave_filter_fraction * self.wave_rate_per_s(),
+                filter_order: c.wave_filter_order,
+                leak_rad_s: c.wave_leak_rad_s,
+                reference_twist_per_rad: self
+                    .static_twist_per_root_pitch(c.wave_inner_gain_a_per_rad),
+            }
+            .law(),
+            ControllerKind::MacnealPassive => MacNealPassive {
+                stiffness_nm_per_rad: c.macneal_stiffness_nm_per_rad,
+                damping_nm_s_per_rad: c.macneal_damping_nm_s_per_rad,
+            }
+            .law(),
+            ControllerKind::GuerrantPdFf => GuerrantPdFf {
+                kp_nm_per_rad: c.guerrant_kp_nm_per_rad,
+                kd_nm_s_per_rad: c.guerrant_kd_nm_s_per_rad,
+                kff_nm_per_rad: c.guerrant_kff_nm_per_rad,
+            }
+            .law(torque_per_amp),
+            ControllerKind::BlomquistDual => BlomquistDual {
+                spring_nm_per_rad: c.blomquist_spring_nm_per_rad,
+                coupler_inertia_kg_m2: c.blomquist_coupler_inertia_kg_m2,
+                secondary_kp_nm_per_rad: c.blomquist_secondary_kp_nm_per_rad,
+                secondary_kd_nm_s_per_rad: c.blomquist_secondary_kd_nm_s_per_rad,
+            }
+            .law(torque_per_amp),
+            ControllerKind::Lqg => self.lqg_law(),
+        }
     }
 
     /// The outer loop's lag compensator of `[controller]`.
@@ -229,16 +327,19 @@ impl Scenario {
         ClosedLoop {
             ladder: self.ladder(),
             actuator: self.actuator(),
-            inner_gain_a_per_rad: self.controller.inner_gain_a_per_rad,
-            lag: self.lag_compensator(),
+            law: self.root_law(),
             station_index: self.sensing.station_rung - 1,
             compensation: self.friction_compensation(),
         }
     }
 
-    /// The inner loop's friction compensation of `[controller]`.
+    /// The inner loop's friction compensation of `[controller]` (none for MacNeal's passive
+    /// mechanism, which has no motor to compensate with).
     pub fn friction_compensation(&self) -> FrictionCompensation {
         let c = &self.controller;
+        if c.kind.is_passive() {
+            return FrictionCompensation::None;
+        }
         match c.friction_compensation {
             CompensationKind::None => FrictionCompensation::None,
             CompensationKind::Integral => FrictionCompensation::Integral {
@@ -283,5 +384,67 @@ impl Scenario {
             duration_s: self.simulation.free_decay_duration_s,
             ..self.run_options()
         }
+    }
+}
+
+impl Scenario {
+    /// The LQG outer loop of `[controller] lqg_*` on this scenario's inner loop, designed with the
+    /// camera (`sensing.camera_rate_hz`, `sensing.delay_s`, `lqg_sensor_noise_deg`) in the model.
+    pub fn lqg_design(&self) -> Result<RootLaw, LqgError> {
+        let c = &self.controller;
+        let ki = c.lqg_inner_gain_a_per_rad;
+        let inner = self.inner_loop(ki);
+        let model = inner.linear_model();
+        let n = inner.rungs();
+        let a = model.a.clone();
+        let b: DVector<f64> = model.b.column(0).into_owned();
+        let cy = inner.differential_output();
+        // State weight: the blade's energy, 1/2 theta' K theta + 1/2 thetadot' J thetadot.
+        let ladder = &inner.ladder;
+        let k = ladder.stiffness();
+        let mut q = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            q[(i, i)] = 0.5 * k.diag[i];
+            if i + 1 < n {
+                q[(i, i + 1)] = 0.5 * k.off[i];
+                q[(i + 1, i)] = 0.5 * k.off[i];
+            }
+            q[(n + i, n + i)] = 0.5 * ladder.rung_inertia_kg_m2[i];
+        }
+        let q = q * c.lqg_energy_weight_per_j;
+        // Process noise: a white torque on every rung's acceleration.
+        let mut w = DMatrix::zeros(2 * n, 2 * n);
+        let j = &ladder.rung_inertia_kg_m2;
+        for i in 0..n {
+            let ji = if i == 0 {
+                inner.root_inertia_kg_m2()
+            } else {
+                j[i]
+            };
+            w[(n + i, n + i)] = c.lqg_process_noise_nm2_s / (ji * ji);
+        }
+        let rate = self.sensing.camera_rate_hz;
+        let sigma = c.lqg_sensor_noise_deg.to_radians();
+        let outer = lqg::design(&LqgDesign {
+            a,
+            b,
+            c: cy,
+            q,
+            r: 1.0,
+            w,
+            v: sigma * sigma / rate,
+            delay_s: c.lqg_model_delay_s,
+        })?;
+        Ok(RootLaw::Position {
+            inner_gain_a_per_rad: ki,
+            outer,
+        })
+    }
+
+    /// [`Scenario::lqg_design`] of a validated scenario (validation runs the design and names a
+    /// failure).
+    fn lqg_law(&self) -> RootLaw {
+        self.lqg_design()
+            .expect("the LQG design is checked by Scenario::validate")
     }
 }

@@ -66,6 +66,10 @@ pub struct Scenario {
     /// directory; the working directory for the built-in default). Not part of the file.
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// A root law fixed from outside (a robustness study runs the nominal design on a changed
+    /// plant); None builds it from `[controller]`. Not part of the file.
+    #[serde(skip)]
+    pub frozen_law: Option<crate::control::law::RootLaw>,
 }
 
 impl Default for Scenario {
@@ -81,6 +85,7 @@ impl Default for Scenario {
             render: RenderSection::default(),
             simulation: SimulationSection::default(),
             base_dir: PathBuf::from("."),
+            frozen_law: None,
         }
     }
 }

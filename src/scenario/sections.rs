@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::StictionKind;
 use crate::blade::{BladeParams, THESIS_SPIN_RATE_RPM};
+use crate::control::designs::ControllerKind;
 use crate::control::{CompensationKind, ManeuverKind};
 use crate::render::Scene;
 
@@ -75,6 +76,9 @@ pub struct ActuatorSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
+    /// Which root controller (`smith-thesis`, `macneal-passive`, `guerrant-pd-ff`, `blomquist-dual`,
+    /// `wave-absorbing`, `lqg`); the keys below prefixed with another design's name are ignored.
+    pub kind: ControllerKind,
     /// Inner-loop gain: motor current per radian of root tracking error (A/rad).
     pub inner_gain_a_per_rad: f64,
     /// Outer-loop gain on the differential twist (dimensionless); zero switches the outer loop off.
@@ -95,6 +99,48 @@ pub struct ControllerSection {
     pub dither_amplitude_a: f64,
     /// `dither`: its frequency (Hz).
     pub dither_frequency_hz: f64,
+    /// wave-absorbing: its inner-loop gain k_i (A/rad).
+    pub wave_inner_gain_a_per_rad: f64,
+    /// wave-absorbing: the integral gain as a fraction of c / L (c the root's wave speed, L the
+    /// sensing station's span): g = fraction c / L; 1 absorbs fully.
+    pub wave_gain_fraction: f64,
+    /// wave-absorbing: the low-pass corner on the sensed twist, as a multiple of c / L; 0 = none.
+    pub wave_filter_fraction: f64,
+    /// wave-absorbing: low-pass stages (1 to 3).
+    pub wave_filter_order: usize,
+    /// wave-absorbing: the integrator's leak (rad/s).
+    pub wave_leak_rad_s: f64,
+    /// macneal-passive: control stiffness K_d (N m/rad).
+    pub macneal_stiffness_nm_per_rad: f64,
+    /// macneal-passive: control damping B_d (N m s/rad).
+    pub macneal_damping_nm_s_per_rad: f64,
+    /// macneal-passive: inertia of the blade holder the spring and dashpot drive (kg m^2).
+    pub macneal_holder_inertia_kg_m2: f64,
+    /// guerrant-pd-ff: proportional gain K_p (N m/rad).
+    pub guerrant_kp_nm_per_rad: f64,
+    /// guerrant-pd-ff: derivative gain K_d (N m s/rad).
+    pub guerrant_kd_nm_s_per_rad: f64,
+    /// guerrant-pd-ff: feed-forward gain K_ff (N m/rad).
+    pub guerrant_kff_nm_per_rad: f64,
+    /// blomquist-dual: spiral spring stiffness (N m/rad).
+    pub blomquist_spring_nm_per_rad: f64,
+    /// blomquist-dual: coupler inertia (kg m^2).
+    pub blomquist_coupler_inertia_kg_m2: f64,
+    /// blomquist-dual: secondary actuator's stiffness on the blade-coupler angle (N m/rad).
+    pub blomquist_secondary_kp_nm_per_rad: f64,
+    /// blomquist-dual: secondary actuator's damping on the blade-coupler rate (N m s/rad).
+    pub blomquist_secondary_kd_nm_s_per_rad: f64,
+    /// lqg: its inner-loop gain k_i (A/rad).
+    pub lqg_inner_gain_a_per_rad: f64,
+    /// lqg: weight on the blade's twist energy (1/J per rad^2 of command).
+    pub lqg_energy_weight_per_j: f64,
+    /// lqg: process noise, a torque on every rung (N^2 m^2 s).
+    pub lqg_process_noise_nm2_s: f64,
+    /// lqg: the camera's measurement noise in the design model (deg, 1 sigma per frame).
+    pub lqg_sensor_noise_deg: f64,
+    /// lqg: the sensor delay in the design model (s), a first-order Pade; a camera at rate f with
+    /// transport delay D is seen as 1 / (2 f) + D.
+    pub lqg_model_delay_s: f64,
 }
 
 /// `[maneuver]`: the reference pitch theta_ref(t).
@@ -212,8 +258,23 @@ pub struct SimulationSection {
     pub step_s: f64,
     /// Length of the free-decay run that measures the first mode's damping (s).
     pub free_decay_duration_s: f64,
-    /// Initial tip twist of the free-decay run, in the closed loop's first mode (deg).
+    /// Initial tip twist of the free-decay run (deg).
     pub free_decay_tip_amplitude_deg: f64,
+    /// The free decay's initial state: `first-mode` (the linear loop's first eigenvector: one mode,
+    /// an envelope fit suffices) or `tip-twist` (the blade released from a static twist by a tip
+    /// torque, root at rest: every mode, identified by ERA).
+    pub free_decay_start: FreeDecayStart,
+}
+
+/// How the free decay starts (`[simulation] free_decay_start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FreeDecayStart {
+    /// In the linear loop's first mode.
+    #[default]
+    FirstMode,
+    /// Released from a static tip-torque twist.
+    TipTwist,
 }
 
 impl Default for BladeSection {
@@ -268,6 +329,27 @@ impl Default for ControllerSection {
             observer_model_scale: 1.0,
             dither_amplitude_a: 0.08,
             dither_frequency_hz: 1.0,
+            kind: ControllerKind::SmithThesis,
+            wave_inner_gain_a_per_rad: 30.0,
+            wave_gain_fraction: 0.55,
+            wave_filter_fraction: 0.46,
+            wave_filter_order: 1,
+            wave_leak_rad_s: 1e-3,
+            macneal_stiffness_nm_per_rad: 2.62e-5,
+            macneal_damping_nm_s_per_rad: 9e-4,
+            macneal_holder_inertia_kg_m2: 0.05,
+            guerrant_kp_nm_per_rad: 2.12e-5,
+            guerrant_kd_nm_s_per_rad: 9e-4,
+            guerrant_kff_nm_per_rad: 2.12e-5,
+            blomquist_spring_nm_per_rad: 1.0,
+            blomquist_coupler_inertia_kg_m2: 0.01,
+            blomquist_secondary_kp_nm_per_rad: 2.62e-5,
+            blomquist_secondary_kd_nm_s_per_rad: 9e-4,
+            lqg_inner_gain_a_per_rad: 10.0,
+            lqg_energy_weight_per_j: 1e4,
+            lqg_process_noise_nm2_s: 1e-12,
+            lqg_sensor_noise_deg: 0.006,
+            lqg_model_delay_s: 0.0,
         }
     }
 }
@@ -323,6 +405,7 @@ impl Default for SimulationSection {
             step_s: 0.05,
             free_decay_duration_s: 6000.0,
             free_decay_tip_amplitude_deg: 10.0,
+            free_decay_start: FreeDecayStart::FirstMode,
         }
     }
 }

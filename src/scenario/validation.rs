@@ -103,6 +103,92 @@ impl Scenario {
             ));
         }
         check_positive("controller.inner_gain_a_per_rad", c.inner_gain_a_per_rad)?;
+        check_positive(
+            "controller.wave_inner_gain_a_per_rad",
+            c.wave_inner_gain_a_per_rad,
+        )?;
+        check_range(
+            "controller.wave_gain_fraction",
+            c.wave_gain_fraction,
+            0.0,
+            10.0,
+            "(times c / L)",
+        )?;
+        check_range(
+            "controller.wave_filter_fraction",
+            c.wave_filter_fraction,
+            0.0,
+            100.0,
+            "(times c / L; 0 = no filter)",
+        )?;
+        if !(1..=3).contains(&c.wave_filter_order) {
+            return Err(InvalidValue::new(
+                "controller.wave_filter_order",
+                c.wave_filter_order,
+                "1, 2 or 3 low-pass stages",
+            ));
+        }
+        check_non_negative("controller.wave_leak_rad_s", c.wave_leak_rad_s)?;
+        check_non_negative(
+            "controller.macneal_stiffness_nm_per_rad",
+            c.macneal_stiffness_nm_per_rad,
+        )?;
+        check_non_negative(
+            "controller.macneal_damping_nm_s_per_rad",
+            c.macneal_damping_nm_s_per_rad,
+        )?;
+        check_positive(
+            "controller.macneal_holder_inertia_kg_m2",
+            c.macneal_holder_inertia_kg_m2,
+        )?;
+        check_non_negative(
+            "controller.guerrant_kp_nm_per_rad",
+            c.guerrant_kp_nm_per_rad,
+        )?;
+        check_non_negative(
+            "controller.guerrant_kd_nm_s_per_rad",
+            c.guerrant_kd_nm_s_per_rad,
+        )?;
+        check_non_negative(
+            "controller.guerrant_kff_nm_per_rad",
+            c.guerrant_kff_nm_per_rad,
+        )?;
+        check_positive(
+            "controller.blomquist_spring_nm_per_rad",
+            c.blomquist_spring_nm_per_rad,
+        )?;
+        check_positive(
+            "controller.blomquist_coupler_inertia_kg_m2",
+            c.blomquist_coupler_inertia_kg_m2,
+        )?;
+        check_non_negative(
+            "controller.blomquist_secondary_kp_nm_per_rad",
+            c.blomquist_secondary_kp_nm_per_rad,
+        )?;
+        check_non_negative(
+            "controller.blomquist_secondary_kd_nm_s_per_rad",
+            c.blomquist_secondary_kd_nm_s_per_rad,
+        )?;
+        check_positive(
+            "controller.lqg_inner_gain_a_per_rad",
+            c.lqg_inner_gain_a_per_rad,
+        )?;
+        check_positive(
+            "controller.lqg_energy_weight_per_j",
+            c.lqg_energy_weight_per_j,
+        )?;
+        check_positive(
+            "controller.lqg_process_noise_nm2_s",
+            c.lqg_process_noise_nm2_s,
+        )?;
+        check_positive("controller.lqg_sensor_noise_deg", c.lqg_sensor_noise_deg)?;
+        check_range(
+            "controller.lqg_model_delay_s",
+            c.lqg_model_delay_s,
+            0.0,
+            60.0,
+            "(s)",
+        )?;
         check_non_negative("controller.outer_gain", c.outer_gain)?;
         check_positive("controller.lag_zero_rad_s", c.lag_zero_rad_s)?;
         check_positive("controller.lag_pole_rad_s", c.lag_pole_rad_s)?;
@@ -228,6 +314,15 @@ impl Scenario {
                     sim.duration_s
                 ),
             ));
+        }
+        if self.controller.kind == crate::control::designs::ControllerKind::Lqg {
+            if let Err(e) = self.lqg_design() {
+                return Err(InvalidValue::new(
+                    "controller.lqg_energy_weight_per_j",
+                    self.controller.lqg_energy_weight_per_j,
+                    format!("weights for which the LQG design exists ({e})"),
+                ));
+            }
         }
         Ok(())
     }

@@ -23,7 +23,9 @@
 
 pub mod compensator;
 pub mod damping;
+pub mod identify;
 pub mod record;
+pub mod summary;
 
 use std::collections::VecDeque;
 
@@ -32,10 +34,12 @@ use serde::Serialize;
 
 use crate::actuator::{Actuator, FrictionModel, FrictionState};
 use crate::blade::LadderModel;
-use crate::control::{FrictionCompensation, LagCompensator, Reference};
+use crate::control::law::{RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_RATE, V_Y};
+use crate::control::{FrictionCompensation, Reference};
 use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
 use compensator::Compensator;
 pub use record::{Record, SimulationRecords};
+pub use summary::{summarise, RunSummary};
 
 /// Why a simulation cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -56,8 +60,9 @@ const IN_REF: usize = 0;
 const IN_Y: usize = 1;
 const IN_TAU: usize = 2;
 const IN_CUR: usize = 3;
+const IN_REF_RATE: usize = 4;
 /// Inputs of the linear model.
-const INPUTS: usize = 4;
+const INPUTS: usize = 5;
 /// A twist beyond this (rad) is no blade the linear model describes: the run has diverged.
 const DIVERGED_RAD: f64 = 100.0;
 
@@ -68,10 +73,8 @@ pub struct ClosedLoop {
     pub ladder: LadderModel,
     /// The actuator at the root.
     pub actuator: Actuator,
-    /// Inner-loop gain k_i (A/rad).
-    pub inner_gain_a_per_rad: f64,
-    /// Outer-loop compensator (gain 0: inner loop only).
-    pub lag: LagCompensator,
+    /// The root law (the design: Smith's inner and outer loops, or another).
+    pub law: RootLaw,
     /// 0-based index of the sensing rung.
     pub station_index: usize,
     /// Friction compensation in the inner loop.
@@ -119,41 +122,58 @@ impl ClosedLoop {
         (a, b)
     }
 
-    /// The linear closed loop for simulation: `xdot = A x + B w`, x = [theta, thetadot, q],
-    /// w = [theta_ref, y, tau_nl, i_extra] (i_extra: compensation and the drive's clipping).
+    /// The linear closed loop for simulation: `xdot = A x + B w`, x = [theta, thetadot, xc] (xc the
+    /// law's states), w = [theta_ref, y, tau_nl, i_extra, theta_ref'] (i_extra: compensation and the
+    /// drive's clipping).
     pub fn linear_model(&self) -> LoopModel {
         let (a, b) = self.linear_model_with(true);
         LoopModel { a, b }
     }
 
+    /// States of the closed loop: 2 (N + 1) blade and root, plus the law's.
+    pub fn states(&self) -> usize {
+        2 * self.rungs() + self.law.linear().states()
+    }
+
     fn linear_model_with(&self, root_viscous: bool) -> (DMatrix<f64>, DMatrix<f64>) {
         let n = self.rungs();
         let (ap, bp) = self.plant_with(root_viscous);
-        let ki = self.inner_gain_a_per_rad;
-        let m = 2 * n + 1;
+        let law = self.law.linear();
+        let nc = law.states();
+        let m = 2 * n + nc;
         let mut a = DMatrix::zeros(m, m);
         a.view_mut((0, 0), (2 * n, 2 * n)).copy_from(&ap);
-        // I = k_i (theta_ref + d y + c q - theta_1)
-        for r in 0..2 * n {
-            a[(r, 0)] -= bp[r] * ki;
-            a[(r, 2 * n)] += bp[r] * ki * self.lag.state_gain();
-        }
-        let p = self.lag.pole_rad_s;
-        a[(2 * n, 2 * n)] = -p;
         let mut b = DMatrix::zeros(m, INPUTS);
+        // The command I = c xc + d v enters through the plant's current input.
         for r in 0..2 * n {
-            b[(r, IN_REF)] = bp[r] * ki;
-            b[(r, IN_Y)] = bp[r] * ki * self.lag.feedthrough();
+            a[(r, 0)] += bp[r] * law.d[V_ROOT];
+            a[(r, n)] += bp[r] * law.d[V_ROOT_RATE];
+            for j in 0..nc {
+                a[(r, 2 * n + j)] += bp[r] * law.c[j];
+            }
+            b[(r, IN_REF)] = bp[r] * law.d[V_REF];
+            b[(r, IN_REF_RATE)] = bp[r] * law.d[V_REF_RATE];
+            b[(r, IN_Y)] = bp[r] * law.d[V_Y];
             b[(r, IN_CUR)] = bp[r];
         }
-        b[(2 * n, IN_Y)] = p;
+        // The law's own states.
+        for i in 0..nc {
+            for j in 0..nc {
+                a[(2 * n + i, 2 * n + j)] = law.a[(i, j)];
+            }
+            a[(2 * n + i, 0)] += law.b[(i, V_ROOT)];
+            a[(2 * n + i, n)] += law.b[(i, V_ROOT_RATE)];
+            b[(2 * n + i, IN_REF)] = law.b[(i, V_REF)];
+            b[(2 * n + i, IN_REF_RATE)] = law.b[(i, V_REF_RATE)];
+            b[(2 * n + i, IN_Y)] = law.b[(i, V_Y)];
+        }
         b[(n, IN_TAU)] = 1.0 / self.root_inertia_kg_m2();
         (a, b)
     }
 
     /// Row vector picking the differential twist theta_station - theta_1 from x.
     pub fn differential_output(&self) -> DVector<f64> {
-        let mut c = DVector::zeros(2 * self.rungs() + 1);
+        let mut c = DVector::zeros(self.states());
         c[self.station_index] += 1.0;
         c[0] -= 1.0;
         c
@@ -215,6 +235,43 @@ impl ClosedLoop {
     }
 }
 
+impl ClosedLoop {
+    /// A blade released from a static twist: the twist a tip torque holds against the blade's
+    /// stiffness with the root clamped at zero, scaled to `tip_amplitude_rad` at the tip; rates and
+    /// the law's states zero. It excites every mode (no eigenvector of any loop).
+    pub fn released_tip_state(&self, tip_amplitude_rad: f64) -> DVector<f64> {
+        let n = self.rungs();
+        let k = self.ladder.stiffness();
+        // K restricted to rungs 1..n-1 (root clamped), solved for a unit tip torque.
+        let m = n - 1;
+        let kk = DMatrix::from_fn(m, m, |i, j| {
+            let (a, b) = (i + 1, j + 1);
+            if a == b {
+                k.diag[a]
+            } else if a + 1 == b {
+                k.off[a]
+            } else if b + 1 == a {
+                k.off[b]
+            } else {
+                0.0
+            }
+        });
+        let mut rhs = DVector::zeros(m);
+        rhs[m - 1] = 1.0;
+        let theta = kk.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(m));
+        let scale = if theta[m - 1] != 0.0 {
+            tip_amplitude_rad / theta[m - 1]
+        } else {
+            0.0
+        };
+        let mut x = DVector::zeros(self.states());
+        for i in 0..m {
+            x[i + 1] = theta[i] * scale;
+        }
+        x
+    }
+}
+
 /// The blade and actuator, current in: `xdot = A x + b_current I`, x = [theta, thetadot].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantModel {
@@ -224,13 +281,14 @@ pub struct PlantModel {
     pub b_current: DVector<f64>,
 }
 
-/// The closed loop's linear part: `xdot = A x + B w`, x = [theta, thetadot, q],
-/// w = [theta_ref, y, tau_nl].
+/// The closed loop's linear part: `xdot = A x + B w`, x = [theta, thetadot, xc],
+/// w = [theta_ref, y, tau_nl, i_extra, theta_ref'].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopModel {
     /// State matrix A.
     pub a: DMatrix<f64>,
-    /// Input matrix B (columns: reference, held measurement, nonlinear friction torque).
+    /// Input matrix B (columns: reference, held measurement, nonlinear friction torque, extra
+    /// current, reference rate).
     pub b: DMatrix<f64>,
 }
 
@@ -339,7 +397,11 @@ pub fn run(
     let coarse = Discrete::new(system, hs, saturation_limit.is_some());
     let fine = Discrete::new(system, hs / FINE as f64, saturation_limit.is_some());
     let root_viscous = system.actuator.root_viscous_nm_s_per_rad;
-    let mut x = x0.cloned().unwrap_or_else(|| DVector::zeros(2 * n + 1));
+    let law = system.law.linear();
+    let inner_gain = system.law.inner_gain();
+    let mut x = x0
+        .cloned()
+        .unwrap_or_else(|| DVector::zeros(system.states()));
     let steps = (opts.duration_s / h).round() as usize;
     let sample_every = match sensor.sample_rate_hz() {
         Some(rate) if rate > 0.0 => ((1.0 / rate) / h).round().max(1.0) as usize,
@@ -353,7 +415,20 @@ pub fn run(
         k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1]
     };
     let act = &system.actuator;
-    let ki = system.inner_gain_a_per_rad;
+    // The law's command and the root error the compensation works on (a position design's
+    // theta_cmd - theta_1; theta_ref - theta_1 for any other law).
+    let command = |x: &DVector<f64>, t: f64, y: f64| {
+        let v = [
+            reference.theta_ref(t),
+            reference.theta_ref_rate(t),
+            y,
+            x[0],
+            x[n],
+        ];
+        let i = law.command(&x.as_slice()[2 * n..], &v);
+        let error = inner_gain.map_or(v[V_REF] - x[0], |ki| i / ki);
+        (i, error)
+    };
     let mut fstate = FrictionState::default();
     if let Some(p) = static_map {
         // A root at rest starts stuck.
@@ -367,7 +442,7 @@ pub fn run(
     let mut w = DVector::zeros(INPUTS);
     let mut stuck = 0usize;
     let mut diverged_at_s = None;
-    let mut tmp = DVector::zeros(2 * n + 1);
+    let mut tmp = DVector::zeros(x.len());
     let report_every = (steps / 100).max(1);
     for step in 0..=steps {
         let t = step as f64 * h;
@@ -392,10 +467,8 @@ pub fn run(
         }
         // Record the state at t.
         let theta_ref = reference.theta_ref(t);
-        let theta_cmd =
-            theta_ref + system.lag.feedthrough() * y_hold + system.lag.state_gain() * x[2 * n];
         let v = x[n];
-        let current = act.limit_current(ki * (theta_cmd - x[0]) + comp.current_a(act, t, v), v);
+        let current = act.limit_current(command(&x, t, y_hold).0 + comp.current_a(act, t, v), v);
         stuck += act.is_stuck(v, &fstate) as usize;
         let friction = act.friction_torque_nm(v, &fstate);
         let motor = act.root_torque_per_amp() * current;
@@ -422,13 +495,10 @@ pub fn run(
             let ts = t + sub as f64 * hs;
             let v = x[n];
             // The compensation's current and the drive's clipping, held over the sub-step.
-            let error = reference.theta_ref(ts)
-                + system.lag.feedthrough() * y_hold
-                + system.lag.state_gain() * x[2 * n]
-                - x[0];
-            let wanted = ki * error + comp.current_a(act, ts, v);
+            let (linear, error) = command(&x, ts, y_hold);
+            let wanted = linear + comp.current_a(act, ts, v);
             let delivered = act.limit_current(wanted, v);
-            w[IN_CUR] = delivered - ki * error;
+            w[IN_CUR] = delivered - linear;
             if let Some(p) = static_map {
                 // The torque on the root but friction's: the motor's less the blade's reaction.
                 let applied = act.root_torque_per_amp() * delivered - blade_load(&x);
@@ -446,6 +516,7 @@ pub fn run(
                          t0: f64,
                          v: f64| {
                 w[IN_REF] = reference.theta_ref(t0 + 0.5 * d.h);
+                w[IN_REF_RATE] = reference.theta_ref_rate(t0 + 0.5 * d.h);
                 w[IN_Y] = y_hold;
                 let (p, g) = match regime(v) {
                     Some(limit) => {
@@ -518,49 +589,4 @@ pub fn loop_is_linear(system: &ClosedLoop, sensor: &dyn Sensor, opts: &RunOption
             FrictionModel::SaturatedViscous { .. }
         )
         && system.compensation == FrictionCompensation::None
-}
-
-/// The summary figures of a maneuver run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RunSummary {
-    /// Steady-state amplitude of theta_ref - theta_1 over the last reference period (rad).
-    pub root_tracking_error_rad: f64,
-    /// Mean electrical power V I (W), Eq. 3.6: net, regeneration credited.
-    pub avg_power_w: f64,
-    /// Mean power drawn from the bus, max(V I, 0) (W): no credit for regeneration.
-    pub avg_power_drawn_w: f64,
-    /// Largest |motor current| (A).
-    pub peak_motor_current_a: f64,
-    /// Largest |friction torque| at the root (N m).
-    pub peak_friction_torque_nm: f64,
-    /// Largest |torque on the blade| at the root (N m).
-    pub peak_root_torque_nm: f64,
-}
-
-/// Summarise a maneuver record.
-pub fn summarise(rec: &Record, reference: &Reference) -> RunSummary {
-    let t_end = rec.t_s.last().copied().unwrap_or(0.0);
-    let window_start = (t_end - reference.period_s()).max(0.0);
-    let err: Vec<f64> = rec
-        .t_s
-        .iter()
-        .zip(rec.theta_ref_rad.iter().zip(&rec.theta_1_rad))
-        .filter(|(t, _)| **t >= window_start)
-        .map(|(_, (r, y))| r - y)
-        .collect();
-    let (lo, hi) = err
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), e| {
-            (lo.min(*e), hi.max(*e))
-        });
-    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    RunSummary {
-        root_tracking_error_rad: if err.is_empty() { 0.0 } else { 0.5 * (hi - lo) },
-        avg_power_w: rec.power_w.iter().sum::<f64>() / rec.power_w.len().max(1) as f64,
-        avg_power_drawn_w: rec.power_w.iter().map(|p| p.max(0.0)).sum::<f64>()
-            / rec.power_w.len().max(1) as f64,
-        peak_motor_current_a: peak(&rec.current_a),
-        peak_friction_torque_nm: peak(&rec.friction_nm),
-        peak_root_torque_nm: peak(&rec.root_torque_nm),
-    }
 }

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    analyze, calibrate, config, dataset, demo, export, measure, modes, project, render, resolution,
-    simulate, sweep, Context, UnstableRun, UsageError,
+    analyze, calibrate, compare, config, dataset, demo, export, measure, modes, project, render,
+    resolution, simulate, sweep, Context, UnstableRun, UsageError,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -54,6 +54,9 @@ enum Command {
     /// The end-to-end demo: the closed loop with ideal, quantised and image sensing, a summary,
     /// the JSON, the plots and a rerun recording in one folder.
     Demo(demo::Args),
+    /// Every root controller (MacNeal, Guerrant, Blomquist, Smith, wave-absorbing, LQG) on one plant
+    /// with viscous friction and LuGre stiction: modal damping, settling, tracking, torque, power.
+    Compare(compare::Args),
     /// Scenario keys over a grid or a Monte Carlo, sharded for a cluster; `merge`, `plot`.
     Sweep(sweep::Args),
 }
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => a.run(&ctx),
         Command::Demo(a) => a.run(&ctx),
         Command::Sweep(a) => a.run(&ctx),
+        Command::Compare(a) => a.run(&ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

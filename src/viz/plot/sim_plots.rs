@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{write_chart, Chart, PlotError, Series};
-use crate::sim::SimulationRecords;
+use crate::sim::{Record, SimulationRecords};
 
 /// Decimate a record to about `max_points` points for plotting.
 fn xy(t: &[f64], y: &[f64], scale: f64, max_points: usize) -> Vec<(f64, f64)> {
@@ -151,4 +151,44 @@ pub fn time_history_plots(
         &dir.join("free-decay-tip"),
     )?;
     Ok(())
+}
+
+/// The tip twist of every design's maneuver on one chart (`compare --plot`), as `stem`.png/.svg.
+pub fn compare_tip_plot(runs: &[(String, Record)], stem: &Path) -> Result<(), PlotError> {
+    let deg = 180.0 / std::f64::consts::PI;
+    let palette = [
+        BLACK,
+        BLUE,
+        RED,
+        GREEN,
+        MAGENTA,
+        CYAN,
+        RGBColor(230, 140, 0),
+        RGBColor(120, 60, 160),
+        RGBColor(100, 100, 100),
+        RGBColor(0, 120, 60),
+        RGBColor(160, 30, 60),
+        RGBColor(60, 160, 200),
+    ];
+    let series = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (label, rec))| Series {
+            label,
+            points: xy(&rec.t_s, &rec.theta_tip_rad, deg, 3000),
+            colour: palette[i % palette.len()],
+            markers: false,
+        })
+        .collect();
+    write_chart(
+        &Chart {
+            title: "Tip twist after the collective maneuver, every design",
+            x_label: "time (s)",
+            y_label: "theta_tip (deg)",
+            log_x: false,
+            range: None,
+            series,
+        },
+        stem,
+    )
 }

@@ -22,10 +22,18 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
-        let system = ctx.scenario()?.closed_loop();
-        if self.loop_kind == LoopKind::Outer && system.lag.gain == 0.0 {
+        let scenario = ctx.scenario()?;
+        let system = scenario.closed_loop();
+        if system.law.inner_gain().is_none() {
+            return Err(UsageError(format!(
+                "controller.kind = \"{}\" is not a position-source design: the inner and outer loop analyses apply to smith-thesis, wave-absorbing and lqg",
+                scenario.controller.kind.name()
+            ))
+            .into());
+        }
+        if self.loop_kind == LoopKind::Outer && !system.law.uses_sensor() {
             return Err(UsageError(
-                "controller.outer_gain is 0: there is no outer loop to analyse".into(),
+                "the outer loop is off (controller.outer_gain is 0, or the design's gain is 0): there is no outer loop to analyse".into(),
             )
             .into());
         }

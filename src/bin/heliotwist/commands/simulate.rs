@@ -54,7 +54,18 @@ impl Args {
     pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
         let mut scenario = ctx.scenario_for(self.duration)?;
         if self.inner_only {
-            scenario.controller.outer_gain = 0.0;
+            use heliotwist::control::designs::ControllerKind;
+            match scenario.controller.kind {
+                ControllerKind::SmithThesis => scenario.controller.outer_gain = 0.0,
+                ControllerKind::WaveAbsorbing => scenario.controller.wave_gain_fraction = 0.0,
+                other => {
+                    return Err(super::UsageError(format!(
+                        "--inner-only applies to smith-thesis and wave-absorbing, not controller.kind = \"{}\"",
+                        other.name()
+                    ))
+                    .into())
+                }
+            }
         }
         let choice = SensorChoice::new(self.sensor, self.seed, self.drop_frames)?;
         let recorder = match (&self.rrd, self.spawn) {

@@ -1,0 +1,88 @@
+//! `heliotwist compare`: every root controller on one plant, with both friction laws.
+
+use std::path::PathBuf;
+
+use heliotwist::experiment::compare::{compare, robustness, to_table};
+use heliotwist::experiment::progress_bar;
+use heliotwist::experiment::simulate::SensorChoice;
+use heliotwist::sensing::SensorKind;
+
+use super::{create_dir, parse_probability, Context, JsonFlag};
+
+/// `compare`'s flags.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The outer loop's differential-twist sensor for every design.
+    #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
+    sensor: SensorKind,
+    /// Simulated maneuver and free-decay time in s (default: the scenario's, 6000 s).
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    #[command(flatten)]
+    json: JsonFlag,
+    /// Write the tip twist of every design on one plot (PNG and SVG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    /// Instead: the first-mode damping of every design over the robustness changes (material
+    /// damping, tip mass, spin rate, sensing rung, camera delay) with the scenario's friction.
+    #[arg(long)]
+    robustness: bool,
+    /// Image sensor: probability that a frame is lost (0 to 1).
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = parse_probability)]
+    drop_frames: f64,
+    /// Image sensor: seed of the first frame.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+impl Args {
+    /// Run the command.
+    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+        let mut scenario = ctx.scenario_for(self.duration)?;
+        if let Some(d) = self.duration {
+            scenario.simulation.free_decay_duration_s = d;
+            scenario.validate()?;
+        }
+        let choice = SensorChoice::new(self.sensor, self.seed, self.drop_frames)?;
+        let bar = progress_bar(!self.json.json, 1, "runs");
+        let mut progress = |done: usize, total: usize| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        };
+        if self.robustness {
+            let rows = robustness(&scenario, choice, &mut progress)?;
+            bar.finish_and_clear();
+            if self.json.json {
+                println!("{}", serde_json::json!({ "rows": rows }));
+            } else {
+                for r in &rows {
+                    println!(
+                        "{:<16} {:<42} {:>6} {:>10}",
+                        r.controller,
+                        r.change,
+                        r.stable,
+                        r.first_mode_damping_ratio
+                            .map_or("n/a".into(), |z| format!("{:.4} %", 100.0 * z))
+                    );
+                }
+            }
+            return Ok(());
+        }
+        let heliotwist::experiment::compare::Comparison { rows, tips } =
+            compare(&scenario, choice, &mut progress)?;
+        bar.finish_and_clear();
+        if let Some(dir) = &self.plot {
+            create_dir(dir)?;
+            heliotwist::viz::plot::compare_tip_plot(&tips, &dir.join("compare_tip_twist"))?;
+        }
+        if self.json.json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&serde_json::json!({ "rows": rows }))?
+            );
+        } else {
+            print!("{}", to_table(&rows));
+        }
+        Ok(())
+    }
+}

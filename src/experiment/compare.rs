@@ -1,0 +1,398 @@
+//! `heliotwist compare`: every root controller on one plant. Each design runs the scenario's blade,
+//! actuator, sensor and compensation with `[controller] kind` switched, under the thesis's viscous
+//! friction and under LuGre stiction; the maneuver is MacNeal's collective (the settling time is
+//! measured on it) and the free decay is released from a static tip twist, its modes identified by
+//! ERA. `--robustness` repeats the free decay over the blade, sensing and camera changes of the
+//! robustness table.
+
+use serde::Serialize;
+
+use super::simulate::{simulate, SensorChoice, SimulationRun};
+use super::ExperimentError;
+use crate::actuator::StictionKind;
+use crate::control::designs::ControllerKind;
+use crate::control::ManeuverKind;
+use crate::scenario::{FreeDecayStart, Scenario};
+use crate::sim::Record;
+
+/// One controller x friction row.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompareRow {
+    /// Controller name.
+    pub controller: String,
+    /// Friction law (`saturated-viscous` or `lugre`).
+    pub friction: String,
+    /// Sensor.
+    pub sensor: String,
+    /// Whether every run stayed bounded and the linearised loop is stable.
+    pub stable: bool,
+    /// First mode's damping ratio (ERA on the free decay); null when unstable or not identified.
+    pub first_mode_damping_ratio: Option<f64>,
+    /// Second mode's.
+    pub second_mode_damping_ratio: Option<f64>,
+    /// Third mode's.
+    pub third_mode_damping_ratio: Option<f64>,
+    /// The tip twist after the collective maneuver stays within 5 % of its final value (its mean
+    /// over the last revolution) from this time on (revolutions from the maneuver's start); null
+    /// when it does not settle in the run.
+    pub settling_time_revs: Option<f64>,
+    /// Amplitude of theta_ref - theta_1 over the last ramp time of the maneuver (rad).
+    pub root_tracking_error_rad: f64,
+    /// Largest torque on the blade at the root (N m).
+    pub peak_root_torque_nm: f64,
+    /// Mean electrical power drawn (W).
+    pub avg_power_drawn_w: f64,
+    /// Why a run is not stable.
+    pub warnings: Vec<String>,
+}
+
+/// The two friction laws of the comparison.
+pub const FRICTIONS: [StictionKind; 2] = [StictionKind::Off, StictionKind::Lugre];
+
+/// The friction label of the idealised rows.
+pub const IDEALISED: &str = "none (idealised)";
+
+/// MacNeal's, Guerrant's and Blomquist's designs: the anchors, which also get their authors'
+/// idealised row.
+pub fn is_anchor(kind: ControllerKind) -> bool {
+    matches!(
+        kind,
+        ControllerKind::MacnealPassive
+            | ControllerKind::GuerrantPdFf
+            | ControllerKind::BlomquistDual
+    )
+}
+
+/// The anchors' own idealisation: no friction of any kind, no armature or holder inertia (an ideal
+/// torque or position source, thesis ch. 1).
+pub fn idealised(s: &Scenario) -> Scenario {
+    let mut s = s.clone();
+    s.actuator.stiction = StictionKind::Off;
+    s.actuator.kinetic_friction_limit_root_nm = 1e-12;
+    s.actuator.viscous_friction_motor_nm_s_per_rad = 0.0;
+    s.actuator.rotor_inertia_kg_m2 = 1e-15;
+    s.controller.macneal_holder_inertia_kg_m2 = 1e-9;
+    s
+}
+
+/// The comparison's scenario for one design and friction law: the collective maneuver, a tip-twist
+/// free decay, the rest as given.
+pub fn case(base: &Scenario, kind: ControllerKind, friction: StictionKind) -> Scenario {
+    let mut s = base.clone();
+    s.controller.kind = kind;
+    s.actuator.stiction = friction;
+    s.maneuver.kind = ManeuverKind::Collective;
+    s.simulation.free_decay_start = FreeDecayStart::TipTwist;
+    // Guerrant's Table 1.3 gains for the collective: K_p = K_ff = 2.62e-5 N m/rad, K_d = 9e-4.
+    s.controller.guerrant_kp_nm_per_rad = GUERRANT_COLLECTIVE_NM_PER_RAD;
+    s.controller.guerrant_kff_nm_per_rad = GUERRANT_COLLECTIVE_NM_PER_RAD;
+    s
+}
+
+/// Thesis Table 1.3: Guerrant's K_p and K_ff for the collective maneuver (N m/rad).
+pub const GUERRANT_COLLECTIVE_NM_PER_RAD: f64 = 2.62e-5;
+
+/// When the tip twist enters and stays within `fraction` of `target` (s from the start); None if it
+/// is outside at the end of the record.
+pub fn settling_time_s(rec: &Record, target: f64, fraction: f64) -> Option<f64> {
+    let band = fraction * target.abs();
+    let last_out = rec
+        .t_s
+        .iter()
+        .zip(&rec.theta_tip_rad)
+        .rposition(|(_, tip)| (tip - target).abs() > band);
+    match last_out {
+        None => rec.t_s.first().copied(),
+        Some(i) if i + 1 >= rec.t_s.len() => None,
+        Some(i) => Some(rec.t_s[i + 1]),
+    }
+}
+
+/// The tip's static twist per radian of root pitch: `K theta = 0` on rungs 2..N+1 with theta_1 = 1.
+pub fn static_tip_per_root_pitch(ladder: &crate::blade::LadderModel) -> f64 {
+    let k = ladder.stiffness();
+    let n = ladder.rungs();
+    let m = n - 1;
+    let kk = nalgebra::DMatrix::from_fn(m, m, |i, j| {
+        let (a, b) = (i + 1, j + 1);
+        if a == b {
+            k.diag[a]
+        } else if a + 1 == b {
+            k.off[a]
+        } else if b + 1 == a {
+            k.off[b]
+        } else {
+            0.0
+        }
+    });
+    // The root's pull on rung 2: -k_off[0] theta_1 on the right-hand side.
+    let mut rhs = nalgebra::DVector::zeros(m);
+    rhs[0] = -k.off[0];
+    kk.lu().solve(&rhs).map_or(0.0, |theta| theta[m - 1])
+}
+
+/// One row from a run of `scenario`.
+fn row(scenario: &Scenario, run: &SimulationRun) -> CompareRow {
+    let r = &run.report;
+    let spin = scenario.blade_params().spin_rate_rad_s;
+    let period = 2.0 * std::f64::consts::PI / spin;
+    // The final value: the blade's static twist with the root held at the collective's pitch (the
+    // propeller moment untwists it outboard, so the tip's is below the reference), whatever the
+    // design; a root that never gets there never settles.
+    let target = scenario.reference().amplitude_rad * static_tip_per_root_pitch(&scenario.ladder());
+    CompareRow {
+        controller: scenario.controller.kind.name().to_string(),
+        friction: r.friction_model.clone(),
+        sensor: r.sensor.clone(),
+        stable: r.stable,
+        first_mode_damping_ratio: r.first_mode_damping_ratio,
+        second_mode_damping_ratio: r.second_mode_damping_ratio,
+        third_mode_damping_ratio: r.third_mode_damping_ratio,
+        settling_time_revs: r
+            .stable
+            .then(|| settling_time_s(&run.records.maneuver, target, 0.05))
+            .flatten()
+            .map(|t| t / period),
+        root_tracking_error_rad: r.summary.root_tracking_error_rad,
+        peak_root_torque_nm: r.summary.peak_root_torque_nm,
+        avg_power_drawn_w: r.summary.avg_power_drawn_w,
+        warnings: r.warnings.clone(),
+    }
+}
+
+/// What [`compare`] returns.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// One row per design x friction law (and the anchors' idealised rows).
+    pub rows: Vec<CompareRow>,
+    /// Each row's maneuver record, labelled `controller (friction)`, for the plot.
+    pub tips: Vec<(String, Record)>,
+}
+
+/// The comparison: one row per design x friction law, with the tip twist of each run (for the
+/// plot). `progress` is called after each row with (done, total).
+pub fn compare(
+    base: &Scenario,
+    choice: SensorChoice,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Comparison, ExperimentError> {
+    let mut rows = Vec::new();
+    let mut tips = Vec::new();
+    let total = ControllerKind::ALL.len() * FRICTIONS.len();
+    let anchors = ControllerKind::ALL
+        .iter()
+        .filter(|k| is_anchor(**k))
+        .count();
+    let total = total + anchors;
+    for kind in ControllerKind::ALL {
+        let mut cases: Vec<(Scenario, Option<&str>)> = FRICTIONS
+            .iter()
+            .map(|f| (case(base, kind, *f), None))
+            .collect();
+        if is_anchor(kind) {
+            cases.push((
+                idealised(&case(base, kind, StictionKind::Off)),
+                Some(IDEALISED),
+            ));
+        }
+        for (s, label) in cases {
+            s.validate().map_err(crate::scenario::ScenarioError::from)?;
+            let run = simulate(&s, choice, None, &mut |_| {})?;
+            let mut r = row(&s, &run);
+            if let Some(l) = label {
+                r.friction = l.to_string();
+            }
+            tips.push((
+                format!("{} ({})", r.controller, r.friction),
+                run.records.maneuver,
+            ));
+            rows.push(r);
+            progress(rows.len(), total);
+        }
+    }
+    Ok(Comparison { rows, tips })
+}
+
+/// A readable table of rows.
+pub fn to_table(rows: &[CompareRow]) -> String {
+    let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.4}", 100.0 * z));
+    let mut out = format!(
+        "{:<16} {:<18} {:<7} {:>6} {:>9} {:>9} {:>9} {:>9} {:>10} {:>10} {:>9}\n",
+        "controller",
+        "friction",
+        "sensor",
+        "stable",
+        "zeta1 %",
+        "zeta2 %",
+        "zeta3 %",
+        "settle rv",
+        "track rad",
+        "torque Nm",
+        "power W"
+    );
+    for r in rows {
+        out += &format!(
+            "{:<16} {:<18} {:<7} {:>6} {:>9} {:>9} {:>9} {:>9} {:>10.3e} {:>10.3e} {:>9.4}\n",
+            r.controller,
+            r.friction,
+            r.sensor,
+            r.stable,
+            pct(r.first_mode_damping_ratio),
+            pct(r.second_mode_damping_ratio),
+            pct(r.third_mode_damping_ratio),
+            r.settling_time_revs
+                .map_or("none".to_string(), |t| format!("{t:.2}")),
+            r.root_tracking_error_rad,
+            r.peak_root_torque_nm,
+            r.avg_power_drawn_w
+        );
+    }
+    out
+}
+
+/// One robustness change: its name and how it edits the scenario.
+pub struct Perturbation {
+    /// Table label, e.g. `blade.damping_n_m2_s_per_rad = 2e-7`.
+    pub label: String,
+    /// A plant change (the design stays the nominal one: its law is frozen); false for a design
+    /// choice (the sensing rung), for which the design is made anew.
+    pub plant: bool,
+    /// The edit.
+    pub apply: Box<dyn Fn(&mut Scenario) + Sync>,
+}
+
+/// The robustness table's changes (the ranges, ends and middle).
+pub fn perturbations() -> Vec<Perturbation> {
+    let mut v: Vec<Perturbation> = Vec::new();
+    let mut add = |label: String, f: Box<dyn Fn(&mut Scenario) + Sync>| {
+        let plant = !label.starts_with("sensing.station_rung");
+        v.push(Perturbation {
+            label,
+            plant,
+            apply: f,
+        })
+    };
+    add("nominal".into(), Box::new(|_| {}));
+    for d in [2e-7, 2e-5] {
+        add(
+            format!("blade.damping_n_m2_s_per_rad = {d:e}"),
+            Box::new(move |s| s.blade.damping_n_m2_s_per_rad = d),
+        );
+    }
+    for m in [0.0, 0.2] {
+        add(
+            format!("blade.tip_mass_kg = {m}"),
+            Box::new(move |s| s.blade.tip_mass_kg = m),
+        );
+    }
+    for f in [0.8, 1.2] {
+        add(
+            format!("blade.spin_rate_rpm x {f}"),
+            Box::new(move |s| s.blade.spin_rate_rpm *= f),
+        );
+    }
+    for r in [3usize, 10] {
+        add(
+            format!("sensing.station_rung = {r}"),
+            Box::new(move |s| s.sensing.station_rung = r),
+        );
+    }
+    for d in [0.5, 1.0, 2.0] {
+        add(
+            format!("sensing.delay_s = {d}"),
+            Box::new(move |s| s.sensing.delay_s = d),
+        );
+    }
+    v
+}
+
+/// One robustness cell.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustnessRow {
+    /// Controller.
+    pub controller: String,
+    /// The change.
+    pub change: String,
+    /// Stable.
+    pub stable: bool,
+    /// First-mode damping ratio (ERA), null when unstable.
+    pub first_mode_damping_ratio: Option<f64>,
+}
+
+/// First-mode damping of every design under every change, with the scenario's friction and
+/// `choice` (frame loss is the image sensor's `--drop-frames`). Plant changes run the nominal
+/// design's law unchanged (a design that scales itself with the blade, as the wave law does with
+/// c / L, is held at its nominal gains); a new sensing rung is a new design.
+pub fn robustness(
+    base: &Scenario,
+    choice: SensorChoice,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<RobustnessRow>, ExperimentError> {
+    let changes = perturbations();
+    let kinds: Vec<ControllerKind> = ControllerKind::ALL.into_iter().collect();
+    let total = kinds.len() * changes.len();
+    let mut out = Vec::new();
+    for kind in kinds {
+        let nominal = case(base, kind, base.actuator.stiction);
+        nominal
+            .validate()
+            .map_err(crate::scenario::ScenarioError::from)?;
+        let law = nominal.root_law();
+        for p in &changes {
+            let mut s = nominal.clone();
+            (p.apply)(&mut s);
+            if p.plant {
+                s.frozen_law = Some(law.clone());
+            }
+            s.validate().map_err(crate::scenario::ScenarioError::from)?;
+            let run = simulate(&s, choice, None, &mut |_| {})?;
+            out.push(RobustnessRow {
+                controller: kind.name().to_string(),
+                change: p.label.clone(),
+                stable: run.report.stable,
+                first_mode_damping_ratio: run.report.first_mode_damping_ratio,
+            });
+            progress(out.len(), total);
+        }
+        if let SensorChoice::Image { seed, .. } = choice {
+            // Frame loss, for the camera only.
+            for drop_probability in [0.1, 0.2] {
+                let run = simulate(
+                    &nominal,
+                    SensorChoice::Image {
+                        seed,
+                        drop_probability,
+                    },
+                    None,
+                    &mut |_| {},
+                )?;
+                out.push(RobustnessRow {
+                    controller: kind.name().to_string(),
+                    change: format!("--drop-frames {drop_probability}"),
+                    stable: run.report.stable,
+                    first_mode_damping_ratio: run.report.first_mode_damping_ratio,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record that leaves the 5 % band for the last time at t = 3 settles at the next sample; one
+    /// that ends outside does not settle.
+    #[test]
+    fn settling_time_from_the_last_excursion() {
+        let mut rec = Record {
+            t_s: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
+            theta_tip_rad: vec![0.0, 1.2, 0.9, 1.06, 1.01, 0.99],
+            ..Default::default()
+        };
+        assert_eq!(settling_time_s(&rec, 1.0, 0.05), Some(4.0));
+        rec.theta_tip_rad[5] = 1.2;
+        assert_eq!(settling_time_s(&rec, 1.0, 0.05), None);
+    }
+}
