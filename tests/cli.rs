@@ -138,6 +138,22 @@ fn bad_scenarios_exit_2_naming_key_value_and_range() {
             &["actuator.gear_ratio", "-531"],
         ),
         ("not toml at all [", &["invalid scenario"]),
+        (
+            "[controller]\nkind = \"pid\"\n",
+            &["kind", "pid", "wave-absorbing"],
+        ),
+        (
+            "[controller]\nwave_gain_fraction = -0.5\n",
+            &["controller.wave_gain_fraction", "-0.5"],
+        ),
+        (
+            "[controller]\nwave_filter_order = 4\n",
+            &["controller.wave_filter_order", "4", "1, 2 or 3"],
+        ),
+        (
+            "[simulation]\nfree_decay_start = \"middle\"\n",
+            &["free_decay_start", "middle"],
+        ),
     ];
     for (text, needles) in cases {
         let (code, err) = run_with(text, &["modes"]);
@@ -808,4 +824,58 @@ fn calibrate_writes_a_fragment_that_measure_uses() {
         .output()
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// `compare --json`: a row for every named controller with both friction laws (and the historical
+/// designs' idealised rows), each with the keys; the recommended design is stable there with
+/// at least 2 % in both friction laws.
+#[test]
+fn compare_json_has_every_controller_and_friction() {
+    let out = heliotwist()
+        .args(["compare", "--json"])
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let rows = v["rows"].as_array().expect("rows");
+    for controller in [
+        "macneal-passive",
+        "guerrant-pd-ff",
+        "blomquist-dual",
+        "smith-thesis",
+        "wave-absorbing",
+        "lqg",
+    ] {
+        for friction in ["saturated-viscous", "lugre"] {
+            let row = rows
+                .iter()
+                .find(|r| r["controller"] == controller && r["friction"] == friction)
+                .unwrap_or_else(|| panic!("no row {controller} x {friction}"));
+            for key in [
+                "sensor",
+                "stable",
+                "first_mode_damping_ratio",
+                "second_mode_damping_ratio",
+                "third_mode_damping_ratio",
+                "settling_time_revs",
+                "root_tracking_error_rad",
+                "peak_root_torque_nm",
+                "avg_power_drawn_w",
+            ] {
+                assert!(
+                    row.get(key).is_some(),
+                    "{controller} x {friction} lacks {key}"
+                );
+            }
+            if controller == "wave-absorbing" {
+                assert_eq!(row["stable"], true);
+                assert!(row["first_mode_damping_ratio"].as_f64().expect("number") >= 0.02);
+            }
+        }
+    }
+    assert_eq!(rows.len(), 15);
 }

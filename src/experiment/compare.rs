@@ -34,7 +34,7 @@ pub struct CompareRow {
     pub third_mode_damping_ratio: Option<f64>,
     /// The tip twist after the collective maneuver stays within 5 % of its final value (its mean
     /// over the last revolution) from this time on (revolutions from the maneuver's start); null
-    /// when it does not settle in the run.
+    /// when it does not settle in the run or the root never reached the pitch.
     pub settling_time_revs: Option<f64>,
     /// Amplitude of theta_ref - theta_1 over the last ramp time of the maneuver (rad).
     pub root_tracking_error_rad: f64,
@@ -136,10 +136,22 @@ fn row(scenario: &Scenario, run: &SimulationRun) -> CompareRow {
     let r = &run.report;
     let spin = scenario.blade_params().spin_rate_rad_s;
     let period = 2.0 * std::f64::consts::PI / spin;
-    // The final value: the blade's static twist with the root held at the collective's pitch (the
-    // propeller moment untwists it outboard, so the tip's is below the reference), whatever the
-    // design; a root that never gets there never settles.
-    let target = scenario.reference().amplitude_rad * static_tip_per_root_pitch(&scenario.ladder());
+    // The final value: the tip's mean over the last revolution. A root that never got to the
+    // pitch (the tip's final value below 5 % of the static twist the held pitch gives) does not
+    // settle.
+    let rec = &run.records.maneuver;
+    let t_end = rec.t_s.last().copied().unwrap_or(0.0);
+    let tail: Vec<f64> = rec
+        .t_s
+        .iter()
+        .zip(&rec.theta_tip_rad)
+        .filter(|(t, _)| **t >= t_end - period)
+        .map(|(_, y)| *y)
+        .collect();
+    let final_tip = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
+    let static_tip =
+        scenario.reference().amplitude_rad * static_tip_per_root_pitch(&scenario.ladder());
+    let moved = final_tip.abs() >= 0.05 * static_tip.abs();
     CompareRow {
         controller: scenario.controller.kind.name().to_string(),
         friction: r.friction_model.clone(),
@@ -148,9 +160,8 @@ fn row(scenario: &Scenario, run: &SimulationRun) -> CompareRow {
         first_mode_damping_ratio: r.first_mode_damping_ratio,
         second_mode_damping_ratio: r.second_mode_damping_ratio,
         third_mode_damping_ratio: r.third_mode_damping_ratio,
-        settling_time_revs: r
-            .stable
-            .then(|| settling_time_s(&run.records.maneuver, target, 0.05))
+        settling_time_revs: (r.stable && moved)
+            .then(|| settling_time_s(rec, final_tip, 0.05))
             .flatten()
             .map(|t| t / period),
         root_tracking_error_rad: r.summary.root_tracking_error_rad,
@@ -317,6 +328,8 @@ pub struct RobustnessRow {
     pub stable: bool,
     /// First-mode damping ratio (ERA), null when unstable.
     pub first_mode_damping_ratio: Option<f64>,
+    /// Why the run is not stable.
+    pub warnings: Vec<String>,
 }
 
 /// First-mode damping of every design under every change, with the scenario's friction and
@@ -351,6 +364,7 @@ pub fn robustness(
                 change: p.label.clone(),
                 stable: run.report.stable,
                 first_mode_damping_ratio: run.report.first_mode_damping_ratio,
+                warnings: run.report.warnings.clone(),
             });
             progress(out.len(), total);
         }
@@ -371,6 +385,7 @@ pub fn robustness(
                     change: format!("--drop-frames {drop_probability}"),
                     stable: run.report.stable,
                     first_mode_damping_ratio: run.report.first_mode_damping_ratio,
+                    warnings: run.report.warnings.clone(),
                 });
             }
         }

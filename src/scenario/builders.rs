@@ -264,7 +264,7 @@ impl Scenario {
     }
 
     /// c / L: the root's twist-wave speed over the sensing station's span (1/s), the gain of a
-    /// fully absorbing wave law (0.108 1/s for the thesis's blade and rung 6).
+    /// fully absorbing wave law (0.109 1/s for the thesis's blade and rung 6).
     pub fn wave_rate_per_s(&self) -> f64 {
         self.blade_params().root_wave_speed_m_s() / self.station_m()
     }

@@ -347,7 +347,7 @@ impl Default for ControllerSection {
             blomquist_secondary_kd_nm_s_per_rad: 9e-4,
             lqg_inner_gain_a_per_rad: 10.0,
             lqg_energy_weight_per_j: 1e4,
-            lqg_process_noise_nm2_s: 1e-12,
+            lqg_process_noise_nm2_s: 1e-16,
             lqg_sensor_noise_deg: 0.006,
             lqg_model_delay_s: 0.0,
         }

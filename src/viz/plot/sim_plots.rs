@@ -192,3 +192,51 @@ pub fn compare_tip_plot(runs: &[(String, Record)], stem: &Path) -> Result<(), Pl
         stem,
     )
 }
+
+/// The robustness table as a chart: first-mode damping (%) of each design (one marker series)
+/// over the changes (x = the change's index, listed in `changes`); an unstable cell is left out.
+pub fn robustness_plot(
+    designs: &[(String, Vec<Option<f64>>)],
+    changes: &[String],
+    stem: &Path,
+) -> Result<(), PlotError> {
+    let palette = [BLACK, BLUE, RED, GREEN, MAGENTA, CYAN];
+    let title = "First-mode damping of each design over the robustness changes";
+    // The x axis's key, beside the chart.
+    let key: String = changes
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{i}\t{c}\n"))
+        .collect();
+    let key_path = stem.with_extension("changes.txt");
+    std::fs::write(&key_path, key).map_err(|error| PlotError::Io {
+        path: key_path.display().to_string(),
+        error,
+    })?;
+    let series = designs
+        .iter()
+        .enumerate()
+        .map(|(i, (label, cells))| Series {
+            label,
+            points: cells
+                .iter()
+                .enumerate()
+                .filter_map(|(x, z)| z.map(|z| (x as f64, 100.0 * z)))
+                .collect(),
+            colour: palette[i % palette.len()],
+            markers: true,
+        })
+        .collect();
+    write_chart(
+        &Chart {
+            title,
+            x_label:
+                "change (index into the .changes.txt beside this chart; unstable cells left out)",
+            y_label: "first-mode damping (%)",
+            log_x: false,
+            range: None,
+            series,
+        },
+        stem,
+    )
+}

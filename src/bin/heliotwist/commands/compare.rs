@@ -20,7 +20,8 @@ pub struct Args {
     duration: Option<f64>,
     #[command(flatten)]
     json: JsonFlag,
-    /// Write the tip twist of every design on one plot (PNG and SVG) into this directory.
+    /// Write the tip twist of every design on one plot (with --robustness: the damping over the
+    /// changes) as PNG and SVG into this directory.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
     /// Instead: the first-mode damping of every design over the robustness changes (material
@@ -52,6 +53,27 @@ impl Args {
         if self.robustness {
             let rows = robustness(&scenario, choice, &mut progress)?;
             bar.finish_and_clear();
+            if let Some(dir) = &self.plot {
+                create_dir(dir)?;
+                let mut changes: Vec<String> = Vec::new();
+                let mut designs: Vec<(String, Vec<Option<f64>>)> = Vec::new();
+                for r in &rows {
+                    if !changes.contains(&r.change) {
+                        changes.push(r.change.clone());
+                    }
+                    if designs.last().is_none_or(|(c, _)| *c != r.controller) {
+                        designs.push((r.controller.clone(), Vec::new()));
+                    }
+                    if let Some((_, cells)) = designs.last_mut() {
+                        cells.push(r.first_mode_damping_ratio.filter(|_| r.stable));
+                    }
+                }
+                heliotwist::viz::plot::robustness_plot(
+                    &designs,
+                    &changes,
+                    &dir.join("robustness_first_mode_damping"),
+                )?;
+            }
             if self.json.json {
                 println!("{}", serde_json::json!({ "rows": rows }));
             } else {
