@@ -93,6 +93,7 @@ fn main() {
         frame_rate_hz: 1.0,
         seed: 1,
         drop_probability: 0.0,
+        full_frames: false,
     };
     let mut sensor = ImageSensor::new(config, measurer);
     let opts = RunOptions {

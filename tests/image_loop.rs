@@ -166,3 +166,39 @@ fn image_loop_rrd_reads_back() {
     );
     assert_eq!(summary.app_ids, vec!["heliotwist".to_string()]);
 }
+
+/// Rendering only the window the measurement reads gives the same loop as rendering every frame
+/// whole, number for number (the window is bit for bit that part of the frame, and a measurement
+/// that would read outside it is redone on the whole frame), and most frames take the window path.
+#[test]
+fn windowed_frames_give_the_same_loop_as_whole_frames() {
+    use heliotwist::sim::run;
+    let mut s = Scenario::default();
+    s.simulation.duration_s = 300.0;
+    let system = s.closed_loop();
+    let reference = s.reference();
+    let opts = s.run_options();
+    let go = |full: bool| {
+        let mut sensor = s
+            .image_sensor(3, 0.0)
+            .expect("sensor")
+            .with_full_frames(full);
+        let out = run(&system, &reference, &mut sensor, &opts, None, &mut |_| {}).expect("runs");
+        let est: Vec<Option<f64>> = sensor
+            .records
+            .iter()
+            .map(|f| f.measured_differential_twist_rad)
+            .collect();
+        (out.record.theta_tip_rad, est, sensor.times.windowed_frames)
+    };
+    let (tip_full, est_full, w_full) = go(true);
+    let (tip_win, est_win, w_win) = go(false);
+    assert_eq!(w_full, 0);
+    assert!(
+        w_win * 10 > 9 * est_win.len(),
+        "{w_win} of {}",
+        est_win.len()
+    );
+    assert_eq!(est_full, est_win);
+    assert_eq!(tip_full, tip_win);
+}

@@ -222,3 +222,84 @@ fn golden_images_match_synthetic_data() {
         );
     }
 }
+
+/// A window rendered alone equals that window of the full frame, byte for byte: several seeds,
+/// twist states, PSFs and star fields, windows on the station, across the blade's edge, in a
+/// corner of sky and over the frame's border (the noise is counter-based; the coverage is exact in
+/// any window).
+#[test]
+fn a_window_equals_the_crop_of_the_full_frame() {
+    use heliotwist::render::{Rect, Renderer};
+    let s = Scenario::default();
+    let camera = s.mounted_camera().expect("camera");
+    let (w, h) = (camera.model.width_px, camera.model.height_px);
+    let rects = [
+        Rect {
+            x0: 900,
+            y0: 700,
+            width: 300,
+            height: 250,
+        },
+        Rect {
+            x0: 0,
+            y0: 0,
+            width: 64,
+            height: 48,
+        },
+        Rect {
+            x0: 1000,
+            y0: 1400,
+            width: 400,
+            height: 136,
+        },
+        Rect {
+            x0: 2000,
+            y0: 1500,
+            width: 100,
+            height: 100,
+        },
+        Rect {
+            x0: 0,
+            y0: 600,
+            width: 2048,
+            height: 7,
+        },
+    ];
+    let mut renderer = Renderer::new();
+    for (seed, twist, profile, psf, stars) in [
+        (1u64, 5.0, TwistProfile::Collective, 0.5, 0usize),
+        (7, 20.0, TwistProfile::Collective, 1.5, 40),
+        (12_345, -10.0, TwistProfile::Cyclic, 0.5, 10),
+    ] {
+        let mut scene = s.scene(camera.model.max_dn(), true);
+        scene.psf_sigma_px = psf;
+        scene.stars = stars;
+        let blade =
+            DeformedBlade::from_profile(&s.blade_geometry(), profile, f64::to_radians(twist));
+        let full = render_frame(&camera, &blade, &scene, s.station_m(), seed);
+        for rect in rects {
+            let mut win = Frame::new(w, h);
+            renderer.render_window_into(
+                &camera,
+                &blade,
+                &scene,
+                s.station_m(),
+                seed,
+                rect,
+                &mut win,
+            );
+            let r = rect.clipped(w, h);
+            let mut differ = 0;
+            for v in r.y0..r.y0 + r.height {
+                for u in r.x0..r.x0 + r.width {
+                    differ += (win.get_pixel(u, v) != full.get_pixel(u, v)) as usize;
+                }
+            }
+            assert_eq!(differ, 0, "seed {seed}, twist {twist}, {rect:?}");
+            // Outside the window nothing was written.
+            if r.x0 > 0 {
+                assert_eq!(win.get_pixel(r.x0 - 1, r.y0)[0], 0);
+            }
+        }
+    }
+}

@@ -18,6 +18,7 @@ impl Measurer {
         params: &Params,
         contrasts: &mut Vec<f64>,
         saturated: &mut (usize, usize),
+        limit: Option<&super::measurer::ReadLimit>,
     ) -> Vec<Point2<f64>> {
         let cfg = &self.config;
         // Outward normal: away from the other edge.
@@ -44,6 +45,13 @@ impl Measurer {
             for (i, v) in profile.iter_mut().enumerate() {
                 let tau = -cfg.profile_half_px + 0.25 * i as f64;
                 let p = c + normal * tau;
+                if let Some(l) = limit {
+                    // The bilinear sample reads the pixel at floor(p) and its right and lower
+                    // neighbours.
+                    if !(l.rect.contains(p.x, p.y) && l.rect.contains(p.x + 1.0, p.y + 1.0)) {
+                        l.escaped.set(true);
+                    }
+                }
                 match bilinear(
                     frame.as_raw(),
                     frame.width() as usize,

@@ -37,7 +37,7 @@ use super::estimate::{
 };
 use crate::camera::MountedCamera;
 use crate::geometry::Coning;
-use crate::render::Frame;
+use crate::render::{Frame, Rect};
 
 /// Tuning of the pipeline (pixels of the frame).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -278,8 +278,100 @@ impl Measurer {
         }
     }
 
+    /// The pixels a measurement from `prior` reads, with room for the fit's second pass to move
+    /// the edges by 2 deg of twist (and 4 px besides): the window a closed loop needs rendered.
+    /// None when the prior puts an edge out of view.
+    pub fn read_rect(&self, prior: Prior) -> Option<Rect> {
+        let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let half = self.config.profile_half_px;
+        for dtheta in [-2f64, 0.0, 2.0] {
+            let p = Params {
+                theta: prior.differential_twist_rad + dtheta.to_radians(),
+                gradient: 0.0,
+                curvature: 0.0,
+                pressure: prior.solar_pressure_pa,
+            };
+            for edge in [Edge::Leading, Edge::Trailing] {
+                let (q0, t) = self.edge_frame(edge, &p)?;
+                let along = self.window_px(edge, &p) + self.config.spacing_px;
+                let n = Vector2::new(-t.y, t.x);
+                for a in [-along, along] {
+                    for b in [-half, half] {
+                        let c = q0 + t * a + n * b;
+                        x0 = x0.min(c.x);
+                        x1 = x1.max(c.x);
+                        y0 = y0.min(c.y);
+                        y1 = y1.max(c.y);
+                    }
+                }
+            }
+        }
+        let margin = 4.0;
+        let (x0, y0) = (
+            (x0 - margin).floor().max(0.0),
+            (y0 - margin).floor().max(0.0),
+        );
+        let (x1, y1) = (
+            (x1 + margin).ceil().min(w as f64),
+            (y1 + margin).ceil().min(h as f64),
+        );
+        (x1 > x0 + 3.0 && y1 > y0 + 3.0).then_some(Rect {
+            x0: x0 as u32,
+            y0: y0 as u32,
+            width: (x1 - x0) as u32,
+            height: (y1 - y0) as u32,
+        })
+    }
+
+    /// Measure from `prior` reading only the pixels of `rect` (the rest of `frame` may be stale):
+    /// the same result as [`Measurer::measure`] whenever it returns one. None when the measurement
+    /// would read outside `rect` or needs the whole-region search: render the full frame then.
+    pub fn measure_within(&self, frame: &Frame, prior: Prior, rect: Rect) -> Option<MeasureResult> {
+        if frame.dimensions() != (self.camera.model.width_px, self.camera.model.height_px) {
+            return Some(self.measure(frame, Some(prior)));
+        }
+        let limit = ReadLimit {
+            rect,
+            escaped: std::cell::Cell::new(false),
+        };
+        let result = self.measure_from_limited(frame, prior, false, Some(&limit));
+        if limit.escaped.get() {
+            return None;
+        }
+        match &result {
+            Err(Rejection {
+                reason:
+                    InvalidReason::WeakEdges { .. }
+                    | InvalidReason::FitFailed { .. }
+                    | InvalidReason::NoEdges,
+                ..
+            }) if self.config.search_on_failure => None,
+            Err(Rejection {
+                reason: InvalidReason::NoEdges,
+                quality,
+            }) => Some(reject(InvalidReason::NoEdges, *quality)),
+            _ => Some(result),
+        }
+    }
+
     /// Steps 3-5 from a given prior.
     fn measure_from(&self, frame: &Frame, prior: Prior, fallback: bool) -> MeasureResult {
+        self.measure_from_limited(frame, prior, fallback, None)
+    }
+
+    fn measure_from_limited(
+        &self,
+        frame: &Frame,
+        prior: Prior,
+        fallback: bool,
+        limit: Option<&ReadLimit>,
+    ) -> MeasureResult {
         let mut quality = Quality {
             fallback_used: fallback,
             ..Quality::default()
@@ -302,8 +394,16 @@ impl Measurer {
                 let Some((q0, t)) = self.edge_frame(edge, &params) else {
                     return reject(InvalidReason::NoEdges, quality);
                 };
-                let pts =
-                    self.edge_points(frame, edge, q0, t, &params, &mut contrasts, &mut saturated);
+                let pts = self.edge_points(
+                    frame,
+                    edge,
+                    q0,
+                    t,
+                    &params,
+                    &mut contrasts,
+                    &mut saturated,
+                    limit,
+                );
                 points.push(reject_outliers(pts));
             }
             if saturated.1 > 0 && saturated.0 * 2 > saturated.1 {
@@ -369,6 +469,13 @@ impl Measurer {
             trailing_edge_points_px: te,
         })
     }
+}
+
+/// The pixels a windowed measurement may read, and whether it tried to read others.
+#[derive(Debug)]
+pub(super) struct ReadLimit {
+    pub(super) rect: Rect,
+    pub(super) escaped: std::cell::Cell<bool>,
 }
 
 fn reject(reason: InvalidReason, quality: Quality) -> MeasureResult {

@@ -38,5 +38,5 @@ pub mod truth;
 
 pub use frame::{preview, Frame};
 pub use psf::blur;
-pub use renderer::{render_frame, render_signal, Renderer};
+pub use renderer::{render_frame, render_signal, Rect, Renderer};
 pub use scene::{Scene, SignalWindow};

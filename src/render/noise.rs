@@ -8,6 +8,10 @@
 //! there for everything else. Sky pixels (no signal) draw from a 4096-entry inverse-CDF table of the
 //! quantised dark level, five pixels per 64-bit draw: that is what keeps a full 2048 x 1536 frame
 //! within a few ms.
+//!
+//! A frame's pixel noise is counter-based ([`counter_bits`]): each pixel's random bits are a hash of
+//! (seed, stream, pixel index), not the next draw of a sequence, so any window of a frame renders
+//! bit for bit as that window of the full frame, in any order.
 
 use rand_core::{RngCore, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -75,6 +79,24 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
     } else {
         -inverse_normal_cdf(1.0 - p)
     }
+}
+
+/// 64 random bits for `index` of `stream` under `seed`: SplitMix64's finaliser (Steele, Lea and
+/// Flood 2014) of a Weyl combination of the three. Stateless, so a pixel's noise does not depend on
+/// which other pixels were drawn before it.
+pub fn counter_bits(seed: u64, stream: u64, index: u64) -> u64 {
+    let mut z = seed
+        .wrapping_mul(0xD1B5_4A32_D192_ED03)
+        .wrapping_add(stream.wrapping_mul(0xAEF1_7502_108E_F2D9))
+        .wrapping_add(index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A standard normal deviate from 16 random bits (the 65 536-entry inverse-CDF table).
+pub fn normal_from_bits(bits: u64) -> f64 {
+    normal_table()[(bits & 0xFFFF) as usize]
 }
 
 impl Rng {
@@ -150,8 +172,13 @@ impl SensorNoise {
 
     /// One noisy, quantised pixel value.
     pub fn sample(&self, signal_dn: f64, rng: &mut Rng) -> u16 {
+        self.sample_with(signal_dn, rng.fast_normal())
+    }
+
+    /// One noisy, quantised pixel value for a given standard normal deviate `z`.
+    pub fn sample_with(&self, signal_dn: f64, z: f64) -> u16 {
         let mean = self.dark_offset_dn + signal_dn.max(0.0);
-        let v = mean + self.variance_dn2(signal_dn).sqrt() * rng.fast_normal();
+        let v = mean + self.variance_dn2(signal_dn).sqrt() * z;
         self.quantise(v)
     }
 
@@ -233,6 +260,33 @@ mod tests {
                 "{p}"
             );
         }
+    }
+
+    /// The counter generator's bits are uniform: each of the 64 bits is set in half of 100 000
+    /// draws within 5 standard errors (0.0079), consecutive indices are uncorrelated, and a change
+    /// of seed or stream changes the stream.
+    #[test]
+    fn counter_bits_are_uniform_and_keyed() {
+        let n = 100_000u64;
+        let mut ones = [0u64; 64];
+        let mut lag = 0.0;
+        let mut prev = 0.0;
+        for i in 0..n {
+            let b = counter_bits(3, 1, i);
+            for (k, o) in ones.iter_mut().enumerate() {
+                *o += (b >> k) & 1;
+            }
+            let u = (b >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            lag += u * prev;
+            prev = u;
+        }
+        for o in ones {
+            assert!((o as f64 / n as f64 - 0.5).abs() < 0.0079, "{o}");
+        }
+        // Lag-1 correlation of uniforms: standard error 1/sqrt(n) times var(u) = 1/12.
+        assert!((lag / n as f64).abs() < 5.0 / (12.0 * (n as f64).sqrt()));
+        assert_ne!(counter_bits(3, 1, 7), counter_bits(4, 1, 7));
+        assert_ne!(counter_bits(3, 1, 7), counter_bits(3, 2, 7));
     }
 
     /// The stream is xoshiro256++ seeded by SplitMix64 as Blackman and Vigna publish them

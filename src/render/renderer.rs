@@ -1,7 +1,7 @@
 //! The frame renderer: exact-coverage polygons, PSF, then the sensor's noise, into a reused frame.
 
 use super::frame::Frame;
-use super::noise::{Rng, SensorNoise};
+use super::noise::{counter_bits, normal_from_bits, Rng, SensorNoise};
 use super::polygons::polygons;
 use super::psf::{blur_sparse, Sparse};
 use super::raster::Coverage;
@@ -19,6 +19,8 @@ pub struct Renderer {
     sky: Option<(SensorNoise, Vec<u16>)>,
     spans: Vec<(usize, usize)>,
     window: Option<Window>,
+    /// The blade's whole window (before any clipping), for the stars.
+    blade_box: Option<Window>,
 }
 
 impl Default for Renderer {
@@ -31,6 +33,7 @@ impl Default for Renderer {
             sky: None,
             spans: Vec::new(),
             window: None,
+            blade_box: None,
         }
     }
 }
@@ -49,7 +52,7 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
     ) -> Option<SignalWindow> {
-        self.signal_window(camera, blade, scene, station_m)?;
+        self.signal_window(camera, blade, scene, station_m, None)?;
         let win = self.window?;
         let mut signal = vec![0.0; win.width * win.height];
         let src = if scene.psf_sigma_px > 0.0 {
@@ -82,15 +85,54 @@ impl Renderer {
         seed: u64,
         frame: &mut Frame,
     ) {
-        let (w, h) = (camera.model.width_px, camera.model.height_px);
-        if frame.dimensions() != (w, h) {
-            *frame = Frame::new(w, h);
+        self.render_region(camera, blade, scene, station_m, seed, None, frame);
+    }
+
+    /// Render only the pixels of `rect` (clipped to the frame) into `frame`, leaving the others as
+    /// they were: bit for bit the same values as those pixels of [`Renderer::render_into`] (the
+    /// noise is counter-based, the blade's coverage exact in any window).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_window_into(
+        &mut self,
+        camera: &MountedCamera,
+        blade: &DeformedBlade,
+        scene: &Scene,
+        station_m: f64,
+        seed: u64,
+        rect: Rect,
+        frame: &mut Frame,
+    ) {
+        self.render_region(camera, blade, scene, station_m, seed, Some(rect), frame);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn render_region(
+        &mut self,
+        camera: &MountedCamera,
+        blade: &DeformedBlade,
+        scene: &Scene,
+        station_m: f64,
+        seed: u64,
+        rect: Option<Rect>,
+        frame: &mut Frame,
+    ) {
+        let (fw, fh) = (camera.model.width_px, camera.model.height_px);
+        if frame.dimensions() != (fw, fh) {
+            *frame = Frame::new(fw, fh);
         }
-        let (w, h) = (w as usize, h as usize);
+        let (w, h) = (fw as usize, fh as usize);
+        let full = Rect {
+            x0: 0,
+            y0: 0,
+            width: fw,
+            height: fh,
+        };
+        let r = rect.map_or(full, |r| r.clipped(fw, fh));
+        let (rx0, ry0) = (r.x0 as usize, r.y0 as usize);
+        let (rx1, ry1) = (rx0 + r.width as usize, ry0 + r.height as usize);
         let in_view = self
-            .signal_window(camera, blade, scene, station_m)
+            .signal_window(camera, blade, scene, station_m, rect.map(|_| r))
             .is_some();
-        let mut rng = Rng::new(seed);
         let sensor = scene.sensor;
         let data: &mut [u16] = frame;
         if scene.noise {
@@ -101,26 +143,45 @@ impl Renderer {
                 Some((_, t)) => t.as_slice(),
                 None => unreachable!("set above"),
             };
-            let mut chunks = data.chunks_exact_mut(5);
-            for chunk in &mut chunks {
-                let bits = rng.next_u64();
-                chunk[0] = table[(bits & 0xFFF) as usize];
-                chunk[1] = table[((bits >> 12) & 0xFFF) as usize];
-                chunk[2] = table[((bits >> 24) & 0xFFF) as usize];
-                chunk[3] = table[((bits >> 36) & 0xFFF) as usize];
-                chunk[4] = table[((bits >> 48) & 0xFFF) as usize];
-            }
-            let rest = chunks.into_remainder();
-            let bits = rng.next_u64();
-            for (k, px) in rest.iter_mut().enumerate() {
-                *px = table[((bits >> (12 * k)) & 0xFFF) as usize];
+            // Sky: pixel i takes 12 bits of the draw for group i / 5.
+            if r == full {
+                let mut chunks = data.chunks_exact_mut(5);
+                for (g, chunk) in (&mut chunks).enumerate() {
+                    let bits = counter_bits(seed, STREAM_SKY, g as u64);
+                    chunk[0] = table[(bits & 0xFFF) as usize];
+                    chunk[1] = table[((bits >> 12) & 0xFFF) as usize];
+                    chunk[2] = table[((bits >> 24) & 0xFFF) as usize];
+                    chunk[3] = table[((bits >> 36) & 0xFFF) as usize];
+                    chunk[4] = table[((bits >> 48) & 0xFFF) as usize];
+                }
+                let done = (w * h / 5) * 5;
+                let rest = chunks.into_remainder();
+                let bits = counter_bits(seed, STREAM_SKY, (done / 5) as u64);
+                for (k, px) in rest.iter_mut().enumerate() {
+                    *px = table[((bits >> (12 * k)) & 0xFFF) as usize];
+                }
+            } else {
+                for v in ry0..ry1 {
+                    for u in rx0..rx1 {
+                        let i = v * w + u;
+                        let bits = counter_bits(seed, STREAM_SKY, (i / 5) as u64);
+                        data[i] = table[((bits >> (12 * (i % 5))) & 0xFFF) as usize];
+                    }
+                }
             }
         } else {
-            data.fill(sensor.quantise(sensor.dark_offset_dn));
+            let dark = sensor.quantise(sensor.dark_offset_dn);
+            for v in ry0..ry1 {
+                data[v * w + rx0..v * w + rx1].fill(dark);
+            }
         }
-        let put = |data: &mut [u16], u: usize, v: usize, signal: f64, rng: &mut Rng| {
-            data[v * w + u] = if scene.noise {
-                sensor.sample(signal, rng)
+        let put = |data: &mut [u16], u: usize, v: usize, signal: f64| {
+            let i = v * w + u;
+            data[i] = if scene.noise {
+                sensor.sample_with(
+                    signal,
+                    normal_from_bits(counter_bits(seed, STREAM_SIGNAL, i as u64)),
+                )
             } else {
                 sensor.quantise(sensor.dark_offset_dn + signal)
             };
@@ -132,21 +193,29 @@ impl Renderer {
             } else {
                 &self.signal
             };
-            for (r, &(a, b)) in self.spans.iter().enumerate() {
-                let v = win.y0 as usize + r;
+            for (row, &(a, b)) in self.spans.iter().enumerate() {
+                let v = win.y0 as usize + row;
+                if v < ry0 || v >= ry1 {
+                    continue;
+                }
                 for c in a..b.max(a) {
-                    put(data, win.x0 as usize + c, v, src.get(r, c), &mut rng);
+                    let u = win.x0 as usize + c;
+                    if u >= rx0 && u < rx1 {
+                        put(data, u, v, src.get(row, c));
+                    }
                 }
             }
         }
-        // Stars: PSF-shaped points at seeded positions, outside the blade's window.
+        // Stars: PSF-shaped points at seeded positions, outside the blade's (whole) window.
         let sigma = scene.psf_sigma_px.max(0.3);
+        let mut rng = Rng::new(counter_bits(seed, STREAM_STARS, 0));
+        let blade_box = self.blade_box;
         for _ in 0..scene.stars {
             let (su, sv) = (
                 rng.uniform() * (w as f64 - 1.0),
                 rng.uniform() * (h as f64 - 1.0),
             );
-            let inside = window.is_some_and(|win| {
+            let inside = blade_box.is_some_and(|win| {
                 su >= win.x0 as f64 - 3.0
                     && su <= (win.x0 + win.width as i64) as f64 + 3.0
                     && sv >= win.y0 as f64 - 3.0
@@ -159,7 +228,7 @@ impl Renderer {
             for dv in -2..=2 {
                 for du in -2..=2 {
                     let (u, v) = (cu + du, cv + dv);
-                    if u < 0 || v < 0 || u >= w as i64 || v >= h as i64 {
+                    if u < rx0 as i64 || v < ry0 as i64 || u >= rx1 as i64 || v >= ry1 as i64 {
                         continue;
                     }
                     let d2 = (u as f64 - su).powi(2) + (v as f64 - sv).powi(2);
@@ -168,11 +237,50 @@ impl Renderer {
                         u as usize,
                         v as usize,
                         scene.star_dn * (-0.5 * d2 / (sigma * sigma)).exp(),
-                        &mut rng,
                     );
                 }
             }
         }
+    }
+}
+
+/// The noise streams of a frame (see [`counter_bits`]).
+const STREAM_SKY: u64 = 1;
+const STREAM_SIGNAL: u64 = 2;
+const STREAM_STARS: u64 = 3;
+
+/// A rectangle of pixels: columns `x0 .. x0 + width`, rows `y0 .. y0 + height`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Rect {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+}
+
+impl Rect {
+    /// The part inside a `w` x `h` frame.
+    pub fn clipped(&self, w: u32, h: u32) -> Self {
+        let x0 = self.x0.min(w);
+        let y0 = self.y0.min(h);
+        Self {
+            x0,
+            y0,
+            width: self.width.min(w - x0),
+            height: self.height.min(h - y0),
+        }
+    }
+
+    /// Whether the point (u, v) lies inside.
+    pub fn contains(&self, u: f64, v: f64) -> bool {
+        u >= self.x0 as f64
+            && v >= self.y0 as f64
+            && u <= (self.x0 + self.width) as f64 - 1.0
+            && v <= (self.y0 + self.height) as f64 - 1.0
     }
 }
 
@@ -193,8 +301,10 @@ impl Renderer {
         blade: &DeformedBlade,
         scene: &Scene,
         station_m: f64,
+        clip: Option<Rect>,
     ) -> Option<()> {
         self.window = None;
+        self.blade_box = None;
         let polys = polygons(camera, blade, scene, station_m)?;
         let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
         let radius = if scene.psf_sigma_px > 0.0 {
@@ -215,12 +325,29 @@ impl Renderer {
             ymin = ymin.min(p.y);
             ymax = ymax.max(p.y);
         }
-        let x0 = ((xmin.floor() as i64) - margin).clamp(0, w);
-        let x1 = ((xmax.ceil() as i64) + margin + 1).clamp(0, w);
-        let y0 = ((ymin.floor() as i64) - margin).clamp(0, h);
-        let y1 = ((ymax.ceil() as i64) + margin + 1).clamp(0, h);
+        let mut x0 = ((xmin.floor() as i64) - margin).clamp(0, w);
+        let mut x1 = ((xmax.ceil() as i64) + margin + 1).clamp(0, w);
+        let mut y0 = ((ymin.floor() as i64) - margin).clamp(0, h);
+        let mut y1 = ((ymax.ceil() as i64) + margin + 1).clamp(0, h);
         if x1 <= x0 || y1 <= y0 {
             return None;
+        }
+        self.blade_box = Some(Window {
+            x0,
+            y0,
+            width: (x1 - x0) as usize,
+            height: (y1 - y0) as usize,
+        });
+        if let Some(r) = clip {
+            // Only what the rectangle's pixels need: the rectangle and the PSF's reach around it
+            // (the coverage is exact in any window, so those pixels come out the same).
+            x0 = x0.max(r.x0 as i64 - margin);
+            y0 = y0.max(r.y0 as i64 - margin);
+            x1 = x1.min((r.x0 + r.width) as i64 + margin);
+            y1 = y1.min((r.y0 + r.height) as i64 + margin);
+            if x1 <= x0 || y1 <= y0 {
+                return None;
+            }
         }
         let (ww, wh) = ((x1 - x0) as usize, (y1 - y0) as usize);
         let (mem, tape_dn) = (scene.membrane_dn(), scene.tape_dn());

@@ -158,6 +158,7 @@ impl Scenario {
                 frame_rate_hz: self.sensing.camera_rate_hz,
                 seed,
                 drop_probability,
+                full_frames: false,
             },
             measurer,
         ))

@@ -45,6 +45,8 @@ pub struct StageTimes {
     pub render_s: f64,
     /// Measuring.
     pub measure_s: f64,
+    /// Frames rendered and measured in the measurement's window alone.
+    pub windowed_frames: usize,
 }
 
 /// Called with every rendered frame (for example to log some of them to rerun).
@@ -63,6 +65,10 @@ pub struct ImageSensorConfig {
     pub seed: u64,
     /// Probability that a frame is lost (0 to 1), drawn from its own seeded stream.
     pub drop_probability: f64,
+    /// Render every frame whole. Off (the default), a frame with a prior renders only the window
+    /// the measurement reads (bit for bit that window of the full frame) and falls back to the
+    /// whole frame when the measurement needs more; a frame hook always sees whole frames.
+    pub full_frames: bool,
 }
 
 /// Render-and-measure sensor. The camera and station are the measurer's.
@@ -116,7 +122,13 @@ impl<'a> ImageSensor<'a> {
         )
     }
 
-    /// Call `hook` with every rendered frame.
+    /// Render every frame whole (true) or only the measurement's window when it can (false).
+    pub fn with_full_frames(mut self, full_frames: bool) -> Self {
+        self.config.full_frames = full_frames;
+        self
+    }
+
+    /// Call `hook` with every rendered frame (which makes every frame whole).
     pub fn with_hook(mut self, hook: FrameHook<'a>) -> Self {
         self.hook = Some(hook);
         self
@@ -175,20 +187,53 @@ impl Sensor for ImageSensor<'_> {
             return none;
         };
         let station_m = self.measurer.station_m;
-        let t0 = Instant::now();
-        self.renderer.render_into(
-            &self.measurer.camera,
-            &shape,
-            &self.config.scene,
-            station_m,
-            self.config.seed + index,
-            &mut self.frame,
-        );
-        let t1 = Instant::now();
-        let result = self.measurer.measure(&self.frame, self.prior);
-        let t2 = Instant::now();
-        self.times.render_s += (t1 - t0).as_secs_f64();
-        self.times.measure_s += (t2 - t1).as_secs_f64();
+        let seed = self.config.seed + index;
+        let window = match self.prior {
+            Some(prior) if !self.config.full_frames && self.hook.is_none() => {
+                self.measurer.read_rect(prior).map(|rect| (prior, rect))
+            }
+            _ => None,
+        };
+        let mut windowed = None;
+        if let Some((prior, rect)) = window {
+            let t0 = Instant::now();
+            self.renderer.render_window_into(
+                &self.measurer.camera,
+                &shape,
+                &self.config.scene,
+                station_m,
+                seed,
+                rect,
+                &mut self.frame,
+            );
+            let t1 = Instant::now();
+            windowed = self.measurer.measure_within(&self.frame, prior, rect);
+            let t2 = Instant::now();
+            self.times.render_s += (t1 - t0).as_secs_f64();
+            self.times.measure_s += (t2 - t1).as_secs_f64();
+            self.times.windowed_frames += windowed.is_some() as usize;
+        }
+        let result = match windowed {
+            Some(result) => result,
+            None => {
+                // The whole frame: no prior, a recording, or a measurement that needs more.
+                let t0 = Instant::now();
+                self.renderer.render_into(
+                    &self.measurer.camera,
+                    &shape,
+                    &self.config.scene,
+                    station_m,
+                    seed,
+                    &mut self.frame,
+                );
+                let t1 = Instant::now();
+                let result = self.measurer.measure(&self.frame, self.prior);
+                let t2 = Instant::now();
+                self.times.render_s += (t1 - t0).as_secs_f64();
+                self.times.measure_s += (t2 - t1).as_secs_f64();
+                result
+            }
+        };
         if let Ok(m) = &result {
             self.prior = Some(m.as_prior());
             record.measured_differential_twist_rad = Some(m.differential_twist_rad);
