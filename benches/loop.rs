@@ -1,5 +1,7 @@
 //! One frame of the image loop, timed in one run: heliotwist (render + measure with the last
-//! estimate as prior, buffers reused, as `simulate --sensor image` does) against a baseline written
+//! estimate as prior, buffers reused, as `simulate --sensor image` does: only the window the
+//! measurement reads is rendered, the whole frame when it needs more; the whole-frame path is
+//! timed too) against a baseline written
 //! with OpenCV calls as a user would write it (the blade's outline filled anti-aliased with
 //! `fill_poly` into an 8-bit frame, `randn` noise, then Canny and `fit_line` in the station's region
 //! of interest). Prints both mean times and their ratio. Run: `cargo bench --bench loop`.
@@ -37,22 +39,37 @@ fn main() -> opencv::Result<()> {
     let mut renderer = Renderer::new();
     let mut frame = Frame::new(camera.model.width_px, camera.model.height_px);
     let mut prior = None;
-    let mut run_ours = |b: &DeformedBlade, seed: u64| {
-        renderer.render_into(&camera, b, &scene, station, seed, &mut frame);
-        let m = measurer.measure(&frame, prior);
+    let mut run_ours = |b: &DeformedBlade, seed: u64, windowed: bool| {
+        let window = prior
+            .filter(|_| windowed)
+            .and_then(|p| measurer.read_rect(p).map(|r| (p, r)));
+        let m = match window.and_then(|(p, rect)| {
+            renderer.render_window_into(&camera, b, &scene, station, seed, rect, &mut frame);
+            measurer.measure_within(&frame, p, rect)
+        }) {
+            Some(m) => m,
+            None => {
+                renderer.render_into(&camera, b, &scene, station, seed, &mut frame);
+                measurer.measure(&frame, prior)
+            }
+        };
         if let Ok(m) = &m {
             prior = Some(m.as_prior());
         }
         black_box(m.map(|m| m.differential_twist_rad).ok())
     };
-    for (k, b) in blades.iter().enumerate().take(10) {
-        run_ours(b, k as u64);
-    }
-    let t = Instant::now();
-    for (k, b) in blades.iter().enumerate() {
-        run_ours(b, k as u64);
-    }
-    let ours_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
+    let mut time_ours = |windowed: bool| {
+        for (k, b) in blades.iter().enumerate().take(10) {
+            run_ours(b, k as u64, windowed);
+        }
+        let t = Instant::now();
+        for (k, b) in blades.iter().enumerate() {
+            run_ours(b, k as u64, windowed);
+        }
+        1e3 * t.elapsed().as_secs_f64() / FRAMES as f64
+    };
+    let whole_ms = time_ours(false);
+    let ours_ms = time_ours(true);
 
     // The OpenCV baseline.
     let (w, h) = (camera.model.width_px as i32, camera.model.height_px as i32);
@@ -155,7 +172,8 @@ fn main() -> opencv::Result<()> {
         black_box(run_baseline(b)?);
     }
     let baseline_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
-    println!("heliotwist frame (render + measure with prior): {ours_ms:.3} ms");
+    println!("heliotwist frame (window render + measure with prior): {ours_ms:.3} ms");
+    println!("heliotwist frame, whole-frame render: {whole_ms:.3} ms");
     println!("OpenCV baseline (fill_poly AA, randn, Canny, fit_line): {baseline_ms:.3} ms");
     println!("ratio baseline / heliotwist: {:.1}", baseline_ms / ours_ms);
     Ok(())
