@@ -303,3 +303,36 @@ fn a_window_equals_the_crop_of_the_full_frame() {
         }
     }
 }
+
+/// A dataset is the same whatever the thread count: 6 frames on one thread and on two give the same
+/// manifest and byte-identical frame and truth files (each frame is a pure function of its seed).
+#[test]
+fn dataset_is_the_same_on_one_thread_and_two() {
+    use heliotwist::experiment::dataset::generate;
+    let s = Scenario::default();
+    let dir = tempfile::tempdir().expect("dir");
+    let run = |threads: usize, name: &str| {
+        let out = dir.path().join(name);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let manifest = pool
+            .install(|| generate(&s, 6, &out, 40, &|_| {}))
+            .expect("generates");
+        (out, manifest)
+    };
+    let (one, m1) = run(1, "one");
+    let (two, m2) = run(2, "two");
+    assert_eq!(
+        serde_json::to_string(&m1).expect("json"),
+        serde_json::to_string(&m2).expect("json")
+    );
+    for e in &m1.frames {
+        for file in [&e.image, &e.truth] {
+            let a = std::fs::read(one.join(file)).expect("read");
+            let b = std::fs::read(two.join(file)).expect("read");
+            assert!(a == b, "{file} differs");
+        }
+    }
+}

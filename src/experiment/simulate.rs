@@ -168,12 +168,12 @@ pub struct SimulationRun {
 }
 
 /// Run the scenario's maneuver and free decay with a sensor choice. `hook` (image sensor only)
-/// sees every rendered frame of the maneuver run, e.g. to log some to rerun. `progress` follows
-/// the maneuver run (0 to 1).
+/// sees every N-th frame of the maneuver run, whole (hook, N), e.g. to log some to rerun; the
+/// others render only the measurement's window. `progress` follows the maneuver run (0 to 1).
 pub fn simulate(
     scenario: &Scenario,
     choice: SensorChoice,
-    hook: Option<FrameHook<'_>>,
+    hook: Option<(FrameHook<'_>, u64)>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<SimulationRun, ExperimentError> {
     let (report, records, images) = match choice {
@@ -193,8 +193,8 @@ pub fn simulate(
             let rate = scenario.sensing.camera_rate_hz;
             let frames_a = (scenario.simulation.duration_s * rate).ceil() as u64 + 1;
             let mut b = a.fresh(seed + frames_a);
-            if let Some(h) = hook {
-                a = a.with_hook(h);
+            if let Some((h, every)) = hook {
+                a = a.with_hook_every(h, every);
             }
             let SimulationRun {
                 report: mut r,
@@ -515,7 +515,7 @@ pub fn simulate_recorded(
         None => None,
     };
     let bar = super::progress_bar(show_progress, 1000, "");
-    let hook = recording.as_ref().map(SimRecording::frame_hook);
+    let hook = recording.as_ref().map(|r| (r.frame_hook(), frame_every));
     let result = simulate(scenario, choice, hook, &mut |f| {
         bar.set_position((f * 1000.0) as u64)
     });

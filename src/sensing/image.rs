@@ -85,6 +85,8 @@ pub struct ImageSensor<'a> {
     /// Time spent per stage.
     pub times: StageTimes,
     hook: Option<FrameHook<'a>>,
+    /// The hook sees frames whose index is a multiple of this (rendered whole).
+    hook_every: u64,
 }
 
 impl<'a> ImageSensor<'a> {
@@ -107,6 +109,7 @@ impl<'a> ImageSensor<'a> {
             records: Vec::new(),
             times: StageTimes::default(),
             hook: None,
+            hook_every: 1,
         }
     }
 
@@ -129,8 +132,15 @@ impl<'a> ImageSensor<'a> {
     }
 
     /// Call `hook` with every rendered frame (which makes every frame whole).
-    pub fn with_hook(mut self, hook: FrameHook<'a>) -> Self {
+    pub fn with_hook(self, hook: FrameHook<'a>) -> Self {
+        self.with_hook_every(hook, 1)
+    }
+
+    /// Call `hook` with every `every`-th frame (index a multiple of it), rendered whole; the
+    /// others keep the windowed path (a recording that logs one frame in 300).
+    pub fn with_hook_every(mut self, hook: FrameHook<'a>, every: u64) -> Self {
         self.hook = Some(hook);
+        self.hook_every = every.max(1);
         self
     }
 
@@ -188,8 +198,9 @@ impl Sensor for ImageSensor<'_> {
         };
         let station_m = self.measurer.station_m;
         let seed = self.config.seed + index;
+        let hooked = self.hook.is_some() && index.is_multiple_of(self.hook_every);
         let window = match self.prior {
-            Some(prior) if !self.config.full_frames && self.hook.is_none() => {
+            Some(prior) if !self.config.full_frames && !hooked => {
                 self.measurer.read_rect(prior).map(|rect| (prior, rect))
             }
             _ => None,
@@ -240,7 +251,7 @@ impl Sensor for ImageSensor<'_> {
             record.edge_points_px = m.edge_points_px().copied().collect();
         }
         record.true_edges = self.measurer.camera.edge_pixels(&shape.edges_at(station_m));
-        if let Some(hook) = self.hook.as_mut() {
+        if let Some(hook) = self.hook.as_mut().filter(|_| hooked) {
             hook(&record, &self.frame, &result);
         }
         let measured = record.measured_differential_twist_rad;
