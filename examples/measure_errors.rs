@@ -34,13 +34,7 @@ fn main() {
                     );
                     renderer.render_into(&cam, &blade, &scene, s.station_m(), 7, &mut frame);
                     let truth = blade.twist_at(s.station_m());
-                    let est = m.measure(
-                        &frame,
-                        Some(Prior {
-                            differential_twist_rad: truth,
-                            solar_pressure_pa: p,
-                        }),
-                    );
+                    let est = m.measure(&frame, Some(Prior::new(truth, p)));
                     match est {
                         Ok(m) => println!(
                             "noise {noise} {profile:?} amp {amp:>5} p {p:.1e}: err {:.4} deg, resid {:.3} px, pts {}, p_fit {:.3e}",

@@ -47,10 +47,7 @@ fn monotone_unbiased_response_to_small_steps() {
     let mut last = f64::NEG_INFINITY;
     for k in 0..=10 {
         let (frame, truth) = frame_with(2.0 + 0.01 * k as f64, 1, false);
-        let prior = Prior {
-            differential_twist_rad: truth,
-            solar_pressure_pa: 9.23e-7,
-        };
+        let prior = Prior::new(truth, 9.23e-7);
         let est = m
             .measure(&frame, Some(prior))
             .expect("valid")

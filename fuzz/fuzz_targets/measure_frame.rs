@@ -36,10 +36,7 @@ fuzz_target!(|data: &[u8]| {
             // Mostly 10-bit values, sometimes out of range.
             px.0[0] = ((hi << 8) | lo) & if mode & 2 == 0 { 0x03FF } else { 0xFFFF };
         }
-        let prior = Prior {
-            differential_twist_rad: (mode as f64 - 128.0) / 100.0,
-            solar_pressure_pa: rest[0] as f64 * 1e-7,
-        };
+        let prior = Prior::new((mode as f64 - 128.0) / 100.0, rest[0] as f64 * 1e-7);
         let _ = measurer().measure(&frame, Some(prior));
         let _ = measurer().measure(&frame, None);
     }

@@ -46,9 +46,6 @@ fuzz_target!(|data: &[u8]| {
     for (i, px) in frame.pixels_mut().enumerate() {
         px.0[0] = (pixels[i % pixels.len()] as u16) << (head[1] % 3);
     }
-    let prior = Prior {
-        differential_twist_rad: (head[0] as f64 - 128.0) / 80.0,
-        solar_pressure_pa: head[1] as f64 * 4e-8,
-    };
+    let prior = Prior::new((head[0] as f64 - 128.0) / 80.0, head[1] as f64 * 4e-8);
     let _ = measurer().measure(&frame, Some(prior));
 });

@@ -106,11 +106,10 @@ pub fn monte_carlo(
                 let truth = blade.twist_at(station);
                 let p = match prior {
                     PriorMode::None => None,
-                    PriorMode::NearTruth => Some(Prior {
-                        differential_twist_rad: truth
-                            + (2.0 * rng.uniform() - 1.0) * 2f64.to_radians(),
-                        solar_pressure_pa: pressure * (0.98 + 0.04 * rng.uniform()),
-                    }),
+                    PriorMode::NearTruth => Some(Prior::new(
+                        truth + (2.0 * rng.uniform() - 1.0) * 2f64.to_radians(),
+                        pressure * (0.98 + 0.04 * rng.uniform()),
+                    )),
                 };
                 let result = measurer.measure(frame, p);
                 let quality = match &result {

@@ -12,6 +12,22 @@ pub struct Prior {
     pub differential_twist_rad: f64,
     /// Solar pressure behind the coning (Pa).
     pub solar_pressure_pa: f64,
+    /// The twist's span gradient at the station (rad/m): the fit's starting shape.
+    pub twist_gradient_rad_per_m: f64,
+    /// The twist's span curvature at the station (rad/m^2).
+    pub twist_curvature_rad_per_m2: f64,
+}
+
+impl Prior {
+    /// A prior of a twist and a coning, with no twist gradient or curvature.
+    pub fn new(differential_twist_rad: f64, solar_pressure_pa: f64) -> Self {
+        Self {
+            differential_twist_rad,
+            solar_pressure_pa,
+            twist_gradient_rad_per_m: 0.0,
+            twist_curvature_rad_per_m2: 0.0,
+        }
+    }
 }
 
 /// Why a frame could not be measured.
@@ -92,6 +108,8 @@ pub struct TwistMeasurement {
     pub sigma_rad: f64,
     /// Twist gradient along the span at the station (rad/m).
     pub twist_gradient_rad_per_m: f64,
+    /// Twist curvature along the span at the station (rad/m^2).
+    pub twist_curvature_rad_per_m2: f64,
     /// Solar pressure of the fitted coning (Pa).
     pub solar_pressure_pa: f64,
     /// Quality figures.
@@ -104,10 +122,13 @@ pub struct TwistMeasurement {
 
 impl TwistMeasurement {
     /// The prior for the next frame.
+    /// The next frame's prior: this estimate, its twist shape included.
     pub fn as_prior(&self) -> Prior {
         Prior {
             differential_twist_rad: self.differential_twist_rad,
             solar_pressure_pa: self.solar_pressure_pa,
+            twist_gradient_rad_per_m: self.twist_gradient_rad_per_m,
+            twist_curvature_rad_per_m2: self.twist_curvature_rad_per_m2,
         }
     }
 

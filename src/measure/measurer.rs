@@ -155,10 +155,7 @@ impl Measurer {
 
     /// The default prior: no twist, the blade's default coning.
     pub fn default_prior(&self) -> Prior {
-        Prior {
-            differential_twist_rad: 0.0,
-            solar_pressure_pa: self.coning.solar_pressure_pa,
-        }
+        Prior::new(0.0, self.coning.solar_pressure_pa)
     }
 
     pub(super) fn coning_for(&self, pressure: f64) -> Coning {
@@ -293,8 +290,8 @@ impl Measurer {
         for dtheta in [-2f64, 0.0, 2.0] {
             let p = Params {
                 theta: prior.differential_twist_rad + dtheta.to_radians(),
-                gradient: 0.0,
-                curvature: 0.0,
+                gradient: prior.twist_gradient_rad_per_m,
+                curvature: prior.twist_curvature_rad_per_m2,
                 pressure: prior.solar_pressure_pa,
             };
             for edge in [Edge::Leading, Edge::Trailing] {
@@ -378,8 +375,8 @@ impl Measurer {
         };
         let mut params = Params {
             theta: prior.differential_twist_rad,
-            gradient: 0.0,
-            curvature: 0.0,
+            gradient: prior.twist_gradient_rad_per_m,
+            curvature: prior.twist_curvature_rad_per_m2,
             pressure: prior.solar_pressure_pa,
         };
         // Two passes: points from the prior's prediction, then again from the first fit (so a
@@ -439,9 +436,14 @@ impl Measurer {
             let fitted = fit.params;
             quality.fit_residual_px = fit.rms;
             quality.iterations += fit.iterations;
+            let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
             result = Some((le.clone(), te.clone()));
-            if pass == 0 && (fitted.theta - prior.differential_twist_rad).abs() < 1e-4 {
+            // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
+            // depends on where the profile's samples fall); when the edges moved by less than
+            // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px
+            // the loop's measurement takes 0.54 ms instead of 0.82 but its RMS grows 3 %.)
+            if pass == 0 && moved_px < SECOND_PASS_PX {
                 break;
             }
         }
@@ -463,11 +465,34 @@ impl Measurer {
             differential_twist_rad: params.theta,
             sigma_rad: sigma,
             twist_gradient_rad_per_m: params.gradient,
+            twist_curvature_rad_per_m2: params.curvature,
             solar_pressure_pa: params.pressure,
             quality,
             leading_edge_points_px: le,
             trailing_edge_points_px: te,
         })
+    }
+}
+
+/// A fit that moves the predicted edges by less than this (px) skips the second sampling pass
+/// (`simulate --sensor image`: RMS 0.00574 deg as with every second pass, measure 0.97 -> 0.82 ms).
+const SECOND_PASS_PX: f64 = 0.1;
+
+impl Measurer {
+    /// The largest displacement (px) of either predicted edge between two parameter sets, at the
+    /// station and the ends of the sampled windows.
+    fn largest_edge_shift_px(&self, a: &Params, b: &Params) -> f64 {
+        let mut worst: f64 = 0.0;
+        for edge in [Edge::Leading, Edge::Trailing] {
+            let half = self.span_for_px(edge, a, self.window_px(edge, a));
+            for r in [self.station_m - half, self.station_m, self.station_m + half] {
+                match (self.edge_px(edge, r, a), self.edge_px(edge, r, b)) {
+                    (Some(p), Some(q)) => worst = worst.max((p - q).norm()),
+                    _ => return f64::INFINITY,
+                }
+            }
+        }
+        worst
     }
 }
 

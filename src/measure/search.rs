@@ -115,13 +115,7 @@ impl Measurer {
                 }
                 let s = edge_scores[0].min(edge_scores[1]);
                 if best.is_none_or(|(b, _)| s > b) {
-                    best = Some((
-                        s,
-                        Prior {
-                            differential_twist_rad: th,
-                            solar_pressure_pa: pr,
-                        },
-                    ));
+                    best = Some((s, Prior::new(th, pr)));
                 }
             }
         }
