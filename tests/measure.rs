@@ -166,7 +166,8 @@ fn all_stations_along_the_span() {
             .iter()
             .filter(|r| (10.0..=150.0).contains(&r.station_m))
             .map(|r| {
-                r.differential_twist_deg.expect("in view")
+                r.differential_twist_deg
+                    .unwrap_or_else(|| panic!("{profile:?} at {} m: {:?}", r.station_m, r.reason))
                     - blade.twist_at(r.station_m).to_degrees()
             })
             .collect();

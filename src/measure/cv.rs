@@ -123,8 +123,10 @@ pub struct GradientWindow {
     pub width: usize,
     /// Height (px).
     pub height: usize,
-    /// Row-major |grad I| (DN per px).
+    /// Row-major |grad I| (DN per frame pixel).
     pub magnitude: Vec<f32>,
+    /// Frame pixels per magnitude sample (1; 2^levels for a decimated window).
+    pub scale: f64,
 }
 
 impl GradientWindow {
@@ -134,8 +136,8 @@ impl GradientWindow {
             &self.magnitude,
             self.width,
             self.height,
-            u - self.x0 as f64,
-            v - self.y0 as f64,
+            (u - self.x0 as f64) / self.scale,
+            (v - self.y0 as f64) / self.scale,
         )
         .unwrap_or(0.0)
     }
@@ -246,6 +248,83 @@ pub fn sobel_magnitude(
         width: w,
         height: h,
         magnitude,
+        scale: 1.0,
+    })
+}
+
+/// The Sobel gradient magnitude of the window after `levels` pyramid halvings (OpenCV's pyrDown: a
+/// 5-tap Gaussian, then every other pixel), for a coarse search: it reads in frame coordinates
+/// (sample (u, v) is the pyramid's ((u - x0) / 2^levels, (v - y0) / 2^levels)) and in DN per frame
+/// pixel. Two levels smooth about as much as a 4 px Gaussian on 1/16 of the pixels.
+pub fn sobel_magnitude_decimated(
+    frame: &[u16],
+    frame_width: usize,
+    frame_height: usize,
+    window: PixelWindow,
+    levels: u32,
+) -> Result<GradientWindow, CvError> {
+    let err = |e| CvError::from_cv("pyrDown", e);
+    let PixelWindow {
+        x0,
+        y0,
+        width: w,
+        height: h,
+    } = window;
+    if w < 3 << levels
+        || h < 3 << levels
+        || x0 + w > frame_width
+        || y0 + h > frame_height
+        || frame.len() != frame_width * frame_height
+    {
+        return Err(CvError {
+            operation: "pyrDown",
+            message: format!(
+                "window {window:?} does not fit a {frame_width} x {frame_height} frame at {levels} levels"
+            ),
+        });
+    }
+    let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
+        .map_err(err)?;
+    let mut level = Mat::roi(
+        &full,
+        opencv::core::Rect::new(x0 as i32, y0 as i32, w as i32, h as i32),
+    )
+    .map_err(err)?
+    .try_clone()
+    .map_err(err)?;
+    for _ in 0..levels {
+        let mut down = Mat::default();
+        opencv::imgproc::pyr_down(
+            &level,
+            &mut down,
+            opencv::core::Size::new(0, 0),
+            opencv::core::BORDER_REPLICATE,
+        )
+        .map_err(err)?;
+        level = down;
+    }
+    let (cw, ch) = (level.cols() as usize, level.rows() as usize);
+    let data: Vec<u16> = level.data_typed::<u16>().map_err(err)?.to_vec();
+    let coarse = sobel_magnitude(
+        &data,
+        cw,
+        ch,
+        PixelWindow {
+            x0: 0,
+            y0: 0,
+            width: cw,
+            height: ch,
+        },
+        0.0,
+    )?;
+    let scale = f64::from(1u32 << levels);
+    Ok(GradientWindow {
+        x0,
+        y0,
+        width: cw,
+        height: ch,
+        magnitude: coarse.magnitude.iter().map(|m| m / scale as f32).collect(),
+        scale,
     })
 }
 

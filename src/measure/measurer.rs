@@ -262,16 +262,24 @@ impl Measurer {
         if !self.config.search_on_failure {
             return reject(InvalidReason::NoEdges, first_quality);
         }
-        // Fallback: search the region the station can occupy.
-        match self.search(frame) {
-            Some(best) => self.measure_from(frame, best, true),
-            None => reject(
-                InvalidReason::NoEdges,
-                Quality {
-                    fallback_used: true,
-                    ..first_quality
-                },
-            ),
+        // Fallback: search the region the station can occupy; if the quick search's answer does
+        // not measure, the exhaustive one.
+        let quick = self.search(frame, false);
+        let quick_result = quick.map(|best| self.measure_from(frame, best, true));
+        if let Some(Ok(m)) = quick_result {
+            return Ok(m);
+        }
+        match self.search(frame, true) {
+            Some(best) if Some(best) != quick => self.measure_from(frame, best, true),
+            _ => quick_result.unwrap_or_else(|| {
+                reject(
+                    InvalidReason::NoEdges,
+                    Quality {
+                        fallback_used: true,
+                        ..first_quality
+                    },
+                )
+            }),
         }
     }
 

@@ -1,7 +1,7 @@
 //! The whole-region search: when the prior does not find the edges, the best (twist, coning) by
 //! OpenCV's Sobel gradient along the predicted edges, coarse to fine.
 
-use super::cv::{sobel_magnitude, GradientWindow, PixelWindow};
+use super::cv::{sobel_magnitude, sobel_magnitude_decimated, GradientWindow, PixelWindow};
 use super::estimate::Prior;
 use super::measurer::{Edge, Measurer, Params};
 use crate::render::Frame;
@@ -9,16 +9,70 @@ use crate::render::Frame;
 impl Measurer {
     /// The whole-region search: the best (twist, pressure) by the smoothed Sobel gradient along
     /// the predicted edges, first on a coarse grid over everything the station can look like
-    /// (-85 to 85 deg, 0 to 1.2e-5 Pa) with a 4 px smoothing, then on a fine grid around the best
-    /// with 1.5 px smoothing. None if nothing resembling edges is found.
-    pub(super) fn search(&self, frame: &Frame) -> Option<Prior> {
+    /// (-85 to 85 deg, 0 to 1.2e-5 Pa) on a 4x decimated gradient, then on a fine grid around the
+    /// best with 1.5 px smoothing at full resolution. The coarse grid is scored sparsely first
+    /// (every other twist, every fourth pressure, then the full spacing around the best four);
+    /// `exhaustive` scores all of it. None if nothing resembling edges is found.
+    pub(super) fn search(&self, frame: &Frame, exhaustive: bool) -> Option<Prior> {
         let deg = std::f64::consts::PI / 180.0;
         let coarse_t: Vec<f64> = (-34..=34).map(|k| 2.5 * k as f64 * deg).collect();
         let coarse_p: Vec<f64> = (0..=80).map(|k| 0.15e-6 * k as f64).collect();
         let window = self.search_window(frame, &coarse_t, &coarse_p)?;
         let (w, h) = (frame.width() as usize, frame.height() as usize);
-        let g4 = sobel_magnitude(frame.as_raw(), w, h, window, 4.0).ok()?;
-        let (s1, p1) = self.grid_best(&g4, &coarse_t, &coarse_p)?;
+        // Coarse: the gradient on a decimated window (two halvings smooth as a 4 px Gaussian does,
+        // on 1/16 of the pixels), as long as the chord stays 12 pyramid pixels wide; at a far
+        // station, where it does not, the full-resolution gradient with the 4 px Gaussian.
+        let flat = Params {
+            theta: 0.0,
+            gradient: 0.0,
+            curvature: 0.0,
+            pressure: self.coning.solar_pressure_pa,
+        };
+        let chord_px = match (
+            self.edge_px(Edge::Leading, self.station_m, &flat),
+            self.edge_px(Edge::Trailing, self.station_m, &flat),
+        ) {
+            (Some(a), Some(b)) => (a - b).norm(),
+            _ => 0.0,
+        };
+        let g4 = if chord_px >= 48.0 {
+            sobel_magnitude_decimated(frame.as_raw(), w, h, window, 2).ok()?
+        } else if chord_px >= 24.0 {
+            sobel_magnitude_decimated(frame.as_raw(), w, h, window, 1).ok()?
+        } else {
+            sobel_magnitude(frame.as_raw(), w, h, window, 4.0).ok()?
+        };
+        // The coarse grid in two levels: every other twist and every fourth pressure of it, then
+        // the full coarse spacing around the best few (the 4 px smoothing makes the score vary
+        // over several grid steps, so the sparse level lands in the right basin).
+        let sparse_t: Vec<f64> = coarse_t.iter().step_by(2).copied().collect();
+        let sparse_p: Vec<f64> = coarse_p.iter().step_by(4).copied().collect();
+        let candidates = if exhaustive {
+            // Every coarse point (the first search's sparse level can step over a near station's
+            // edges, which move by tens of pixels per grid step).
+            self.grid_top(&g4, &coarse_t, &coarse_p, 1)
+        } else {
+            self.grid_top(&g4, &sparse_t, &sparse_p, 4)
+        };
+        let mut best: Option<(f64, Prior)> = None;
+        for (_, c) in candidates {
+            let near_t: Vec<f64> = coarse_t
+                .iter()
+                .copied()
+                .filter(|t| (t - c.differential_twist_rad).abs() <= 2.6 * 2.5 * deg)
+                .collect();
+            let near_p: Vec<f64> = coarse_p
+                .iter()
+                .copied()
+                .filter(|p| (p - c.solar_pressure_pa).abs() <= 4.1 * 0.15e-6)
+                .collect();
+            if let Some(found) = self.grid_best(&g4, &near_t, &near_p) {
+                if best.is_none_or(|(b, _)| found.0 > b) {
+                    best = Some(found);
+                }
+            }
+        }
+        let (s1, p1) = best?;
         if s1 < 0.1 * self.config.min_contrast_dn {
             return None;
         }
@@ -28,7 +82,9 @@ impl Measurer {
         let fine_p: Vec<f64> = (-10..=10)
             .map(|k| (p1.solar_pressure_pa + 0.02e-6 * k as f64).max(0.0))
             .collect();
-        let g1 = sobel_magnitude(frame.as_raw(), w, h, window, 1.5).ok()?;
+        // Fine: full resolution, only where the fine grid's edges can lie.
+        let fine_window = self.search_window(frame, &fine_t, &fine_p)?;
+        let g1 = sobel_magnitude(frame.as_raw(), w, h, fine_window, 1.5).ok()?;
         let (_, p2) = self.grid_best(&g1, &fine_t, &fine_p)?;
         Some(p2)
     }
@@ -92,7 +148,18 @@ impl Measurer {
         thetas: &[f64],
         pressures: &[f64],
     ) -> Option<(f64, Prior)> {
-        let mut best: Option<(f64, Prior)> = None;
+        self.grid_top(grad, thetas, pressures, 1).into_iter().next()
+    }
+
+    /// The `keep` best-scoring grid points, best first.
+    fn grid_top(
+        &self,
+        grad: &GradientWindow,
+        thetas: &[f64],
+        pressures: &[f64],
+        keep: usize,
+    ) -> Vec<(f64, Prior)> {
+        let mut scored: Vec<(f64, Prior)> = Vec::new();
         for &pr in pressures {
             for &th in thetas {
                 let p = Params {
@@ -114,11 +181,12 @@ impl Measurer {
                     edge_scores[e] /= n.max(1) as f64;
                 }
                 let s = edge_scores[0].min(edge_scores[1]);
-                if best.is_none_or(|(b, _)| s > b) {
-                    best = Some((s, Prior::new(th, pr)));
-                }
+                scored.push((s, Prior::new(th, pr)));
             }
         }
-        best
+        scored.retain(|(s, _)| s.is_finite());
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+        scored.truncate(keep);
+        scored
     }
 }
