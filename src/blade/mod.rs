@@ -266,6 +266,25 @@ impl LadderModel {
         }
     }
 
+    /// The stiffness matrix restricted to rungs 2 .. N + 1 (the root rung clamped), dense: the
+    /// static problems of a held root (a released tip twist, the twist a held pitch leaves).
+    pub fn clamped_root_stiffness(&self) -> nalgebra::DMatrix<f64> {
+        let k = self.stiffness();
+        let m = self.rungs() - 1;
+        nalgebra::DMatrix::from_fn(m, m, |i, j| {
+            let (a, b) = (i + 1, j + 1);
+            if a == b {
+                k.diag[a]
+            } else if a + 1 == b {
+                k.off[a]
+            } else if b + 1 == a {
+                k.off[b]
+            } else {
+                0.0
+            }
+        })
+    }
+
     /// The damping matrix C as a symmetric tridiagonal matrix (N m s/rad).
     pub fn damping(&self) -> SymTridiag {
         let n = self.rungs();

@@ -111,20 +111,8 @@ pub fn settling_time_s(rec: &Record, target: f64, fraction: f64) -> Option<f64> 
 /// The tip's static twist per radian of root pitch: `K theta = 0` on rungs 2..N+1 with theta_1 = 1.
 pub fn static_tip_per_root_pitch(ladder: &crate::blade::LadderModel) -> f64 {
     let k = ladder.stiffness();
-    let n = ladder.rungs();
-    let m = n - 1;
-    let kk = nalgebra::DMatrix::from_fn(m, m, |i, j| {
-        let (a, b) = (i + 1, j + 1);
-        if a == b {
-            k.diag[a]
-        } else if a + 1 == b {
-            k.off[a]
-        } else if b + 1 == a {
-            k.off[b]
-        } else {
-            0.0
-        }
-    });
+    let m = ladder.rungs() - 1;
+    let kk = ladder.clamped_root_stiffness();
     // The root's pull on rung 2: -k_off[0] theta_1 on the right-hand side.
     let mut rhs = nalgebra::DVector::zeros(m);
     rhs[0] = -k.off[0];

@@ -156,6 +156,38 @@ pub struct PixelWindow {
     pub height: usize,
 }
 
+/// That `window` lies in a `frame_width` x `frame_height` frame held by `frame` and is at least
+/// `min_size` pixels each way.
+fn check_window(
+    frame: &[u16],
+    frame_width: usize,
+    frame_height: usize,
+    window: PixelWindow,
+    min_size: usize,
+    operation: &'static str,
+) -> Result<(), CvError> {
+    let PixelWindow {
+        x0,
+        y0,
+        width: w,
+        height: h,
+    } = window;
+    if w < min_size
+        || h < min_size
+        || x0 + w > frame_width
+        || y0 + h > frame_height
+        || frame.len() != frame_width * frame_height
+    {
+        return Err(CvError {
+            operation,
+            message: format!(
+                "window {window:?} does not fit a {frame_width} x {frame_height} frame (at least {min_size} px each way)"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Sobel gradient magnitude of the window (x0, y0, width, height) of a row-major 16-bit frame,
 /// computed by OpenCV on a view of the caller's buffer (no copy of the frame), then smoothed by a
 /// Gaussian of `smooth_sigma_px` (0: none) so a coarse search cannot step over a thin edge.
@@ -173,19 +205,7 @@ pub fn sobel_magnitude(
         width: w,
         height: h,
     } = window;
-    if w < 3
-        || h < 3
-        || x0 + w > frame_width
-        || y0 + h > frame_height
-        || frame.len() != frame_width * frame_height
-    {
-        return Err(CvError {
-            operation: "Sobel",
-            message: format!(
-                "window {window:?} does not fit a {frame_width} x {frame_height} frame"
-            ),
-        });
-    }
+    check_window(frame, frame_width, frame_height, window, 3, "Sobel")?;
     let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
         .map_err(err)?;
     let roi = Mat::roi(
@@ -270,19 +290,14 @@ pub fn sobel_magnitude_decimated(
         width: w,
         height: h,
     } = window;
-    if w < 3 << levels
-        || h < 3 << levels
-        || x0 + w > frame_width
-        || y0 + h > frame_height
-        || frame.len() != frame_width * frame_height
-    {
-        return Err(CvError {
-            operation: "pyrDown",
-            message: format!(
-                "window {window:?} does not fit a {frame_width} x {frame_height} frame at {levels} levels"
-            ),
-        });
-    }
+    check_window(
+        frame,
+        frame_width,
+        frame_height,
+        window,
+        3 << levels,
+        "pyrDown",
+    )?;
     let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
         .map_err(err)?;
     let mut level = Mat::roi(

@@ -241,21 +241,8 @@ impl ClosedLoop {
     /// the law's states zero. It excites every mode (no eigenvector of any loop).
     pub fn released_tip_state(&self, tip_amplitude_rad: f64) -> DVector<f64> {
         let n = self.rungs();
-        let k = self.ladder.stiffness();
-        // K restricted to rungs 1..n-1 (root clamped), solved for a unit tip torque.
         let m = n - 1;
-        let kk = DMatrix::from_fn(m, m, |i, j| {
-            let (a, b) = (i + 1, j + 1);
-            if a == b {
-                k.diag[a]
-            } else if a + 1 == b {
-                k.off[a]
-            } else if b + 1 == a {
-                k.off[b]
-            } else {
-                0.0
-            }
-        });
+        let kk = self.ladder.clamped_root_stiffness();
         let mut rhs = DVector::zeros(m);
         rhs[m - 1] = 1.0;
         let theta = kk.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(m));
