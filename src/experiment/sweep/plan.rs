@@ -34,6 +34,8 @@ pub const KNOWN_OUTPUTS: &[&str] = &[
     "stable",
     "first_mode_damping_ratio",
     "first_mode_damping_ratio_eig",
+    "second_mode_damping_ratio",
+    "third_mode_damping_ratio",
     "first_mode_freq_per_rev",
     "first_mode_eig_freq_per_rev",
     "unstable_eigen_modes",
