@@ -61,18 +61,11 @@ pub fn care(
     let mut z = h;
     for iter in 0..200 {
         let lu = z.clone().lu();
+        // Byers's scaling: |det Z|^(-1/(2n)), from the LU's diagonal in logs.
+        let det_log: f64 = lu.u().diagonal().iter().map(|d| d.abs().ln()).sum();
         let inv = lu
             .try_inverse()
             .ok_or_else(|| fail(format!("singular iterate at step {iter}")))?;
-        // Byers's scaling: |det Z|^(-1/(2n)), from the LU's diagonal in logs.
-        let det_log: f64 = z
-            .clone()
-            .lu()
-            .u()
-            .diagonal()
-            .iter()
-            .map(|d| d.abs().ln())
-            .sum();
         let c = (-det_log / (2 * n) as f64).exp();
         let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
         let next = (&z * c + inv / c) * 0.5;

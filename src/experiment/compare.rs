@@ -320,6 +320,19 @@ pub struct RobustnessRow {
     pub warnings: Vec<String>,
 }
 
+impl RobustnessRow {
+    /// The cell of `kind` under `change`, from its run.
+    fn new(kind: ControllerKind, change: String, run: &SimulationRun) -> Self {
+        Self {
+            controller: kind.name().to_string(),
+            change,
+            stable: run.report.stable,
+            first_mode_damping_ratio: run.report.first_mode_damping_ratio,
+            warnings: run.report.warnings.clone(),
+        }
+    }
+}
+
 /// First-mode damping of every design under every change, with the scenario's friction and
 /// `choice` (frame loss is the image sensor's `--drop-frames`). Plant changes run the nominal
 /// design's law unchanged (a design that scales itself with the blade, as the wave law does with
@@ -347,13 +360,7 @@ pub fn robustness(
             }
             s.validate().map_err(crate::scenario::ScenarioError::from)?;
             let run = simulate(&s, choice, None, &mut |_| {})?;
-            out.push(RobustnessRow {
-                controller: kind.name().to_string(),
-                change: p.label.clone(),
-                stable: run.report.stable,
-                first_mode_damping_ratio: run.report.first_mode_damping_ratio,
-                warnings: run.report.warnings.clone(),
-            });
+            out.push(RobustnessRow::new(kind, p.label.clone(), &run));
             progress(out.len(), total);
         }
         if let SensorChoice::Image { seed, .. } = choice {
@@ -368,13 +375,11 @@ pub fn robustness(
                     None,
                     &mut |_| {},
                 )?;
-                out.push(RobustnessRow {
-                    controller: kind.name().to_string(),
-                    change: format!("--drop-frames {drop_probability}"),
-                    stable: run.report.stable,
-                    first_mode_damping_ratio: run.report.first_mode_damping_ratio,
-                    warnings: run.report.warnings.clone(),
-                });
+                out.push(RobustnessRow::new(
+                    kind,
+                    format!("--drop-frames {drop_probability}"),
+                    &run,
+                ));
             }
         }
     }

@@ -388,7 +388,7 @@ pub fn simulate_with_sensors(
                     .filter(|_| stable)
                     .map(|m| m.freq_rad_s / spin),
             },
-            identified_modes: identified.clone(),
+            identified_modes: identified,
             first_mode_eig_freq_per_rev: system.first_mode().map(|z| z.im / spin),
             unstable_eigen_modes,
             free_decay: fit,
