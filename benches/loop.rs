@@ -16,6 +16,7 @@ use std::time::Instant;
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
 use heliotwist::render::{Frame, Renderer};
 use heliotwist::scenario::Scenario;
+use heliotwist::sensing::image::PriorTrack;
 use opencv::core::{self, Mat, Point, Point2f, Rect, Scalar, Vector};
 use opencv::prelude::*;
 
@@ -38,38 +39,49 @@ fn main() -> opencv::Result<()> {
     // heliotwist.
     let mut renderer = Renderer::new();
     let mut frame = Frame::new(camera.model.width_px, camera.model.height_px);
-    let mut prior = None;
+    // The prior as the image sensor predicts it: constant rate from the last two estimates.
+    let mut track = PriorTrack::default();
+    let mut count = 0u64;
+    let render_s = std::cell::Cell::new(0.0);
     let mut run_ours = |b: &DeformedBlade, seed: u64, windowed: bool| {
+        let prior = track.prior_for(count);
         let window = prior
             .filter(|_| windowed)
-            .and_then(|p| measurer.read_rect(p).map(|r| (p, r)));
+            .and_then(|p| measurer.read_rect(p).map(|r| (p, [r])));
         let m = match window.and_then(|(p, rect)| {
-            renderer.render_window_into(&camera, b, &scene, station, seed, rect, &mut frame);
-            measurer.measure_within(&frame, p, rect)
+            let t = Instant::now();
+            renderer.render_window_into(&camera, b, &scene, station, seed, &rect, &mut frame);
+            render_s.set(render_s.get() + t.elapsed().as_secs_f64());
+            measurer.measure_within(&frame, p, &rect)
         }) {
             Some(m) => m,
             None => {
+                let t = Instant::now();
                 renderer.render_into(&camera, b, &scene, station, seed, &mut frame);
+                render_s.set(render_s.get() + t.elapsed().as_secs_f64());
                 measurer.measure(&frame, prior)
             }
         };
         if let Ok(m) = &m {
-            prior = Some(m.as_prior());
+            track.update(count, m.as_prior());
         }
+        count += 1;
         black_box(m.map(|m| m.differential_twist_rad).ok())
     };
     let mut time_ours = |windowed: bool| {
         for (k, b) in blades.iter().enumerate().take(10) {
             run_ours(b, k as u64, windowed);
         }
+        render_s.set(0.0);
         let t = Instant::now();
         for (k, b) in blades.iter().enumerate() {
             run_ours(b, k as u64, windowed);
         }
-        1e3 * t.elapsed().as_secs_f64() / FRAMES as f64
+        let ms = |s: f64| 1e3 * s / FRAMES as f64;
+        (ms(t.elapsed().as_secs_f64()), ms(render_s.get()))
     };
-    let whole_ms = time_ours(false);
-    let ours_ms = time_ours(true);
+    let (whole_ms, _) = time_ours(false);
+    let (ours_ms, ours_render_ms) = time_ours(true);
 
     // The OpenCV baseline.
     let (w, h) = (camera.model.width_px as i32, camera.model.height_px as i32);
@@ -172,7 +184,9 @@ fn main() -> opencv::Result<()> {
         black_box(run_baseline(b)?);
     }
     let baseline_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
-    println!("heliotwist frame (window render + measure with prior): {ours_ms:.3} ms");
+    println!(
+        "heliotwist frame (window render + measure with prior): {ours_ms:.3} ms (render {ours_render_ms:.3} ms)"
+    );
     println!("heliotwist frame, whole-frame render: {whole_ms:.3} ms");
     println!("OpenCV baseline (fill_poly AA, randn, Canny, fit_line): {baseline_ms:.3} ms");
     println!("ratio baseline / heliotwist: {:.1}", baseline_ms / ours_ms);

@@ -26,7 +26,7 @@ pub mod mount;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Point2, Point3, Vector3};
+use nalgebra::{Point2, Point3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::SectionEdges;
@@ -409,6 +409,26 @@ pub fn max_dn_for_bits(bits: u32) -> u16 {
     ((1u32 << bits.min(16)) - 1) as u16
 }
 
+/// [`MountedCamera::projector`]: blade-frame points to pixels, the mount's rotation precomputed.
+#[derive(Debug, Clone, Copy)]
+pub struct BladeProjector<'a> {
+    model: &'a CameraModel,
+    camera_from_blade: Rotation3<f64>,
+    camera_in_blade: Point3<f64>,
+}
+
+impl BladeProjector<'_> {
+    /// Project a blade-frame point whether or not it lands inside the image.
+    pub fn pixel_unbounded(
+        &self,
+        point_in_blade: &Point3<f64>,
+    ) -> Result<Point2<f64>, ProjectionError> {
+        let in_camera =
+            Point3::from(self.camera_from_blade * (point_in_blade - self.camera_in_blade));
+        self.model.project_unbounded(&in_camera)
+    }
+}
+
 /// A camera model on its root mount: projects blade-frame points to pixels.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MountedCamera {
@@ -433,8 +453,17 @@ impl MountedCamera {
         &self,
         point_in_blade: &Point3<f64>,
     ) -> Result<Point2<f64>, ProjectionError> {
-        self.model
-            .project_unbounded(&self.mount.point_in_camera(point_in_blade))
+        self.projector().pixel_unbounded(point_in_blade)
+    }
+
+    /// The projection with the mount's rotation computed once, for projecting many points (the
+    /// measurement's model curves): the same pixels as [`MountedCamera::pixel_from_blade_unbounded`].
+    pub fn projector(&self) -> BladeProjector<'_> {
+        BladeProjector {
+            model: &self.model,
+            camera_from_blade: self.mount.camera_from_blade_rotation(),
+            camera_in_blade: self.mount.camera_in_blade(),
+        }
     }
 
     /// The ray through a pixel, in the blade frame, from the camera centre.

@@ -39,35 +39,25 @@ impl Measurer {
         let mut grad = vec![0.0; n_prof];
         let mut out = Vec::with_capacity(2 * steps as usize + 1);
         let max = self.max_dn as f64;
+        let (width, height) = (frame.width() as usize, frame.height() as usize);
+        let raw = frame.as_raw();
+        let taus: Vec<f64> = (0..n_prof)
+            .map(|i| -cfg.profile_half_px + 0.25 * i as f64)
+            .collect();
         for k in -steps..=steps {
             let c = q0 + tangent * (k as f64 * cfg.spacing_px);
-            let mut inside = true;
-            for (i, v) in profile.iter_mut().enumerate() {
-                let tau = -cfg.profile_half_px + 0.25 * i as f64;
-                let p = c + normal * tau;
-                if let Some(l) = limit {
-                    // The bilinear sample reads the pixel at floor(p) and its right and lower
-                    // neighbours.
-                    if !(l.rect.contains(p.x, p.y) && l.rect.contains(p.x + 1.0, p.y + 1.0)) {
-                        l.escaped.set(true);
-                    }
-                }
-                match bilinear(
-                    frame.as_raw(),
-                    frame.width() as usize,
-                    frame.height() as usize,
-                    p.x,
-                    p.y,
-                ) {
-                    Some(val) => *v = val,
-                    None => {
-                        inside = false;
-                        break;
-                    }
-                }
+            // The profile is a straight segment: it lies inside the frame (and inside the read
+            // limit) when both its ends do.
+            let (first, last) = (c + normal * taus[0], c + normal * taus[n_prof - 1]);
+            if let Some(l) = limit.filter(|l| !l.holds(&first, &last)) {
+                l.escaped.set(true);
             }
-            if !inside {
+            if !(inside_frame(&first, width, height) && inside_frame(&last, width, height)) {
                 continue;
+            }
+            for (v, &tau) in profile.iter_mut().zip(&taus) {
+                let p = c + normal * tau;
+                *v = bilinear_inside(raw, width, height, p.x, p.y);
             }
             saturated.1 += 1;
             if profile[0] >= max - 0.5 {
@@ -117,6 +107,28 @@ impl Measurer {
         }
         out
     }
+}
+
+/// Whether `p` lies in `[0, width - 1] x [0, height - 1]`, where [`bilinear`] samples.
+fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
+    width >= 2
+        && height >= 2
+        && p.x >= 0.0
+        && p.y >= 0.0
+        && p.x <= (width - 1) as f64
+        && p.y <= (height - 1) as f64
+}
+
+/// [`bilinear`] at a point known to be inside (see [`inside_frame`]): the same value, without the
+/// checks (truncation is the floor for non-negative coordinates).
+#[inline]
+fn bilinear_inside(values: &[u16], width: usize, height: usize, u: f64, v: f64) -> f64 {
+    let (x, y) = ((u as usize).min(width - 2), (v as usize).min(height - 2));
+    let (fx, fy) = (u - x as f64, v - y as f64);
+    let i = y * width + x;
+    let (a, b) = (values[i] as f64, values[i + 1] as f64);
+    let (c, d) = (values[i + width] as f64, values[i + width + 1] as f64);
+    (1.0 - fy) * ((1.0 - fx) * a + fx * b) + fy * ((1.0 - fx) * c + fx * d)
 }
 
 /// Bilinear sample of a row-major `width` x `height` image at (u, v) in pixel coordinates (pixel
@@ -195,6 +207,18 @@ mod tests {
             let got = bilinear(&img, w, h, u, v).expect("inside");
             assert!((got - (3.0 * u + 7.0 * v)).abs() < 1e-9, "{u},{v}: {got}");
         }
+        for (u, v) in [
+            (0.0, 0.0),
+            (1.25, 2.5),
+            (4.0, 3.0),
+            (3.999, 0.001),
+            (2.0, 1.7),
+        ] {
+            let checked = bilinear(&img, w, h, u, v).expect("inside");
+            assert!(inside_frame(&Point2::new(u, v), w, h));
+            assert_eq!(bilinear_inside(&img, w, h, u, v), checked, "{u},{v}");
+        }
+        assert!(!inside_frame(&Point2::new(4.01, 1.0), w, h));
         assert!(bilinear(&img, w, h, -0.01, 1.0).is_none());
         assert!(bilinear(&img, w, h, 1.0, 3.01).is_none());
     }

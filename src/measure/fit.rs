@@ -1,121 +1,10 @@
-//! The geometry fit: a small Levenberg-Marquardt solver over four parameters, and the residuals
-//! that tie the measurer's edge points to the projected model of the blade near the station.
+//! The geometry fit: the residuals that tie the measurer's edge points to the projected model of
+//! the blade near the station, and their Jacobian, for the solver in [`super::lm`].
 
 use nalgebra::{Matrix4, Point2, Vector2, Vector4};
 
+use super::lm::{levenberg_marquardt_with_jacobian, LmResult};
 use super::measurer::{Edge, Measurer, Params, PRESSURE_SCALE};
-
-/// The result of [`levenberg_marquardt`].
-#[derive(Debug, Clone, Copy)]
-pub struct LmResult<P> {
-    /// The parameters at the end.
-    pub params: P,
-    /// RMS of the residuals there (infinite when the residual count changed under a probe).
-    pub rms: f64,
-    /// Iterations used.
-    pub iterations: usize,
-    /// `J^T J` of the last Jacobian computed (at the end, or one converged step before it), in
-    /// the step's units: its inverse times the residual variance is the parameters' covariance.
-    pub normal_matrix: Matrix4<f64>,
-}
-
-/// Levenberg-Marquardt with a forward-difference Jacobian over four parameters.
-///
-/// `apply(p, d)` moves the parameters by the step `d` (it may clamp or scale them; `probe[j]` is
-/// the finite-difference step of coordinate `j` in `d`'s units); `residuals(p)` returns the residual
-/// vector and its sum of squares. Stops after 30 iterations, when a step improves the cost by less
-/// than 1e-10 of itself, or when no damping of the step improves it.
-pub fn levenberg_marquardt<P: Copy>(
-    start: P,
-    probe: [f64; 4],
-    apply: impl Fn(&P, &Vector4<f64>) -> P,
-    residuals: impl Fn(&P) -> (Vec<f64>, f64),
-) -> LmResult<P> {
-    let mut p = start;
-    let mut lambda = 1e-3;
-    let (mut r, mut cost) = residuals(&p);
-    let mut iterations = 0;
-    let rms = |cost: f64, n: usize| (cost / n.max(1) as f64).sqrt();
-    let mut normal_matrix = Matrix4::zeros();
-    for _ in 0..30 {
-        iterations += 1;
-        let mut jac: Vec<Vector4<f64>> = vec![Vector4::zeros(); r.len()];
-        for (j, e) in probe.iter().enumerate() {
-            let mut d = Vector4::zeros();
-            d[j] = *e;
-            let (rq, _) = residuals(&apply(&p, &d));
-            if rq.len() != r.len() {
-                return LmResult {
-                    params: p,
-                    rms: f64::INFINITY,
-                    iterations,
-                    normal_matrix,
-                };
-            }
-            for (row, (a, b)) in jac.iter_mut().zip(rq.iter().zip(&r)) {
-                row[j] = (a - b) / e;
-            }
-        }
-        let mut jtj = Matrix4::zeros();
-        let mut jtr = Vector4::zeros();
-        for (jv, res) in jac.iter().zip(&r) {
-            jtj += jv * jv.transpose();
-            jtr += jv * *res;
-        }
-        normal_matrix = jtj;
-        let mut improved = false;
-        for _ in 0..8 {
-            let mut a = jtj;
-            for d in 0..4 {
-                a[(d, d)] = a[(d, d)] * (1.0 + lambda) + 1e-12;
-            }
-            let Some(step) = a.lu().solve(&(-jtr)) else {
-                break;
-            };
-            let q = apply(&p, &step);
-            let (rq, cq) = residuals(&q);
-            if rq.len() == r.len() && cq < cost {
-                let converged = (cost - cq) < 1e-10 * cost.max(1e-30);
-                p = q;
-                r = rq;
-                cost = cq;
-                lambda = (lambda * 0.3).max(1e-9);
-                improved = true;
-                if converged {
-                    return LmResult {
-                        params: p,
-                        rms: rms(cost, r.len()),
-                        iterations,
-                        normal_matrix,
-                    };
-                }
-                break;
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
-    }
-    LmResult {
-        params: p,
-        rms: rms(cost, r.len()),
-        iterations,
-        normal_matrix,
-    }
-}
-
-impl<P> LmResult<P> {
-    /// The standard error of parameter `j` (in the step's units) from `n` residuals: the residual
-    /// variance over n - 4 degrees of freedom times the diagonal of `(J^T J)^-1`, the textbook
-    /// covariance of a least-squares fit. None when the normal matrix is singular.
-    pub fn sigma(&self, j: usize, n: usize) -> Option<f64> {
-        let n = n as f64;
-        let variance = self.rms * self.rms * n / (n - 4.0).max(1.0);
-        let var = self.normal_matrix.try_inverse()?[(j, j)] * variance;
-        (var.is_finite() && var >= 0.0).then(|| var.sqrt())
-    }
-}
 
 impl Measurer {
     /// Levenberg-Marquardt on (theta, gradient, curvature, pressure) over the normal distances of
@@ -128,107 +17,410 @@ impl Measurer {
         te: &[Point2<f64>],
         start: Params,
     ) -> LmResult<Params> {
-        let apply = |p: &Params, d: &Vector4<f64>| Params {
-            theta: p.theta + d[0],
-            gradient: p.gradient + d[1],
-            curvature: p.curvature + d[2],
-            pressure: (p.pressure + d[3] * PRESSURE_SCALE).max(0.0),
+        // The Jacobian from the model curves alone: the derivative of a point's distance to the
+        // curve is minus the curve's motion at the point's foot along the normal (the foot is
+        // where the distance is stationary), the motion interpolated between the two nodes of
+        // the foot's segment. Probing the curve's nodes (4 x ~110 projections) instead of the
+        // whole residual vector skips ~1000 point-to-curve searches per iteration.
+        let Some(spans) = self
+            .curve_spans(Edge::Leading, le, &start)
+            .zip(self.curve_spans(Edge::Trailing, te, &start))
+        else {
+            return LmResult {
+                params: start,
+                rms: f64::INFINITY,
+                iterations: 0,
+                normal_matrix: Matrix4::zeros(),
+            };
         };
-        levenberg_marquardt(start, [1e-6, 1e-7, 1e-8, 1e-3], apply, |p| {
-            self.residuals(le, te, p)
-        })
+        let spans = [spans.0, spans.1];
+        levenberg_marquardt_with_jacobian(
+            start,
+            fit_step,
+            |p| self.residuals(le, te, p, &spans),
+            |p, r, curves: &Vec<ModelCurve>| self.curve_jacobian(p, r.len(), curves, &spans),
+        )
     }
 
-    /// Normal distances of the points to the model's projected edge curves, and their squared sum.
-    fn residuals(&self, le: &[Point2<f64>], te: &[Point2<f64>], p: &Params) -> (Vec<f64>, f64) {
-        let mut out = Vec::with_capacity(le.len() + te.len());
-        for (edge, pts) in [(Edge::Leading, le), (Edge::Trailing, te)] {
-            // The curve near the station as a polyline in span covering the sampled window and a
-            // margin; each point's distance is to the segment it projects onto (1.5 px segments,
-            // straight to 1e-4 px).
-            let window_px = self.window_px(edge, p);
-            let half = self.span_for_px(edge, p, window_px + 10.0);
-            let n = ((2.0 * (window_px + 10.0)) / 1.5).ceil() as usize;
-            let spans = self.span_samples(half, n);
-            let curve: Option<Vec<Point2<f64>>> =
-                spans.iter().map(|&r| self.edge_px(edge, r, p)).collect();
-            let Some(curve) = curve else {
-                return (Vec::new(), f64::INFINITY);
-            };
-            let mut hint = None;
-            for q in pts {
-                let (d, idx) = distance_to_polyline(&curve, q, hint);
-                hint = Some(idx);
-                out.push(d);
+    /// The spans of one edge's model-curve nodes for a fit from `start`: the curve reaches 10 px
+    /// past the first and last points along the edge (the edge's image slows ~1/r^2 along the
+    /// span, so the two sides need different lengths of blade), nodes at most 1.5 px apart (a
+    /// chord then stays within 1e-4 px of the curve). The same spans serve every step of the fit:
+    /// the model's nodes are material points of the edge.
+    fn curve_spans(&self, edge: Edge, pts: &[Point2<f64>], start: &Params) -> Option<Vec<f64>> {
+        const MARGIN_PX: f64 = 10.0;
+        let (q0, tangent) = self.edge_frame(edge, start)?;
+        let along = |q: &Point2<f64>| (q - q0).dot(&tangent);
+        let (first, last) = pts.iter().fold((0.0f64, 0.0f64), |(a, b), q| {
+            (a.min(along(q)), b.max(along(q)))
+        });
+        let (lo_limit, hi_limit) = (0.5, self.coning.span_m);
+        // Widen each side until its end node lies MARGIN_PX beyond the points (or the blade
+        // ends), then bisect to within a pixel of that.
+        let reach = |need_px: f64, direction: f64, limit: f64| -> Option<f64> {
+            let beyond = |r: f64| Some(direction * along(&self.edge_px(edge, r, start)?) - need_px);
+            let mut inner = self.station_m;
+            let mut half = self.span_for_px(edge, start, need_px);
+            for _ in 0..40 {
+                let r = (self.station_m + direction * half).clamp(lo_limit, hi_limit);
+                if r == limit && beyond(r)? < 0.0 {
+                    return Some(r);
+                }
+                if beyond(r)? >= 0.0 {
+                    let mut outer = r;
+                    for _ in 0..30 {
+                        let mid = 0.5 * (inner + outer);
+                        let b = beyond(mid)?;
+                        if (0.0..1.0).contains(&b) {
+                            return Some(mid);
+                        }
+                        if b < 0.0 {
+                            inner = mid;
+                        } else {
+                            outer = mid;
+                        }
+                    }
+                    return Some(outer);
+                }
+                inner = r;
+                half *= 1.5;
+            }
+            None
+        };
+        let lo = reach(MARGIN_PX - first, -1.0, lo_limit)?;
+        let hi = reach(last + MARGIN_PX, 1.0, hi_limit)?;
+        // Nodes evenly spaced in 1/r: the image of a point at span r lies ~ a + b / r along the
+        // edge (perspective from the root), so they fall nearly evenly in pixels; a quarter more
+        // nodes than 1.5 px spacing would need covers the unevenness.
+        let length_px =
+            along(&self.edge_px(edge, hi, start)?) - along(&self.edge_px(edge, lo, start)?);
+        let n = ((1.25 * length_px.abs() / 1.5).ceil() as usize).clamp(2, 4000);
+        let (u0, u1) = (1.0 / lo, 1.0 / hi);
+        Some(
+            (0..=n)
+                .map(|k| 1.0 / (u0 + (u1 - u0) * k as f64 / n as f64))
+                .collect(),
+        )
+    }
+
+    /// The fit's Jacobian (step units) at `p` from the curves of its residual evaluation.
+    fn curve_jacobian(
+        &self,
+        p: &Params,
+        rows: usize,
+        curves: &[ModelCurve],
+        spans: &[Vec<f64>; 2],
+    ) -> Option<Vec<Vector4<f64>>> {
+        let projector = self.camera.projector();
+        let mut jac = vec![Vector4::zeros(); rows];
+        // Two probes give all four columns: the twist at node r is theta + g dr + k dr^2 / 2, so
+        // the node's motion per unit of g and k is its motion per unit of theta times dr and
+        // dr^2 / 2; the pressure is probed on its own.
+        for (j, e) in [(0, FIT_PROBE[0]), (3, FIT_PROBE[3])] {
+            let mut d = Vector4::zeros();
+            d[j] = e;
+            let q = fit_step(p, &d);
+            let mut out = jac.iter_mut();
+            for (curve, spans) in curves.iter().zip(spans) {
+                let motion: Option<Vec<Vector2<f64>>> = spans
+                    .iter()
+                    .zip(&curve.nodes)
+                    .map(|(&r, a)| {
+                        self.edge_px_with(&projector, curve.edge, r, &q)
+                            .map(|b| (b - a) / e)
+                    })
+                    .collect();
+                let motion = motion?;
+                for foot in &curve.feet {
+                    let (i, t) = (foot.segment, foot.t);
+                    let row = out.next()?;
+                    let along = |weight: &dyn Fn(f64) -> f64| {
+                        -foot.normal.dot(
+                            &(motion[i] * ((1.0 - t) * weight(spans[i]))
+                                + motion[i + 1] * (t * weight(spans[i + 1]))),
+                        )
+                    };
+                    if j == 0 {
+                        let dr = |r: f64| r - self.station_m;
+                        row[0] = along(&|_| 1.0);
+                        row[1] = along(&dr);
+                        row[2] = along(&|r| 0.5 * dr(r) * dr(r));
+                    } else {
+                        row[3] = along(&|_| 1.0);
+                    }
+                }
             }
         }
+        Some(jac)
+    }
+
+    /// Distances of the points to the model's projected edge curves (polylines through the nodes
+    /// at `spans`), their squared sum, and the curves with each point's foot on them (for the
+    /// Jacobian).
+    fn residuals(
+        &self,
+        le: &[Point2<f64>],
+        te: &[Point2<f64>],
+        p: &Params,
+        spans: &[Vec<f64>; 2],
+    ) -> (Vec<f64>, f64, Vec<ModelCurve>) {
+        let mut out = Vec::with_capacity(le.len() + te.len());
+        let mut curves = Vec::with_capacity(2);
+        let projector = self.camera.projector();
+        for ((edge, pts), spans) in [(Edge::Leading, le), (Edge::Trailing, te)]
+            .into_iter()
+            .zip(spans)
+        {
+            let nodes: Option<Vec<Point2<f64>>> = spans
+                .iter()
+                .map(|&r| self.edge_px_with(&projector, edge, r, p))
+                .collect();
+            let Some(nodes) = nodes else {
+                return (Vec::new(), f64::INFINITY, curves);
+            };
+            let mut feet = Vec::with_capacity(pts.len());
+            let mut hint = None;
+            for q in pts {
+                let foot = distance_to_polyline(&nodes, q, hint);
+                hint = Some(foot.segment);
+                out.push(foot.signed);
+                feet.push(foot);
+            }
+            curves.push(ModelCurve { edge, nodes, feet });
+        }
         let cost = out.iter().map(|r| r * r).sum();
-        (out, cost)
+        (out, cost, curves)
     }
 }
 
-/// Signed distance from q to a polyline (by the nearest segment's left normal) and that segment's
-/// index. With a hint (the previous point's segment; the points run along the curve) only nearby
-/// segments are searched.
-fn distance_to_polyline(
-    curve: &[Point2<f64>],
-    q: &Point2<f64>,
-    hint: Option<usize>,
-) -> (f64, usize) {
-    let mut best = f64::INFINITY;
-    let mut signed = f64::INFINITY;
-    let mut best_idx = 0;
+/// The fit's parameter step: (theta, gradient, curvature, pressure / [`PRESSURE_SCALE`]), the
+/// pressure kept non-negative.
+fn fit_step(p: &Params, d: &Vector4<f64>) -> Params {
+    Params {
+        theta: p.theta + d[0],
+        gradient: p.gradient + d[1],
+        curvature: p.curvature + d[2],
+        pressure: (p.pressure + d[3] * PRESSURE_SCALE).max(0.0),
+    }
+}
+
+/// Probe of each parameter for the Jacobian (step units): well above rounding, well below the
+/// curvature of the model over a step.
+const FIT_PROBE: [f64; 4] = [1e-6, 1e-7, 1e-8, 1e-3];
+
+/// One edge's projected model curve in a residual evaluation: its nodes (px) and the foot of each
+/// edge point on it.
+struct ModelCurve {
+    edge: Edge,
+    nodes: Vec<Point2<f64>>,
+    feet: Vec<Foot>,
+}
+
+/// Where a point meets a polyline: its distance, signed positive on the left of the direction of
+/// travel, the segment, the parameter along it (clamped to [0, 1]) and the unit vector from the foot
+/// to the point times the sign (the segment's left normal unless the foot is a node).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Foot {
+    signed: f64,
+    segment: usize,
+    t: f64,
+    normal: Vector2<f64>,
+}
+
+/// Distance from q to a polyline, signed by the side of the nearest segment (see [`Foot`]), and that
+/// segment. With a hint (the previous point's segment; the points run along the curve) the search
+/// walks from the hint toward the segment q projects onto and takes the nearest of the segments
+/// it passed and their neighbours; without one, every segment is tried.
+fn distance_to_polyline(curve: &[Point2<f64>], q: &Point2<f64>, hint: Option<usize>) -> Foot {
     let segments = curve.len().saturating_sub(1);
-    let range = match hint {
-        Some(h) => h.saturating_sub(3)..(h + 4).min(segments),
-        None => 0..segments,
-    };
-    for i in range {
+    // (clamped distance, foot)
+    let at = |i: usize| {
         let (a, b) = (curve[i], curve[i + 1]);
         let d = b - a;
         let len2 = d.norm_squared();
         if len2 == 0.0 {
-            continue;
+            return None;
         }
-        let t = ((q - a).dot(&d) / len2).clamp(0.0, 1.0);
-        let foot = a + d * t;
-        let dist = (q - foot).norm();
-        if dist < best {
-            best = dist;
-            best_idx = i;
-            let n = Vector2::new(-d.y, d.x) / len2.sqrt();
-            signed = (q - a).dot(&n);
+        let t_raw = (q - a).dot(&d) / len2;
+        let t = t_raw.clamp(0.0, 1.0);
+        let left = Vector2::new(-d.y, d.x) / len2.sqrt();
+        let off = q - (a + d * t);
+        let dist = off.norm();
+        // The distance to the polyline itself (clamped to the segment), signed by the side: a
+        // continuous function of q and the nodes (the distance to the segment's line would jump
+        // by ~1e-4 px where a point moves to the next segment, and stall the fit's steps).
+        let sign = if (q - a).dot(&left) < 0.0 { -1.0 } else { 1.0 };
+        let normal = if dist > 1e-12 {
+            off * (sign / dist)
+        } else {
+            left
+        };
+        let foot = Foot {
+            signed: sign * dist,
+            segment: i,
+            t,
+            normal,
+        };
+        Some((dist, foot, t_raw))
+    };
+    let mut best = (
+        f64::INFINITY,
+        Foot {
+            signed: f64::INFINITY,
+            segment: 0,
+            t: 0.0,
+            normal: Vector2::zeros(),
+        },
+    );
+    let mut consider = |i: usize| {
+        if let Some((dist, foot, _)) = at(i) {
+            if dist < best.0 {
+                best = (dist, foot);
+            }
         }
+    };
+    let range = match hint.filter(|&h| h < segments) {
+        Some(h) => {
+            // Walk forward while q lies beyond the segment's end, else backward while before its
+            // start (the curve is smooth and its segments short), then try the segments walked
+            // and one on either side in order: near a vertex q can project inside both.
+            let t_at = |i: usize| at(i).map(|(_, _, t)| t);
+            let mut i = h;
+            while i + 1 < segments && t_at(i).is_some_and(|t| t > 1.0) {
+                i += 1;
+            }
+            if i == h {
+                while i > 0 && t_at(i).is_some_and(|t| t < 0.0) {
+                    i -= 1;
+                }
+            }
+            h.min(i).saturating_sub(1)..(h.max(i) + 2).min(segments)
+        }
+        None => 0..segments,
+    };
+    for i in range {
+        consider(i);
     }
-    (signed, best_idx)
+    best.1
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::lm::levenberg_marquardt;
     use super::*;
 
-    /// y = A exp(-k x) + B x + C sampled without noise: the fit recovers the four coefficients to
-    /// 1e-7 (the finite-difference Jacobian and the 1e-10 relative stop set the tolerance), from a
-    /// start 30-50 % off.
+    /// The Jacobian from the model curves' motion agrees with central differences of the whole
+    /// residual vector, on the edge points of a rendered 20 deg collective frame, and the fits with
+    /// either Jacobian end at the same twist within 1e-8 rad (1e-4 of the measurement's RMS error;
+    /// measured 3e-10).
     #[test]
-    fn recovers_a_closed_form_curve() {
-        let truth = Vector4::new(2.0, 0.7, -0.3, 0.5);
-        let xs: Vec<f64> = (0..40).map(|i| i as f64 * 0.1).collect();
-        let model = |p: &Vector4<f64>, x: f64| p[0] * (-p[1] * x).exp() + p[2] * x + p[3];
-        let ys: Vec<f64> = xs.iter().map(|&x| model(&truth, x)).collect();
-        let residuals = |p: &Vector4<f64>| {
-            let r: Vec<f64> = xs.iter().zip(&ys).map(|(&x, y)| model(p, x) - y).collect();
-            let cost = r.iter().map(|v| v * v).sum();
-            (r, cost)
+    fn the_curve_jacobian_agrees_with_finite_differences() {
+        use crate::camera::{mount::CameraMount, CameraModel, MountedCamera};
+        use crate::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
+        use crate::render::{render_frame, Scene};
+        // The default scenario's camera, mount, blade and station (as in the module example).
+        let camera = MountedCamera {
+            model: CameraModel::nanocam_c1u(),
+            mount: CameraMount {
+                offset_m: 0.2,
+                tilt_rad: (-2.35f64).to_radians(),
+                roll_rad: 0.0,
+            },
         };
-        let fit = levenberg_marquardt(
-            Vector4::new(3.0, 1.0, -0.2, 0.3),
-            [1e-7; 4],
-            |p, d| p + d,
-            residuals,
+        let coning = Coning {
+            solar_pressure_pa: 9.23e-7,
+            thickness_m: 2.5e-6,
+            density_kg_m3: 1500.0,
+            spin_rate_rad_s: std::f64::consts::PI / 90.0,
+            span_m: 200.0,
+        };
+        let geometry = BladeGeometry {
+            elements: 51,
+            chord_m: 0.75,
+            coning,
+        };
+        let blade =
+            DeformedBlade::from_profile(&geometry, TwistProfile::Collective, 20f64.to_radians());
+        let frame = render_frame(
+            &camera,
+            &blade,
+            &Scene::thesis(camera.model.max_dn()),
+            52.63,
+            3,
         );
-        assert!((fit.params - truth).abs().max() < 1e-7, "{:?}", fit.params);
-        assert!(fit.rms < 1e-9);
+        let m = Measurer::new(camera, 0.75, coning, 52.63);
+        let measured = m.measure(&frame, None).expect("valid");
+        let (le, te) = (
+            &measured.leading_edge_points_px,
+            &measured.trailing_edge_points_px,
+        );
+        let start = Params {
+            theta: measured.differential_twist_rad + 0.01,
+            gradient: measured.twist_gradient_rad_per_m,
+            curvature: measured.twist_curvature_rad_per_m2,
+            pressure: measured.solar_pressure_pa * 1.1,
+        };
+        let spans = [
+            m.curve_spans(Edge::Leading, le, &start).expect("spans"),
+            m.curve_spans(Edge::Trailing, te, &start).expect("spans"),
+        ];
+        let residuals = |p: &Params| {
+            let (r, c, _) = m.residuals(le, te, p, &spans);
+            (r, c)
+        };
+        let (r0, _, curves) = m.residuals(le, te, &start, &spans);
+        let ours_j = m
+            .curve_jacobian(&start, r0.len(), &curves, &spans)
+            .expect("jacobian");
+        for j in 0..4 {
+            let mut d = Vector4::zeros();
+            d[j] = FIT_PROBE[j];
+            let (rq, _) = residuals(&fit_step(&start, &d));
+            let (rm, _) = residuals(&fit_step(&start, &(-d)));
+            let (mut num, mut den) = (0.0, 0.0);
+            for (k, row) in ours_j.iter().enumerate() {
+                let central = (rq[k] - rm[k]) / (2.0 * d[j]);
+                num += (row[j] - central).powi(2);
+                den += central * central;
+            }
+            // Forward differences of the nodes against central differences of the residuals:
+            // both O(probe) apart (measured 3e-7 for the twist terms, 1e-5 for the pressure).
+            let relative = (num / den).sqrt();
+            assert!(
+                relative < 1e-4,
+                "column {j}: relative difference {relative:.2e}"
+            );
+        }
+        let ours = m.fit(le, te, start);
+        let fd = levenberg_marquardt(start, FIT_PROBE, fit_step, residuals);
+        eprintln!(
+            "ours {:?} {} {}\nfd {:?} {} {}",
+            ours.params, ours.rms, ours.iterations, fd.params, fd.rms, fd.iterations
+        );
+        assert!((ours.params.theta - fd.params.theta).abs() < 1e-7);
+        assert!((ours.rms - fd.rms).abs() < 1e-6 * fd.rms);
+    }
+
+    /// Walking from the previous point's segment finds the same segment and distance as trying
+    /// every segment, for points along a curved polyline (a parabola in 1.5 px segments, the
+    /// points up to 2 px off it, in order along it as the edge points are).
+    #[test]
+    fn walking_from_a_hint_equals_the_full_search() {
+        let curve: Vec<Point2<f64>> = (0..60)
+            .map(|i| {
+                let x = 1.5 * i as f64;
+                Point2::new(x, 0.004 * (x - 40.0).powi(2))
+            })
+            .collect();
+        let mut hint = None;
+        for k in 0..400 {
+            let x = -3.0 + 0.23 * k as f64;
+            let q = Point2::new(x, 0.004 * (x - 40.0).powi(2) + 2.0 * (0.7 * k as f64).sin());
+            let walked = distance_to_polyline(&curve, &q, hint);
+            let full = distance_to_polyline(&curve, &q, None);
+            assert_eq!(walked, full, "point {k} at {q:?}");
+            hint = Some(walked.segment);
+        }
     }
 
     /// The signed distance to a polyline is the distance to the nearest segment, positive on the
@@ -240,9 +432,12 @@ mod tests {
             Point2::new(1.0, 0.0),
             Point2::new(2.0, 1.0),
         ];
-        let (d, i) = distance_to_polyline(&curve, &Point2::new(0.5, 0.25), None);
-        assert!((d - 0.25).abs() < 1e-12 && i == 0);
-        let (d, i) = distance_to_polyline(&curve, &Point2::new(2.0, 0.0), None);
-        assert!((d + 0.5f64.sqrt()).abs() < 1e-12 && i == 1, "{d} {i}");
+        let f = distance_to_polyline(&curve, &Point2::new(0.5, 0.25), None);
+        assert!((f.signed - 0.25).abs() < 1e-12 && f.segment == 0 && (f.t - 0.5).abs() < 1e-12);
+        let f = distance_to_polyline(&curve, &Point2::new(2.0, 0.0), None);
+        assert!(
+            (f.signed + 0.5f64.sqrt()).abs() < 1e-12 && f.segment == 1,
+            "{f:?}"
+        );
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! [`Measurer::measure`] takes a frame and returns `Result<`[`TwistMeasurement`]`, `[`Rejection`]`>`.
 //! The method is in [`measurer`]; the stages are [`edges`] (sub-pixel edge points, outliers),
-//! [`fit`] (Levenberg-Marquardt of the blade model) and [`search`] (the whole-region fallback).
+//! [`fit`] (the blade model's residuals and Jacobian, solved by [`lm`]'s Levenberg-Marquardt) and
+//! [`search`] (the whole-region fallback).
 //! OpenCV is reached only through [`cv`], which takes and returns the crate's own types (slices of
 //! [`nalgebra::Point2`], plain structs), never `opencv::core::Mat`.
 //!
@@ -41,6 +42,7 @@ pub mod cv;
 pub mod edges;
 pub mod estimate;
 pub mod fit;
+pub mod lm;
 pub mod measurer;
 pub mod search;
 

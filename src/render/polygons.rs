@@ -27,10 +27,11 @@ fn curve(
     span: &[f64],
     s_m: f64,
 ) -> Option<Vec<Point2<f64>>> {
+    let projector = camera.projector();
     span.iter()
         .map(|&r| {
-            camera
-                .pixel_from_blade_unbounded(&blade.point_in_blade(r, s_m))
+            projector
+                .pixel_unbounded(&blade.point_in_blade(r, s_m))
                 .ok()
         })
         .collect()

@@ -88,9 +88,10 @@ impl Renderer {
         self.render_region(camera, blade, scene, station_m, seed, None, frame);
     }
 
-    /// Render only the pixels of `rect` (clipped to the frame) into `frame`, leaving the others as
-    /// they were: bit for bit the same values as those pixels of [`Renderer::render_into`] (the
-    /// noise is counter-based, the blade's coverage exact in any window).
+    /// Render only the pixels of `rects` (each clipped to the frame) into `frame`, leaving the
+    /// others as they were: bit for bit the same values as those pixels of
+    /// [`Renderer::render_into`] (the noise is counter-based, the blade's coverage exact in any
+    /// window; pixels in two rectangles are written twice, the same both times).
     #[allow(clippy::too_many_arguments)]
     pub fn render_window_into(
         &mut self,
@@ -99,10 +100,12 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
         seed: u64,
-        rect: Rect,
+        rects: &[Rect],
         frame: &mut Frame,
     ) {
-        self.render_region(camera, blade, scene, station_m, seed, Some(rect), frame);
+        for rect in rects {
+            self.render_region(camera, blade, scene, station_m, seed, Some(*rect), frame);
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -161,11 +164,18 @@ impl Renderer {
                     *px = table[((bits >> (12 * k)) & 0xFFF) as usize];
                 }
             } else {
+                // The same draws as the whole frame's, one per group of five pixels.
                 for v in ry0..ry1 {
-                    for u in rx0..rx1 {
-                        let i = v * w + u;
-                        let bits = counter_bits(seed, STREAM_SKY, (i / 5) as u64);
-                        data[i] = table[((bits >> (12 * (i % 5))) & 0xFFF) as usize];
+                    let (start, end) = (v * w + rx0, v * w + rx1);
+                    let mut i = start;
+                    while i < end {
+                        let (group, first) = (i / 5, i % 5);
+                        let bits = counter_bits(seed, STREAM_SKY, group as u64);
+                        let stop = end.min((group + 1) * 5);
+                        for (k, px) in data[i..stop].iter_mut().enumerate() {
+                            *px = table[((bits >> (12 * (first + k))) & 0xFFF) as usize];
+                        }
+                        i = stop;
                     }
                 }
             }

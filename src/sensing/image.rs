@@ -77,7 +77,7 @@ pub struct ImageSensor<'a> {
     measurer: Measurer,
     renderer: Renderer,
     frame: Frame,
-    prior: Option<Prior>,
+    track: PriorTrack,
     drop_rng: Rng,
     index: u64,
     /// Every camera sample so far.
@@ -103,7 +103,7 @@ impl<'a> ImageSensor<'a> {
             measurer,
             renderer: Renderer::new(),
             frame,
-            prior: None,
+            track: PriorTrack::default(),
             drop_rng,
             index: 0,
             records: Vec::new(),
@@ -199,14 +199,15 @@ impl Sensor for ImageSensor<'_> {
         let station_m = self.measurer.station_m;
         let seed = self.config.seed + index;
         let hooked = self.hook.is_some() && index.is_multiple_of(self.hook_every);
-        let window = match self.prior {
+        let prior = self.track.prior_for(index);
+        let window = match prior {
             Some(prior) if !self.config.full_frames && !hooked => {
-                self.measurer.read_rect(prior).map(|rect| (prior, rect))
+                self.measurer.read_rect(prior).map(|rect| (prior, [rect]))
             }
             _ => None,
         };
         let mut windowed = None;
-        if let Some((prior, rect)) = window {
+        if let Some((prior, rects)) = window {
             let t0 = Instant::now();
             self.renderer.render_window_into(
                 &self.measurer.camera,
@@ -214,11 +215,11 @@ impl Sensor for ImageSensor<'_> {
                 &self.config.scene,
                 station_m,
                 seed,
-                rect,
+                &rects,
                 &mut self.frame,
             );
             let t1 = Instant::now();
-            windowed = self.measurer.measure_within(&self.frame, prior, rect);
+            windowed = self.measurer.measure_within(&self.frame, prior, &rects);
             let t2 = Instant::now();
             self.times.render_s += (t1 - t0).as_secs_f64();
             self.times.measure_s += (t2 - t1).as_secs_f64();
@@ -238,7 +239,7 @@ impl Sensor for ImageSensor<'_> {
                     &mut self.frame,
                 );
                 let t1 = Instant::now();
-                let result = self.measurer.measure(&self.frame, self.prior);
+                let result = self.measurer.measure(&self.frame, prior);
                 let t2 = Instant::now();
                 self.times.render_s += (t1 - t0).as_secs_f64();
                 self.times.measure_s += (t2 - t1).as_secs_f64();
@@ -246,7 +247,7 @@ impl Sensor for ImageSensor<'_> {
             }
         };
         if let Ok(m) = &result {
-            self.prior = Some(m.as_prior());
+            self.track.update(index, m.as_prior());
             record.measured_differential_twist_rad = Some(m.differential_twist_rad);
             record.edge_points_px = m.edge_points_px().copied().collect();
         }
@@ -259,6 +260,42 @@ impl Sensor for ImageSensor<'_> {
         Measurement {
             differential_twist_rad: measured,
         }
+    }
+}
+
+/// The measurements' recent history, and the prior it predicts for the next frame: the last
+/// estimate moved on by its change since the one before when the two are of consecutive frames
+/// (a constant-rate prediction: the first twist mode turns ~0.055 rad per 1 Hz frame, so holding
+/// the last value leaves the prediction ~5 % of the motion's amplitude off and this ~0.2 %), the
+/// last estimate alone otherwise. The prior only centres the profiles and starts the fit: the
+/// measurement's value does not depend on it beyond the fit's tolerance.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PriorTrack {
+    last: Option<(u64, Prior)>,
+    previous: Option<(u64, Prior)>,
+}
+
+impl PriorTrack {
+    /// The prior for frame `index` (None before the first estimate).
+    pub fn prior_for(&self, index: u64) -> Option<Prior> {
+        let (k1, p1) = self.last?;
+        match self.previous {
+            Some((k0, p0)) if k1 == k0 + 1 && index == k1 + 1 => Some(Prior {
+                differential_twist_rad: 2.0 * p1.differential_twist_rad - p0.differential_twist_rad,
+                solar_pressure_pa: p1.solar_pressure_pa,
+                twist_gradient_rad_per_m: 2.0 * p1.twist_gradient_rad_per_m
+                    - p0.twist_gradient_rad_per_m,
+                twist_curvature_rad_per_m2: 2.0 * p1.twist_curvature_rad_per_m2
+                    - p0.twist_curvature_rad_per_m2,
+            }),
+            _ => Some(p1),
+        }
+    }
+
+    /// Record frame `index`'s estimate.
+    pub fn update(&mut self, index: u64, prior: Prior) {
+        self.previous = self.last;
+        self.last = Some((index, prior));
     }
 }
 
