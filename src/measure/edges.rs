@@ -17,8 +17,9 @@ impl Measurer {
         tangent: Vector2<f64>,
         params: &Params,
         contrasts: &mut Vec<f64>,
+        blur: &mut Vec<f64>,
         saturated: &mut (usize, usize),
-        limit: Option<&super::measurer::ReadLimit>,
+        limit: Option<&super::window::ReadLimit>,
     ) -> Vec<Point2<f64>> {
         let cfg = &self.config;
         // Outward normal: away from the other edge.
@@ -38,6 +39,8 @@ impl Measurer {
         let mut profile = vec![0.0; n_prof];
         let mut grad = vec![0.0; n_prof];
         let mut out = Vec::with_capacity(2 * steps as usize + 1);
+        let mut step_dn = Vec::with_capacity(2 * steps as usize + 1);
+        let mut profile_index = Vec::with_capacity(2 * steps as usize + 1);
         let max = self.max_dn as f64;
         let (width, height) = (frame.width() as usize, frame.height() as usize);
         let raw = frame.as_raw();
@@ -63,9 +66,17 @@ impl Measurer {
             if profile[0] >= max - 0.5 {
                 saturated.0 += 1;
             }
-            // Intensity falls from the blade (tau < 0) to the sky (tau > 0): g = -dI/dtau.
+            // The step from the blade (tau < 0) to what lies beyond it (tau > 0): positive for a
+            // lit blade on the sky, negative for a blade darker than its background (the sunlit
+            // Earth behind it). A step of S DN blurred over ~1.2 px peaks near
+            // S / (sqrt(2 pi) 0.6) ~ 0.66 S per px.
+            let step = profile[..n_prof / 4].iter().sum::<f64>() / (n_prof / 4) as f64
+                - profile[3 * n_prof / 4..].iter().sum::<f64>() / (n_prof - 3 * n_prof / 4) as f64;
+            // The gradient along the step's sign, g = -sign(step) dI/dtau, so the edge is its
+            // peak whichever side is brighter.
+            let polarity = if step < 0.0 { -1.0 } else { 1.0 };
             for i in 1..n_prof - 1 {
-                grad[i] = -(profile[i + 1] - profile[i - 1]) / 0.5;
+                grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / 0.5;
             }
             grad[0] = 0.0;
             grad[n_prof - 1] = 0.0;
@@ -79,9 +90,7 @@ impl Measurer {
                             (bi, bv)
                         }
                     });
-            // A step of S DN blurred over ~1.2 px peaks near S / (sqrt(2 pi) 0.6) ~ 0.66 S per px.
-            let step = profile[..n_prof / 4].iter().sum::<f64>() / (n_prof / 4) as f64
-                - profile[3 * n_prof / 4..].iter().sum::<f64>() / (n_prof - 3 * n_prof / 4) as f64;
+            let step = step.abs();
             if gmax < 0.3 * cfg.min_contrast_dn || step < cfg.min_contrast_dn {
                 continue;
             }
@@ -101,13 +110,103 @@ impl Measurer {
                 continue;
             }
             let offset = (0.5 * (la - lc) / denom).clamp(-0.5, 0.5);
+            // The blur: the step's 75 % and 25 % crossings either side of the peak are
+            // 1.349 sigma apart for a Gaussian-blurred step (its quartiles).
+            if let Some(width) = quartile_width(&profile, imax, 0.25) {
+                blur.push(width / 1.349);
+            }
             let tau = -cfg.profile_half_px + 0.25 * (imax as f64 + offset);
-            contrasts.push(step);
+            step_dn.push(step);
+            profile_index.push(k);
             out.push(c + normal * tau);
         }
-        out
+        // A point whose step is well below the edge's median was found where something else
+        // crosses the profile (an occluder's boundary, a limb): its position is pulled. Steps
+        // along a clean edge vary by the noise, ~5 %.
+        let mut sorted = step_dn.clone();
+        let typical = median(&mut sorted);
+        let strong: Vec<bool> = step_dn
+            .iter()
+            .map(|&step| step >= MIN_STEP_FRACTION * typical)
+            .collect();
+        // Runs of consecutive points (gaps of at most 2 px along the edge); a run shorter than
+        // 4 px is what an occluder or a star leaves between its boundaries, found at those
+        // boundaries as often as at the edge, and far from the others it has the leverage to
+        // bend the fit. Along a clean edge the points form one run.
+        let mut keep = strong.clone();
+        let mut start = 0;
+        let cut_gap = (2.0 / cfg.spacing_px).round() as i64;
+        let min_run = (4.0 / cfg.spacing_px).round() as usize;
+        let idx: Vec<(usize, i64)> = profile_index
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| strong[i])
+            .map(|(i, &k)| (i, k))
+            .collect();
+        for j in 1..=idx.len() {
+            if j == idx.len() || idx[j].1 - idx[j - 1].1 > cut_gap {
+                if j - start < min_run {
+                    for &(i, _) in &idx[start..j] {
+                        keep[i] = false;
+                    }
+                }
+                start = j;
+            }
+        }
+        let kept: Vec<Point2<f64>> = out
+            .into_iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(p, _)| p)
+            .collect();
+        contrasts.extend(
+            step_dn
+                .iter()
+                .zip(&keep)
+                .filter(|(_, &k)| k)
+                .map(|(s, _)| s),
+        );
+        kept
     }
 }
+
+/// The distance (px) between where a profile sampled every `h` px, falling or rising from the
+/// blade's level (its first quarter's mean) to the background's (its last quarter's), passes 75 %
+/// and 25 % of the way, searched outward from the gradient's peak at `peak`.
+fn quartile_width(profile: &[f64], peak: usize, h: f64) -> Option<f64> {
+    let n = profile.len();
+    let blade = profile[..n / 4].iter().sum::<f64>() / (n / 4) as f64;
+    let beyond = profile[3 * n / 4..].iter().sum::<f64>() / (n - 3 * n / 4) as f64;
+    let span = blade - beyond;
+    if span == 0.0 {
+        return None;
+    }
+    let level = |i: usize| (profile[i] - beyond) / span;
+    // The fraction of the step left at sample i, from 1 on the blade to 0 beyond.
+    let crossing = |target: f64, toward_blade: bool| -> Option<f64> {
+        let mut i = peak;
+        loop {
+            let j = if toward_blade {
+                i.checked_sub(1)?
+            } else {
+                i + 1
+            };
+            if j >= n {
+                return None;
+            }
+            let (a, b) = (level(i), level(j));
+            if (a - target) * (b - target) <= 0.0 && a != b {
+                let t = (target - a) / (b - a);
+                return Some(h * (i as f64 + t * (j as f64 - i as f64)));
+            }
+            i = j;
+        }
+    };
+    Some(crossing(0.25, false)? - crossing(0.75, true)?)
+}
+
+/// Edge points whose step is below this fraction of their edge's median step are dropped.
+const MIN_STEP_FRACTION: f64 = 0.7;
 
 /// Whether `p` lies in `[0, width - 1] x [0, height - 1]`, where [`bilinear`] samples.
 fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {

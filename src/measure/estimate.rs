@@ -81,6 +81,15 @@ pub enum InvalidReason {
         /// RMS normal residual (px).
         residual_px: f64,
     },
+    /// The edges are blurred beyond what the edge locator is validated for (the optics out of
+    /// focus, motion smear): its error grows faster than the fit's sigma says.
+    #[error("edges blurred to sigma {sigma_px:.2} px; the measurement holds to {max_px:.1} px")]
+    TooBlurred {
+        /// Median blur of the edge profiles (Gaussian sigma, px).
+        sigma_px: f64,
+        /// The largest accepted.
+        max_px: f64,
+    },
 }
 
 /// Quality figures of a measurement (or of the attempt, for a rejection).
@@ -96,6 +105,9 @@ pub struct Quality {
     pub fallback_used: bool,
     /// Fit iterations.
     pub iterations: usize,
+    /// Median blur of the edge profiles (px): the Gaussian sigma whose blurred step has the
+    /// gradient peak's curvature (the lens's PSF with the pixel's own width, ~0.3 px).
+    pub blur_sigma_px: f64,
 }
 
 /// A frame measured: the differential twist at the station and what the fit found with it.

@@ -42,6 +42,48 @@ impl Measurer {
         )
     }
 
+    /// [`Measurer::fit`], then once more without the points whose distance to the fitted curves
+    /// exceeds four robust standard deviations (1.4826 x the median absolute residual) and
+    /// 0.3 px: an edge point found on something else (an occluder's boundary, a star beside the
+    /// edge, the limb behind it) pulls a least-squares fit, and the line test before the fit only
+    /// drops points more than 1 px off a straight line. With the sensor's noise alone the points
+    /// scatter ~0.1 px, so the cut removes almost nothing from a clean frame. Returns the fit and
+    /// the points it used.
+    pub(super) fn fit_robust(
+        &self,
+        le: Vec<Point2<f64>>,
+        te: Vec<Point2<f64>>,
+        start: Params,
+    ) -> (LmResult<Params>, Vec<Point2<f64>>, Vec<Point2<f64>>) {
+        let fit = self.fit(&le, &te, start);
+        let Some(spans) = self
+            .curve_spans(Edge::Leading, &le, &fit.params)
+            .zip(self.curve_spans(Edge::Trailing, &te, &fit.params))
+        else {
+            return (fit, le, te);
+        };
+        let (r, _, _) = self.residuals(&le, &te, &fit.params, &[spans.0, spans.1]);
+        if r.len() != le.len() + te.len() {
+            return (fit, le, te);
+        }
+        let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
+        abs.sort_by(f64::total_cmp);
+        let cut = (4.0 * 1.4826 * abs[abs.len() / 2]).max(0.3);
+        if abs.last().is_none_or(|&worst| worst <= cut) {
+            return (fit, le, te);
+        }
+        let keep = |pts: &[Point2<f64>], res: &[f64]| -> Vec<Point2<f64>> {
+            pts.iter()
+                .zip(res)
+                .filter(|(_, r)| r.abs() <= cut)
+                .map(|(p, _)| *p)
+                .collect()
+        };
+        let (le2, te2) = (keep(&le, &r[..le.len()]), keep(&te, &r[le.len()..]));
+        let refit = self.fit(&le2, &te2, fit.params);
+        (refit, le2, te2)
+    }
+
     /// The spans of one edge's model-curve nodes for a fit from `start`: the curve reaches 10 px
     /// past the first and last points along the edge (the edge's image slows ~1/r^2 along the
     /// span, so the two sides need different lengths of blade), nodes at most 1.5 px apart (a

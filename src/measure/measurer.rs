@@ -9,18 +9,24 @@
 //!    prior (the last estimate of twist and coning, or the blade's default coning).
 //! 3. **Sub-pixel edge points** ([`super::edges`]): along each predicted edge, every 0.5 px over at
 //!    most +/-30 px (and at most +/-18 m of span), a profile is sampled across the edge (bilinear,
-//!    0.25 px steps, +/-6 px); the edge point is the peak of the intensity gradient, refined by a
-//!    parabola through the logarithms of the three samples around it (exact for a Gaussian-blurred
-//!    step). Points whose step is below the contrast threshold are dropped.
+//!    0.25 px steps, +/-6 px); the edge point is the peak of the intensity gradient taken along the
+//!    step's sign (so a blade darker than its background, the sunlit Earth behind it, measures as
+//!    well), refined by a parabola through the logarithms of the three samples around it (exact for
+//!    a Gaussian-blurred step). Points whose step is below the contrast threshold, or below 0.7 of
+//!    the edge's median step (something else crosses the profile), are dropped, and so are runs of
+//!    points shorter than 4 px (what an occluder or a star leaves between its boundaries). Each
+//!    profile's quartile width gives the blur; a median blur above 1.5 px is a rejection
+//!    ([`MAX_BLUR_PX`]).
 //! 4. **Outliers**: a least-squares line per edge (OpenCV `fitLine`, `DIST_L2`) rejects points more
 //!    than 1.5 px from it, then a second line through the inliers those more than 1 px away.
 //! 5. **Geometry fit** ([`super::fit`]): the blade near the station,
 //!    `theta(r) = theta_s + g (r - r_s) + k (r - r_s)^2 / 2`, and the coning of Eq. 4.1 with unknown
 //!    solar pressure `p_n`, is projected through the camera model; Levenberg-Marquardt adjusts the
 //!    four parameters `(theta_s, g, k, p_n)` so both projected edge curves pass through both edges'
-//!    points (normal distances). Each edge point thus meets its ray's intersection with the modelled
-//!    blade: no small-angle shortcut. Twist moves the two edges in opposite directions in the image
-//!    and coning moves them together, so both are determined.
+//!    points (normal distances), then once more without points beyond four robust standard
+//!    deviations. Each edge point thus meets its ray's intersection with the modelled blade: no
+//!    small-angle shortcut. Twist moves the two edges in opposite directions in the image and
+//!    coning moves them together, so both are determined.
 //! 6. **Fallback** ([`super::search`]): when too few edge points are found where the prior says (the
 //!    blade moved, or no prior), OpenCV's Sobel gradient of the whole region the station can occupy
 //!    is searched over a grid of twist (-85 to 85 deg) and coning (0 to 1.2e-5 Pa), and steps 2-5
@@ -37,7 +43,7 @@ use super::estimate::{
 };
 use crate::camera::{BladeProjector, MountedCamera};
 use crate::geometry::Coning;
-use crate::render::{Frame, Rect};
+use crate::render::Frame;
 
 /// Tuning of the pipeline (pixels of the frame).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -294,133 +300,17 @@ impl Measurer {
         }
     }
 
-    /// The pixels a measurement from `prior` reads, with room for the fit's second pass to move
-    /// the edges by 2 deg of twist (and 4 px besides): the window a closed loop needs rendered.
-    /// None when the prior puts an edge out of view. (One rectangle over both edges: rendering
-    /// each edge's own rectangle reads 60 % fewer pixels but costs more, since the renderer's
-    /// time per window is mostly the blade's outline, not the pixels: 0.31 vs 0.25 ms in
-    /// `cargo bench --bench loop`.)
-    pub fn read_rect(&self, prior: Prior) -> Option<Rect> {
-        let [a, b] = self.edge_read_rects(prior)?;
-        let (x0, y0) = (a.x0.min(b.x0), a.y0.min(b.y0));
-        let (x1, y1) = (
-            (a.x0 + a.width).max(b.x0 + b.width),
-            (a.y0 + a.height).max(b.y0 + b.height),
-        );
-        Some(Rect {
-            x0,
-            y0,
-            width: x1 - x0,
-            height: y1 - y0,
-        })
-    }
-
-    /// Each edge's read rectangle (see [`Measurer::read_rect`]).
-    fn edge_read_rects(&self, prior: Prior) -> Option<[Rect; 2]> {
-        let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
-        let half = self.config.profile_half_px;
-        let mut rects = [Rect {
-            x0: 0,
-            y0: 0,
-            width: 0,
-            height: 0,
-        }; 2];
-        for (slot, edge) in rects.iter_mut().zip([Edge::Leading, Edge::Trailing]) {
-            let (mut x0, mut y0, mut x1, mut y1) = (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            );
-            for dtheta in [-2f64, 0.0, 2.0] {
-                let p = Params {
-                    theta: prior.differential_twist_rad + dtheta.to_radians(),
-                    gradient: prior.twist_gradient_rad_per_m,
-                    curvature: prior.twist_curvature_rad_per_m2,
-                    pressure: prior.solar_pressure_pa,
-                };
-                let (q0, t) = self.edge_frame(edge, &p)?;
-                let along = self.window_px(edge, &p) + self.config.spacing_px;
-                let n = Vector2::new(-t.y, t.x);
-                for a in [-along, along] {
-                    for b in [-half, half] {
-                        let c = q0 + t * a + n * b;
-                        x0 = x0.min(c.x);
-                        x1 = x1.max(c.x);
-                        y0 = y0.min(c.y);
-                        y1 = y1.max(c.y);
-                    }
-                }
-            }
-            let margin = 4.0;
-            let (x0, y0) = (
-                (x0 - margin).floor().max(0.0),
-                (y0 - margin).floor().max(0.0),
-            );
-            let (x1, y1) = (
-                (x1 + margin).ceil().min(w as f64),
-                (y1 + margin).ceil().min(h as f64),
-            );
-            if !(x1 > x0 + 3.0 && y1 > y0 + 3.0) {
-                return None;
-            }
-            *slot = Rect {
-                x0: x0 as u32,
-                y0: y0 as u32,
-                width: (x1 - x0) as u32,
-                height: (y1 - y0) as u32,
-            };
-        }
-        Some(rects)
-    }
-
-    /// Measure from `prior` reading only the pixels of `rects` (the rest of `frame` may be stale):
-    /// the same result as [`Measurer::measure`] whenever it returns one. None when the measurement
-    /// would read outside them or needs the whole-region search: render the full frame then.
-    pub fn measure_within(
-        &self,
-        frame: &Frame,
-        prior: Prior,
-        rects: &[Rect],
-    ) -> Option<MeasureResult> {
-        if frame.dimensions() != (self.camera.model.width_px, self.camera.model.height_px) {
-            return Some(self.measure(frame, Some(prior)));
-        }
-        let limit = ReadLimit {
-            rects: rects.to_vec(),
-            escaped: std::cell::Cell::new(false),
-        };
-        let result = self.measure_from_limited(frame, prior, false, Some(&limit));
-        if limit.escaped.get() {
-            return None;
-        }
-        match &result {
-            Err(Rejection {
-                reason:
-                    InvalidReason::WeakEdges { .. }
-                    | InvalidReason::FitFailed { .. }
-                    | InvalidReason::NoEdges,
-                ..
-            }) if self.config.search_on_failure => None,
-            Err(Rejection {
-                reason: InvalidReason::NoEdges,
-                quality,
-            }) => Some(reject(InvalidReason::NoEdges, *quality)),
-            _ => Some(result),
-        }
-    }
-
     /// Steps 3-5 from a given prior.
     fn measure_from(&self, frame: &Frame, prior: Prior, fallback: bool) -> MeasureResult {
         self.measure_from_limited(frame, prior, fallback, None)
     }
 
-    fn measure_from_limited(
+    pub(super) fn measure_from_limited(
         &self,
         frame: &Frame,
         prior: Prior,
         fallback: bool,
-        limit: Option<&ReadLimit>,
+        limit: Option<&super::window::ReadLimit>,
     ) -> MeasureResult {
         let mut quality = Quality {
             fallback_used: fallback,
@@ -439,6 +329,7 @@ impl Measurer {
         for pass in 0..2 {
             let mut points = Vec::new();
             let mut contrasts = Vec::new();
+            let mut blur = Vec::new();
             let mut saturated = (0usize, 0usize);
             for edge in [Edge::Leading, Edge::Trailing] {
                 let Some((q0, t)) = self.edge_frame(edge, &params) else {
@@ -451,6 +342,7 @@ impl Measurer {
                     t,
                     &params,
                     &mut contrasts,
+                    &mut blur,
                     &mut saturated,
                     limit,
                 );
@@ -468,6 +360,7 @@ impl Measurer {
             let need = self.config.min_points_per_edge;
             quality.edge_points = le.len() + te.len();
             quality.contrast_dn = median(&mut contrasts);
+            quality.blur_sigma_px = median(&mut blur);
             if le.is_empty() && te.is_empty() {
                 return reject(InvalidReason::NoEdges, quality);
             }
@@ -481,7 +374,18 @@ impl Measurer {
                     quality,
                 );
             }
-            let fit = self.fit(le, te, params);
+            let (fit, le, te) = self.fit_robust(le.clone(), te.clone(), params);
+            if le.len() < need || te.len() < need {
+                return reject(
+                    InvalidReason::WeakEdges {
+                        leading: le.len(),
+                        trailing: te.len(),
+                        needed: need,
+                    },
+                    quality,
+                );
+            }
+            quality.edge_points = le.len() + te.len();
             // The twist's standard error from the fit's own normal matrix (no extra residuals); a
             // dataset study (docs/validation.md) finds the z-scores' variance 0.8: honest, a
             // little conservative.
@@ -503,6 +407,15 @@ impl Measurer {
         let Some((le, te)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
+        if quality.blur_sigma_px > MAX_BLUR_PX {
+            return reject(
+                InvalidReason::TooBlurred {
+                    sigma_px: quality.blur_sigma_px,
+                    max_px: MAX_BLUR_PX,
+                },
+                quality,
+            );
+        }
         if quality.fit_residual_px.is_nan()
             || quality.fit_residual_px > self.config.max_residual_px
             || !params.theta.is_finite()
@@ -527,6 +440,11 @@ impl Measurer {
     }
 }
 
+/// The widest edge blur (Gaussian sigma of the profiles, px) a measurement accepts. The scene
+/// table (docs/validation.md) finds the twist error within the fit's sigma up to a 1 px PSF
+/// (measured blur ~1.05 px) and growing past it: 0.06 deg RMS with errors 2x the sigma at 2 px.
+pub const MAX_BLUR_PX: f64 = 1.5;
+
 /// A fit that moves the predicted edges by less than this (px) skips the second sampling pass
 /// (`simulate --sensor image`: RMS 0.00574 deg as with every second pass, measure 0.97 -> 0.82 ms).
 const SECOND_PASS_PX: f64 = 0.1;
@@ -549,25 +467,6 @@ impl Measurer {
     }
 }
 
-/// The pixels a windowed measurement may read, and whether it tried to read others.
-#[derive(Debug)]
-pub(super) struct ReadLimit {
-    pub(super) rects: Vec<Rect>,
-    pub(super) escaped: std::cell::Cell<bool>,
-}
-
-impl ReadLimit {
-    /// Whether the straight profile from `a` to `b` reads only pixels of one rectangle (a
-    /// bilinear sample at p reads floor(p) and its right and lower neighbours).
-    pub(super) fn holds(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        self.rects.iter().any(|r| {
-            [a, b]
-                .iter()
-                .all(|p| r.contains(p.x, p.y) && r.contains(p.x + 1.0, p.y + 1.0))
-        })
-    }
-}
-
-fn reject(reason: InvalidReason, quality: Quality) -> MeasureResult {
+pub(super) fn reject(reason: InvalidReason, quality: Quality) -> MeasureResult {
     Err(Rejection { reason, quality })
 }

@@ -3,7 +3,8 @@
 //! [`Measurer::measure`] takes a frame and returns `Result<`[`TwistMeasurement`]`, `[`Rejection`]`>`.
 //! The method is in [`measurer`]; the stages are [`edges`] (sub-pixel edge points, outliers),
 //! [`fit`] (the blade model's residuals and Jacobian, solved by [`lm`]'s Levenberg-Marquardt) and
-//! [`search`] (the whole-region fallback).
+//! [`search`] (the whole-region fallback); [`window`] says which pixels a measurement from a prior
+//! reads and measures reading only those (the closed loop renders just them).
 //! OpenCV is reached only through [`cv`], which takes and returns the crate's own types (slices of
 //! [`nalgebra::Point2`], plain structs), never `opencv::core::Mat`.
 //!
@@ -45,6 +46,7 @@ pub mod fit;
 pub mod lm;
 pub mod measurer;
 pub mod search;
+pub mod window;
 
 pub use estimate::{
     InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,
