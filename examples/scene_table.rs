@@ -42,6 +42,9 @@ enum Backdrop {
     Stars(usize),
 }
 
+/// A frame's truth and its estimate with sigma (rad), or the rejection.
+type Outcome = (f64, Result<(f64, f64), String>);
+
 struct Row {
     label: String,
     scenario: Scenario,
@@ -62,7 +65,7 @@ fn run(row: &Row, n: usize) -> String {
     let geometry = s.blade_geometry();
     let plain = matches!(row.backdrop, Backdrop::Plain);
     let scene: Scene = s.scene(render_measurer.max_dn, plain);
-    let results: Vec<(f64, Result<(f64, f64), String>)> = (0..n as u64)
+    let results: Vec<Outcome> = (0..n as u64)
         .into_par_iter()
         .map(|k| {
             let mut rng = Rng::new(0x5CE1E ^ k);
@@ -271,7 +274,7 @@ fn main() {
         backdrop: Backdrop::Glint(20.0, 40.0),
         measure_without_distortion: false,
     });
-    for fraction in [0.3, 1.0, 2.0] {
+    for fraction in [0.3, 1.0] {
         rows.push(Row {
             label: format!(
                 "unlit bar across the leading edge, its first {:.0} px from the station tipward",

@@ -206,3 +206,33 @@ fn search_can_be_switched_off() {
     let r = m.measure(&frame, None).expect_err("no search");
     assert!(!r.quality.fallback_used);
 }
+
+/// Self-occlusion on rendered frames: collective profiles of 65 and 75 deg amplitude straddle the
+/// closed-form limit (70 deg at the default station, `measure::occlusion`): the first is measured
+/// within 0.05 deg, the second is rejected as self-occluded (not a number that is wrong).
+#[test]
+fn self_occlusion_is_rejected_past_the_derived_limit() {
+    let s = Scenario::default();
+    let m = s.measurer().expect("measurer");
+    let scene = s.scene(m.max_dn, true);
+    for (amplitude, visible) in [(65f64, true), (75.0, false)] {
+        let blade = DeformedBlade::from_profile(
+            &s.blade_geometry(),
+            TwistProfile::Collective,
+            amplitude.to_radians(),
+        );
+        let frame = render_frame(&m.camera, &blade, &scene, m.station_m, 4);
+        match (m.measure(&frame, None), visible) {
+            (Ok(x), true) => {
+                let err = (x.differential_twist_rad - blade.twist_at(m.station_m)).to_degrees();
+                assert!(err.abs() < 0.05, "{amplitude} deg: error {err}");
+            }
+            (Err(r), false) => assert!(
+                matches!(r.reason, InvalidReason::SelfOccluded { ratio, .. } if ratio > 1.0),
+                "{amplitude} deg: {}",
+                r.reason
+            ),
+            (other, _) => panic!("{amplitude} deg: {other:?}"),
+        }
+    }
+}

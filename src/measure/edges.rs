@@ -41,6 +41,7 @@ impl Measurer {
         let mut out = Vec::with_capacity(2 * steps as usize + 1);
         let mut step_dn = Vec::with_capacity(2 * steps as usize + 1);
         let mut profile_index = Vec::with_capacity(2 * steps as usize + 1);
+        let mut point_blur = Vec::with_capacity(2 * steps as usize + 1);
         let max = self.max_dn as f64;
         let (width, height) = (frame.width() as usize, frame.height() as usize);
         let raw = frame.as_raw();
@@ -94,6 +95,12 @@ impl Measurer {
             if gmax < 0.3 * cfg.min_contrast_dn || step < cfg.min_contrast_dn {
                 continue;
             }
+            // The background level beyond the edge: a second edge in the profile's outer quarter
+            // (a limb or a body just beyond the blade) pulls the peak. (The blade's side may hold
+            // an edge tape's inner boundary, which the peak's three-sample refinement ignores.)
+            if !flat(&profile[3 * n_prof / 4..], step) {
+                continue;
+            }
             // The gradient's peak, refined by a parabola through the logarithms of the three samples
             // around it (exact for a Gaussian-blurred step). A wider centroid would be pulled by the
             // edge tape's inner boundary, which at large twist lies barely a pixel inside the edge.
@@ -112,9 +119,7 @@ impl Measurer {
             let offset = (0.5 * (la - lc) / denom).clamp(-0.5, 0.5);
             // The blur: the step's 75 % and 25 % crossings either side of the peak are
             // 1.349 sigma apart for a Gaussian-blurred step (its quartiles).
-            if let Some(width) = quartile_width(&profile, imax, 0.25) {
-                blur.push(width / 1.349);
-            }
+            point_blur.push(quartile_width(&profile, imax, 0.25).map_or(f64::NAN, |w| w / 1.349));
             let tau = -cfg.profile_half_px + 0.25 * (imax as f64 + offset);
             step_dn.push(step);
             profile_index.push(k);
@@ -125,9 +130,21 @@ impl Measurer {
         // along a clean edge vary by the noise, ~5 %.
         let mut sorted = step_dn.clone();
         let typical = median(&mut sorted);
+        // And a point much blurrier than the edge's own sharpness lies on something softer behind
+        // the edge (a limb, a defocused body): the blade's edge has one blur all along.
+        let mut finite: Vec<f64> = point_blur
+            .iter()
+            .copied()
+            .filter(|b| b.is_finite())
+            .collect();
+        let sharpness = median(&mut finite);
         let strong: Vec<bool> = step_dn
             .iter()
-            .map(|&step| step >= MIN_STEP_FRACTION * typical)
+            .zip(&point_blur)
+            .map(|(&step, &b)| {
+                step >= MIN_STEP_FRACTION * typical
+                    && (b.is_nan() || b <= MAX_BLUR_RATIO * sharpness)
+            })
             .collect();
         // Runs of consecutive points (gaps of at most 2 px along the edge); a run shorter than
         // 4 px is what an occluder or a star leaves between its boundaries, found at those
@@ -165,6 +182,13 @@ impl Measurer {
                 .zip(&keep)
                 .filter(|(_, &k)| k)
                 .map(|(s, _)| s),
+        );
+        blur.extend(
+            point_blur
+                .iter()
+                .zip(&keep)
+                .filter(|(b, &k)| k && b.is_finite())
+                .map(|(b, _)| b),
         );
         kept
     }
@@ -204,6 +228,20 @@ fn quartile_width(profile: &[f64], peak: usize, h: f64) -> Option<f64> {
     };
     Some(crossing(0.25, false)? - crossing(0.75, true)?)
 }
+
+/// Whether a profile's outer quarter is level: its two halves' means within a tenth of the step
+/// (a clean edge blurred by up to 1 px leaves under 1 % of its step there).
+fn flat(quarter: &[f64], step: f64) -> bool {
+    let h = quarter.len() / 2;
+    if h == 0 {
+        return true;
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    (mean(&quarter[..h]) - mean(&quarter[h..])).abs() < 0.1 * step
+}
+
+/// Edge points blurred more than this multiple of their edge's median blur are dropped.
+const MAX_BLUR_RATIO: f64 = 1.8;
 
 /// Edge points whose step is below this fraction of their edge's median step are dropped.
 const MIN_STEP_FRACTION: f64 = 0.7;

@@ -81,6 +81,16 @@ pub enum InvalidReason {
         /// RMS normal residual (px).
         residual_px: f64,
     },
+    /// The fitted twist turns the membrane root-side of the station into the line of sight to an
+    /// edge: that edge is hidden (or grazing), so the points found are not the edge
+    /// (`measure::occlusion`).
+    #[error("the membrane hides a station edge: (c/2)|twist gradient| / (alpha |cos twist|) = {ratio:.2}, at most {max:.1} is visible")]
+    SelfOccluded {
+        /// The ratio at the fitted twist.
+        ratio: f64,
+        /// The largest visible.
+        max: f64,
+    },
     /// The edges are blurred beyond what the edge locator is validated for (the optics out of
     /// focus, motion smear): its error grows faster than the fit's sigma says.
     #[error("edges blurred to sigma {sigma_px:.2} px; the measurement holds to {max_px:.1} px")]

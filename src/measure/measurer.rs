@@ -407,6 +407,16 @@ impl Measurer {
         let Some((le, te)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
+        let occlusion = self.occlusion_ratio(&params);
+        if occlusion >= super::occlusion::MAX_OCCLUSION_RATIO {
+            return reject(
+                InvalidReason::SelfOccluded {
+                    ratio: occlusion,
+                    max: super::occlusion::MAX_OCCLUSION_RATIO,
+                },
+                quality,
+            );
+        }
         if quality.blur_sigma_px > MAX_BLUR_PX {
             return reject(
                 InvalidReason::TooBlurred {

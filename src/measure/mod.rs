@@ -45,6 +45,7 @@ pub mod estimate;
 pub mod fit;
 pub mod lm;
 pub mod measurer;
+pub mod occlusion;
 pub mod search;
 pub mod window;
 
