@@ -100,7 +100,7 @@ impl Measurer {
     }
 }
 
-/// The largest [`Measurer::occlusion_ratio`] a measurement accepts.
+/// The largest occlusion ratio (`(c/2) |theta'| / (alpha |cos theta|)`, see the module) a measurement accepts.
 pub const MAX_OCCLUSION_RATIO: f64 = 1.0;
 
 #[cfg(test)]

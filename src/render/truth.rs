@@ -77,7 +77,7 @@ pub struct FrameTruth {
     pub scene: Scene,
     /// Noise seed.
     pub seed: u64,
-    /// How the twist was given: "profile:<name>:<amplitude_deg>" or "state".
+    /// How the twist was given: `"profile:<name>:<amplitude_deg>"` or `"state"`.
     pub twist_source: String,
 }
 

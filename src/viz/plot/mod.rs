@@ -1,5 +1,5 @@
-//! Charts drawn with plotters (PNG and SVG): the chart type here, the pictures in [`camera_view`],
-//! [`sim_plots`] (time histories) and [`loop_plots`] (Bode, Nyquist, pole-zero).
+//! Charts drawn with plotters (PNG and SVG): the chart type here, the pictures in [`mod@camera_view`],
+//! [`mod@sim_plots`] (time histories) and [`mod@loop_plots`] (Bode, Nyquist, pole-zero).
 
 pub mod camera_view;
 pub mod loop_plots;
