@@ -357,40 +357,23 @@ mod tests {
     /// measured 3e-10).
     #[test]
     fn the_curve_jacobian_agrees_with_finite_differences() {
-        use crate::camera::{mount::CameraMount, CameraModel, MountedCamera};
-        use crate::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
+        use crate::geometry::{BladeGeometry, DeformedBlade, TwistProfile};
         use crate::render::{render_frame, Scene};
-        // The default scenario's camera, mount, blade and station (as in the module example).
-        let camera = MountedCamera {
-            model: CameraModel::nanocam_c1u(),
-            mount: CameraMount {
-                offset_m: 0.2,
-                tilt_rad: (-2.35f64).to_radians(),
-                roll_rad: 0.0,
-            },
-        };
-        let coning = Coning {
-            solar_pressure_pa: 9.23e-7,
-            thickness_m: 2.5e-6,
-            density_kg_m3: 1500.0,
-            spin_rate_rad_s: std::f64::consts::PI / 90.0,
-            span_m: 200.0,
-        };
+        let m = crate::measure::thesis_measurer();
         let geometry = BladeGeometry {
             elements: 51,
-            chord_m: 0.75,
-            coning,
+            chord_m: m.chord_m,
+            coning: m.coning,
         };
         let blade =
             DeformedBlade::from_profile(&geometry, TwistProfile::Collective, 20f64.to_radians());
         let frame = render_frame(
-            &camera,
+            &m.camera,
             &blade,
-            &Scene::thesis(camera.model.max_dn()),
-            52.63,
+            &Scene::thesis(m.camera.model.max_dn()),
+            m.station_m,
             3,
         );
-        let m = Measurer::new(camera, 0.75, coning, 52.63);
         let measured = m.measure(&frame, None).expect("valid");
         let (le, te) = (
             &measured.leading_edge_points_px,

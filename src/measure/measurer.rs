@@ -364,26 +364,20 @@ impl Measurer {
             if le.is_empty() && te.is_empty() {
                 return reject(InvalidReason::NoEdges, quality);
             }
-            if le.len() < need || te.len() < need {
-                return reject(
-                    InvalidReason::WeakEdges {
-                        leading: le.len(),
-                        trailing: te.len(),
-                        needed: need,
-                    },
-                    quality,
-                );
+            let weak = |le: &[Point2<f64>], te: &[Point2<f64>]| {
+                (le.len() < need || te.len() < need).then_some(InvalidReason::WeakEdges {
+                    leading: le.len(),
+                    trailing: te.len(),
+                    needed: need,
+                })
+            };
+            if let Some(reason) = weak(le, te) {
+                return reject(reason, quality);
             }
+            // The robust refit may drop points: the same count holds after it.
             let (fit, le, te) = self.fit_robust(le.clone(), te.clone(), params);
-            if le.len() < need || te.len() < need {
-                return reject(
-                    InvalidReason::WeakEdges {
-                        leading: le.len(),
-                        trailing: te.len(),
-                        needed: need,
-                    },
-                    quality,
-                );
+            if let Some(reason) = weak(&le, &te) {
+                return reject(reason, quality);
             }
             quality.edge_points = le.len() + te.len();
             // The twist's standard error from the fit's own normal matrix (no extra residuals); a

@@ -92,3 +92,27 @@ pub fn read_frame(path: &std::path::Path) -> Result<crate::render::Frame, FrameR
         }),
     }
 }
+
+/// The thesis's camera, mount, blade and station for the module's unit tests (the scenario's
+/// defaults, which `measure` may not import; the module example above builds the same).
+#[cfg(test)]
+pub(crate) fn thesis_measurer() -> Measurer {
+    use crate::camera::{mount::CameraMount, CameraModel, MountedCamera};
+    use crate::geometry::Coning;
+    let camera = MountedCamera {
+        model: CameraModel::nanocam_c1u(),
+        mount: CameraMount {
+            offset_m: 0.2,
+            tilt_rad: (-2.35f64).to_radians(),
+            roll_rad: 0.0,
+        },
+    };
+    let coning = Coning {
+        solar_pressure_pa: 9.23e-7,
+        thickness_m: 2.5e-6,
+        density_kg_m3: 1500.0,
+        spin_rate_rad_s: std::f64::consts::PI / 90.0,
+        span_m: 200.0,
+    };
+    Measurer::new(camera, 0.75, coning, 52.63)
+}

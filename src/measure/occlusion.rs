@@ -106,27 +106,7 @@ pub const MAX_OCCLUSION_RATIO: f64 = 1.0;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::{mount::CameraMount, CameraModel, MountedCamera};
-    use crate::geometry::Coning;
-
-    fn measurer() -> Measurer {
-        let camera = MountedCamera {
-            model: CameraModel::nanocam_c1u(),
-            mount: CameraMount {
-                offset_m: 0.2,
-                tilt_rad: (-2.35f64).to_radians(),
-                roll_rad: 0.0,
-            },
-        };
-        let coning = Coning {
-            solar_pressure_pa: 9.23e-7,
-            thickness_m: 2.5e-6,
-            density_kg_m3: 1500.0,
-            spin_rate_rad_s: std::f64::consts::PI / 90.0,
-            span_m: 200.0,
-        };
-        Measurer::new(camera, 0.75, coning, 52.63)
-    }
+    use crate::measure::thesis_measurer as measurer;
 
     /// For a twist gradient g at the station, the closed form's limit twist
     /// `acos((c/2) g / alpha)` against rays cast through the exact sections (normal tilted by the
