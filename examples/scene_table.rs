@@ -42,23 +42,35 @@ enum Backdrop {
     Stars(usize),
 }
 
+/// What the measurement's model leaves out of the scene it measures.
+#[derive(Clone, Copy, PartialEq)]
+enum Untold {
+    Nothing,
+    /// The camera file's lens distortion.
+    Distortion,
+    /// The edges' scallop between rungs.
+    Scallop,
+}
+
 /// A frame's truth and its estimate with sigma (rad), or the rejection.
-type Outcome = (f64, Result<(f64, f64), String>);
+type Outcome = (f64, Result<(f64, f64, f64), String>);
 
 struct Row {
     label: String,
     scenario: Scenario,
     backdrop: Backdrop,
-    /// The measurement's camera differs from the renderer's (distortion not told).
-    measure_without_distortion: bool,
+    /// What the measurement is not told.
+    untold: Untold,
 }
 
 fn run(row: &Row, n: usize) -> String {
     let s = &row.scenario;
     let render_measurer = s.measurer().expect("scenario");
     let mut measurer = render_measurer.clone();
-    if row.measure_without_distortion {
-        measurer.camera.model.distortion = Default::default();
+    match row.untold {
+        Untold::Nothing => {}
+        Untold::Distortion => measurer.camera.model.distortion = Default::default(),
+        Untold::Scallop => measurer.config.edge_scallop_m = 0.0,
     }
     let camera = render_measurer.camera.clone();
     let station = render_measurer.station_m;
@@ -90,19 +102,34 @@ fn run(row: &Row, n: usize) -> String {
             }
             let result = measurer
                 .measure(&frame, None)
-                .map(|m| (m.differential_twist_rad, m.sigma_rad))
+                .map(|m| {
+                    (
+                        m.differential_twist_rad,
+                        m.sigma_rad,
+                        m.quality.residual_structure,
+                    )
+                })
                 .map_err(|r| r.reason.to_string());
             (truth, result)
         })
         .collect();
     let errors: Vec<f64> = results
         .iter()
-        .filter_map(|(t, r)| r.as_ref().ok().map(|(e, _)| (e - t).to_degrees()))
+        .filter_map(|(t, r)| r.as_ref().ok().map(|(e, _, _)| (e - t).to_degrees()))
         .collect();
     let z: Vec<f64> = results
         .iter()
-        .filter_map(|(t, r)| r.as_ref().ok().map(|(e, sigma)| (e - t) / sigma))
+        .filter_map(|(t, r)| r.as_ref().ok().map(|(e, sigma, _)| (e - t) / sigma))
         .collect();
+    let mut residuals: Vec<f64> = results
+        .iter()
+        .filter_map(|(_, r)| r.as_ref().ok().map(|(_, _, res)| *res))
+        .collect();
+    residuals.sort_by(f64::total_cmp);
+    let residual = match (residuals.get(residuals.len() / 2), residuals.last()) {
+        (Some(m), Some(x)) => format!("{m:.2} / {x:.2}"),
+        _ => "-".to_string(),
+    };
     let z_rms = (z.iter().map(|v| v * v).sum::<f64>() / z.len().max(1) as f64).sqrt();
     let valid = errors.len();
     let m = valid.max(1) as f64;
@@ -135,7 +162,7 @@ fn run(row: &Row, n: usize) -> String {
         ("-".into(), "-".into(), "-".into(), "-".into())
     };
     format!(
-        "| {} | {valid}/{n} | {rms} | {bias} | {max} | {z_rms} | {wrong} | {} |",
+        "| {} | {valid}/{n} | {rms} | {bias} | {max} | {z_rms} | {residual} | {wrong} | {} |",
         row.label,
         if reasons.is_empty() {
             "-".to_string()
@@ -240,39 +267,39 @@ fn main() {
         label: "default scene".into(),
         scenario: base(),
         backdrop: Backdrop::Plain,
-        measure_without_distortion: false,
+        untold: Untold::Nothing,
     }];
     rows.push(Row {
         label: "200 stars in the frame (the renderer's, none behind the blade)".into(),
         scenario: with(&|s| s.render.stars = 200),
         backdrop: Backdrop::Plain,
-        measure_without_distortion: false,
+        untold: Untold::Nothing,
     });
     rows.push(Row {
         label: "30 stars within 60 px of the station, behind and beside the edges".into(),
         scenario: base(),
         backdrop: Backdrop::Stars(30),
-        measure_without_distortion: false,
+        untold: Untold::Nothing,
     });
     for dn in [300.0, 900.0] {
         rows.push(Row {
             label: format!("sunlit Earth behind, {dn} DN (membrane 580)"),
             scenario: base(),
             backdrop: Backdrop::Uniform(dn),
-            measure_without_distortion: false,
+            untold: Untold::Nothing,
         });
     }
     rows.push(Row {
         label: "Earth limb (900 DN) across the station, 20 deg".into(),
         scenario: base(),
         backdrop: Backdrop::Limb(900.0, 20.0),
-        measure_without_distortion: false,
+        untold: Untold::Nothing,
     });
     rows.push(Row {
         label: "Sun glint (saturated, r 20 px) 40 px beside the leading edge".into(),
         scenario: base(),
         backdrop: Backdrop::Glint(20.0, 40.0),
-        measure_without_distortion: false,
+        untold: Untold::Nothing,
     });
     for fraction in [0.3, 1.0] {
         rows.push(Row {
@@ -282,7 +309,7 @@ fn main() {
             ),
             scenario: base(),
             backdrop: Backdrop::Occluder(fraction),
-            measure_without_distortion: false,
+            untold: Untold::Nothing,
         });
     }
     for psf in [0.5, 1.0, 1.5, 2.0, 3.0] {
@@ -290,7 +317,7 @@ fn main() {
             label: format!("PSF sigma {psf} px (not told)"),
             scenario: with(&|s| s.render.psf_sigma_px = psf),
             backdrop: Backdrop::Plain,
-            measure_without_distortion: false,
+            untold: Untold::Nothing,
         });
     }
     let distorted = |s: &mut Scenario| {
@@ -300,18 +327,32 @@ fn main() {
         label: "lens distortion of camera-models/nanocam-c1u-distorted.toml, known".into(),
         scenario: with(&distorted),
         backdrop: Backdrop::Plain,
-        measure_without_distortion: false,
+        untold: Untold::Nothing,
     });
     rows.push(Row {
         label: "the same distortion, not told".into(),
         scenario: with(&distorted),
         backdrop: Backdrop::Plain,
-        measure_without_distortion: true,
+        untold: Untold::Distortion,
     });
+    for depth_mm in [3.0, 10.0] {
+        rows.push(Row {
+            label: format!("edge scallop {depth_mm} mm between rungs, modelled"),
+            scenario: with(&|s| s.render.edge_scallop_m = depth_mm * 1e-3),
+            backdrop: Backdrop::Plain,
+            untold: Untold::Nothing,
+        });
+        rows.push(Row {
+            label: format!("edge scallop {depth_mm} mm, not told"),
+            scenario: with(&|s| s.render.edge_scallop_m = depth_mm * 1e-3),
+            backdrop: Backdrop::Plain,
+            untold: Untold::Scallop,
+        });
+    }
     println!(
-        "| scene | valid | RMS (deg) | bias (deg) | max (deg) | RMS of error / sigma | wrong (> 0.05 deg) | rejections |"
+        "| scene | valid | RMS (deg) | bias (deg) | max (deg) | RMS of error / sigma | residual structure (median / max) | wrong (> 0.05 deg) | rejections |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for row in &rows {
         println!("{}", run(row, n));
     }

@@ -254,6 +254,16 @@ impl DeformedBlade {
     }
 }
 
+/// The edge scallop: how far the membrane's edge lies inside +/-c/2 at span `r_m` (m) when it sags
+/// between rungs `rung_spacing_m` apart (rungs at its multiples, the root's at 0): `depth_m
+/// sin^2(pi r / spacing)`, zero at each rung and the depth midway. Zero for no depth or spacing.
+pub fn scallop_inset_m(rung_spacing_m: f64, depth_m: f64, r_m: f64) -> f64 {
+    if depth_m == 0.0 || rung_spacing_m <= 0.0 {
+        return 0.0;
+    }
+    depth_m * (std::f64::consts::PI * r_m / rung_spacing_m).sin().powi(2)
+}
+
 /// Piecewise-linear interpolation of `values` at `x` over ascending `xs`, clamped at the ends.
 fn interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
     let n = xs.len();

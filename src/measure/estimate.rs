@@ -91,6 +91,16 @@ pub enum InvalidReason {
         /// The largest visible.
         max: f64,
     },
+    /// The fit's residuals have structure the points' noise does not explain: the edges have a
+    /// shape the blade model does not describe (a scallop it was not told, a tape boundary merged
+    /// with the edge).
+    #[error("the edges have a shape the blade model does not describe (residual structure {structure:.2}, at most {max:.1})")]
+    ModelMismatch {
+        /// [`Quality::residual_structure`].
+        structure: f64,
+        /// The largest accepted.
+        max: f64,
+    },
     /// The edges are blurred beyond what the edge locator is validated for (the optics out of
     /// focus, motion smear): its error grows faster than the fit's sigma says.
     #[error("edges blurred to sigma {sigma_px:.2} px; the measurement holds to {max_px:.1} px")]
@@ -115,9 +125,12 @@ pub struct Quality {
     pub fallback_used: bool,
     /// Fit iterations.
     pub iterations: usize,
-    /// Median blur of the edge profiles (px): the Gaussian sigma whose blurred step has the
-    /// gradient peak's curvature (the lens's PSF with the pixel's own width, ~0.3 px).
+    /// Median blur of the edge profiles (px): the Gaussian sigma of a blurred step of the same
+    /// 25-75 % width (the lens's PSF with the pixel's own width, ~0.3 px).
     pub blur_sigma_px: f64,
+    /// The fit's residual RMS over what the points' noise alone leaves (near 1 when the model
+    /// describes the edges; see `measure::fit`).
+    pub residual_structure: f64,
 }
 
 /// A frame measured: the differential twist at the station and what the fit found with it.

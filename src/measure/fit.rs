@@ -84,6 +84,40 @@ impl Measurer {
         (refit, le2, te2)
     }
 
+    /// How much of the fit's residual is structure rather than noise: the residuals' RMS over the
+    /// RMS the noise alone would leave, estimated from differences of residuals 2 px apart along
+    /// each edge (`sqrt(mean((r_i+4 - r_i)^2) / 2)`; a systematic misfit, smooth along the edge,
+    /// cancels in them, while the points' noise, nearly independent at 2 px, does not). Near 1
+    /// when the model fits; an edge the model does not describe (a scallop it was not told, a tape
+    /// boundary merged with the edge) raises it. None with too few points.
+    pub(super) fn residual_structure(
+        &self,
+        le: &[Point2<f64>],
+        te: &[Point2<f64>],
+        p: &Params,
+    ) -> Option<f64> {
+        const LAG: usize = 4;
+        let spans = [
+            self.curve_spans(Edge::Leading, le, p)?,
+            self.curve_spans(Edge::Trailing, te, p)?,
+        ];
+        let (r, cost, _) = self.residuals(le, te, p, &spans);
+        if r.len() != le.len() + te.len() || le.len() <= LAG || te.len() <= LAG {
+            return None;
+        }
+        let (a, b) = r.split_at(le.len());
+        let (mut sum, mut count) = (0.0, 0usize);
+        for edge in [a, b] {
+            for w in edge.windows(LAG + 1) {
+                sum += (w[LAG] - w[0]).powi(2);
+                count += 1;
+            }
+        }
+        let noise = (sum / count as f64 / 2.0).sqrt();
+        let rms = (cost / r.len() as f64).sqrt();
+        (noise > 0.0).then(|| rms / noise)
+    }
+
     /// The spans of one edge's model-curve nodes for a fit from `start`: the curve reaches 10 px
     /// past the first and last points along the edge (the edge's image slows ~1/r^2 along the
     /// span, so the two sides need different lengths of blade), nodes at most 1.5 px apart (a

@@ -42,7 +42,7 @@ use super::estimate::{
     InvalidReason, MeasureResult, Prior, Quality, Rejection, StationReport, TwistMeasurement,
 };
 use crate::camera::{BladeProjector, MountedCamera};
-use crate::geometry::Coning;
+use crate::geometry::{scallop_inset_m, Coning};
 use crate::render::Frame;
 
 /// Tuning of the pipeline (pixels of the frame).
@@ -66,6 +66,11 @@ pub struct MeasureConfig {
     /// Search the whole region the station can occupy when the prior finds no edges (tens of ms);
     /// false rejects the frame instead (a loop that would rather hold its last value).
     pub search_on_failure: bool,
+    /// The edges' scallop between rungs (m, see [`crate::geometry::scallop_inset_m`]): the model's
+    /// edges sag by it. 0 for straight edges.
+    pub edge_scallop_m: f64,
+    /// Spacing of the rungs the scallop hangs between (m).
+    pub rung_spacing_m: f64,
 }
 
 impl Default for MeasureConfig {
@@ -79,6 +84,8 @@ impl Default for MeasureConfig {
             min_points_per_edge: 30,
             max_residual_px: 0.5,
             search_on_failure: true,
+            edge_scallop_m: 0.0,
+            rung_spacing_m: 200.0 / 19.0,
         }
     }
 }
@@ -186,9 +193,11 @@ impl Measurer {
     ) -> Option<Point2<f64>> {
         let dr = r - self.station_m;
         let theta = p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr;
-        let point =
-            self.coning_for(p.pressure)
-                .section_point(r, edge.sign() * self.chord_m / 2.0, theta);
+        let half = self.chord_m / 2.0
+            - scallop_inset_m(self.config.rung_spacing_m, self.config.edge_scallop_m, r);
+        let point = self
+            .coning_for(p.pressure)
+            .section_point(r, edge.sign() * half, theta);
         projector.pixel_unbounded(&point).ok()
     }
 
@@ -401,6 +410,18 @@ impl Measurer {
         let Some((le, te)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
+        quality.residual_structure = self
+            .residual_structure(&le, &te, &params)
+            .unwrap_or(f64::NAN);
+        if quality.residual_structure > MAX_RESIDUAL_STRUCTURE {
+            return reject(
+                InvalidReason::ModelMismatch {
+                    structure: quality.residual_structure,
+                    max: MAX_RESIDUAL_STRUCTURE,
+                },
+                quality,
+            );
+        }
         let occlusion = self.occlusion_ratio(&params);
         if occlusion >= super::occlusion::MAX_OCCLUSION_RATIO {
             return reject(
@@ -443,6 +464,12 @@ impl Measurer {
         })
     }
 }
+
+/// The largest [`crate::measure::Quality::residual_structure`] a measurement accepts. The scene
+/// table (docs/validation.md) finds 1.1-1.45 on every scene the model describes and 1.8-1.9 with a
+/// 10 mm edge scallop it was not told (errors to 0.23 deg); a 3 mm one (1.5-1.65, errors to
+/// 0.06 deg) lies too close to the clean frames to separate.
+pub const MAX_RESIDUAL_STRUCTURE: f64 = 1.7;
 
 /// The widest edge blur (Gaussian sigma of the profiles, px) a measurement accepts. The scene
 /// table (docs/validation.md) finds the twist error within the fit's sigma up to a 1 px PSF

@@ -5,7 +5,7 @@ use nalgebra::Point2;
 
 use super::scene::Scene;
 use crate::camera::MountedCamera;
-use crate::geometry::DeformedBlade;
+use crate::geometry::{scallop_inset_m, DeformedBlade};
 
 /// Nearest span sampled for the blade's polygons (m); it projects below the frame.
 const NEAR_SPAN_M: f64 = 2.0;
@@ -20,18 +20,18 @@ fn spans(near: f64, far: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Project a chordwise line `s_m` along the spans; None if any point is behind the camera.
+/// Project a chordwise line `s_of_r(r)` along the spans; None if any point is behind the camera.
 fn curve(
     camera: &MountedCamera,
     blade: &DeformedBlade,
     span: &[f64],
-    s_m: f64,
+    s_of_r: impl Fn(f64) -> f64,
 ) -> Option<Vec<Point2<f64>>> {
     let projector = camera.projector();
     span.iter()
         .map(|&r| {
             projector
-                .pixel_unbounded(&blade.point_in_blade(r, s_m))
+                .pixel_unbounded(&blade.point_in_blade(r, s_of_r(r)))
                 .ok()
         })
         .collect()
@@ -54,7 +54,19 @@ pub(super) fn polygons(
     let half = blade.chord_m / 2.0;
     let tape = scene.edge_tape_width_m.clamp(0.0, half);
     let samples = spans(near_span_m(camera, blade), span_m, EDGE_SAMPLES);
-    let curve_at = |s_m: f64| curve(camera, blade, &samples, s_m);
+    // A chordwise line `s_m` from the edge (sign: which edge), following the edge's scallop.
+    let inset = |r: f64| scallop_inset_m(scene.rung_spacing_m, scene.edge_scallop_m, r);
+    let curve_at = |s_m: f64| {
+        let sign = s_m.signum();
+        let from_edge = half - s_m.abs();
+        curve(camera, blade, &samples, |r| {
+            if scene.edge_scallop_m == 0.0 {
+                s_m
+            } else {
+                sign * (half - inset(r) - from_edge)
+            }
+        })
+    };
     let join = |a: &[Point2<f64>], b: &[Point2<f64>]| -> Vec<Point2<f64>> {
         a.iter().copied().chain(b.iter().rev().copied()).collect()
     };

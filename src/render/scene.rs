@@ -17,6 +17,14 @@ pub struct Scene {
     pub edge_tape_width_m: f64,
     /// Width of the batten at the station, along the span (m); 0 for none.
     pub batten_width_m: f64,
+    /// Depth of the edge scallop midway between rungs (m): the edges sag inward as
+    /// [`crate::geometry::scallop_inset_m`]; 0 for straight edges (and in truth files written
+    /// before it existed).
+    #[serde(default)]
+    pub edge_scallop_m: f64,
+    /// Spacing of the rungs the scallop hangs between (m).
+    #[serde(default = "thesis_rung_spacing_m")]
+    pub rung_spacing_m: f64,
     /// Number of stars in the frame.
     pub stars: usize,
     /// Peak signal of a star (DN above dark).
@@ -52,6 +60,8 @@ impl Scene {
             tape_dn_per_ms: 88.0,
             edge_tape_width_m: 0.0,
             batten_width_m: 0.05,
+            edge_scallop_m: 0.0,
+            rung_spacing_m: thesis_rung_spacing_m(),
             stars: 0,
             star_dn: 400.0,
             psf_sigma_px: 0.5,
@@ -64,6 +74,11 @@ impl Scene {
             noise: true,
         }
     }
+}
+
+/// The thesis blade's rung spacing: 200 m over 19 elements.
+fn thesis_rung_spacing_m() -> f64 {
+    200.0 / 19.0
 }
 
 /// The noiseless, blurred signal (DN above dark) over the window that holds the blade.

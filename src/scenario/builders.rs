@@ -118,6 +118,8 @@ impl Scenario {
             tape_dn_per_ms: r.tape_dn_per_ms,
             edge_tape_width_m: r.edge_tape_width_m,
             batten_width_m: r.batten_width_m,
+            edge_scallop_m: r.edge_scallop_m,
+            rung_spacing_m: self.blade.span_m / self.blade.elements as f64,
             stars: r.stars,
             star_dn: r.star_dn,
             psf_sigma_px: r.psf_sigma_px,
@@ -133,7 +135,10 @@ impl Scenario {
 
     /// The measurement pipeline for a camera on this scenario's blade and station.
     pub fn measurer_for(&self, camera: MountedCamera) -> Measurer {
-        Measurer::new(camera, self.blade.chord_m, self.coning(), self.station_m())
+        let mut m = Measurer::new(camera, self.blade.chord_m, self.coning(), self.station_m());
+        m.config.edge_scallop_m = self.render.edge_scallop_m;
+        m.config.rung_spacing_m = self.blade.span_m / self.blade.elements as f64;
+        m
     }
 
     /// The measurement pipeline for this scenario's camera, blade and station.

@@ -204,6 +204,9 @@ pub struct RenderSection {
     pub edge_tape_width_m: f64,
     /// Batten of tape across the chord at the sensing station, width along the span (m); 0 for none.
     pub batten_width_m: f64,
+    /// Edge scallop: how far each edge sags inward midway between rungs (m), 0 to c/4; 0 for
+    /// straight edges. The measurement models it too (it is the blade's known outline).
+    pub edge_scallop_m: f64,
     /// Stars in the frame.
     pub stars: usize,
     /// Peak signal of a star (DN).
@@ -228,6 +231,7 @@ impl Default for RenderSection {
             tape_dn_per_ms: s.tape_dn_per_ms,
             edge_tape_width_m: s.edge_tape_width_m,
             batten_width_m: s.batten_width_m,
+            edge_scallop_m: s.edge_scallop_m,
             stars: s.stars,
             star_dn: s.star_dn,
             psf_sigma_px: s.psf_sigma_px,

@@ -274,6 +274,17 @@ impl Scenario {
             ));
         }
         check_non_negative("render.batten_width_m", r.batten_width_m)?;
+        check_non_negative("render.edge_scallop_m", r.edge_scallop_m)?;
+        if r.edge_scallop_m > self.blade.chord_m / 4.0 {
+            return Err(InvalidValue::new(
+                "render.edge_scallop_m",
+                r.edge_scallop_m,
+                format!(
+                    "0 to a quarter of the chord ({} m)",
+                    self.blade.chord_m / 4.0
+                ),
+            ));
+        }
         check_non_negative("render.star_dn", r.star_dn)?;
         check_non_negative("render.psf_sigma_px", r.psf_sigma_px)?;
         if r.psf_sigma_px > 10.0 {
