@@ -29,7 +29,8 @@ fn main() -> opencv::Result<()> {
     let scene = s.scene(camera.model.max_dn(), true);
     let geometry = s.blade_geometry();
     let station = measurer.station_m;
-    let blades: Vec<DeformedBlade> = (0..FRAMES)
+    // Ten warm-up frames lead into the timed ones, so the prior is a continuation throughout.
+    let blades: Vec<DeformedBlade> = (0..FRAMES + 10)
         .map(|k| {
             let amp = 10.0 * (k as f64 * 0.1).sin();
             DeformedBlade::from_profile(&geometry, TwistProfile::Collective, amp.to_radians())
@@ -43,6 +44,7 @@ fn main() -> opencv::Result<()> {
     let mut track = PriorTrack::default();
     let mut count = 0u64;
     let render_s = std::cell::Cell::new(0.0);
+    let whole = std::cell::Cell::new(0usize);
     let mut run_ours = |b: &DeformedBlade, seed: u64, windowed: bool| {
         let prior = track.prior_for(count);
         let window = prior
@@ -56,6 +58,7 @@ fn main() -> opencv::Result<()> {
         }) {
             Some(m) => m,
             None => {
+                whole.set(whole.get() + 1);
                 let t = Instant::now();
                 renderer.render_into(&camera, b, &scene, station, seed, &mut frame);
                 render_s.set(render_s.get() + t.elapsed().as_secs_f64());
@@ -73,15 +76,20 @@ fn main() -> opencv::Result<()> {
             run_ours(b, k as u64, windowed);
         }
         render_s.set(0.0);
+        whole.set(0);
         let t = Instant::now();
-        for (k, b) in blades.iter().enumerate() {
+        for (k, b) in blades.iter().enumerate().skip(10) {
             run_ours(b, k as u64, windowed);
         }
         let ms = |s: f64| 1e3 * s / FRAMES as f64;
-        (ms(t.elapsed().as_secs_f64()), ms(render_s.get()))
+        (
+            ms(t.elapsed().as_secs_f64()),
+            ms(render_s.get()),
+            whole.get(),
+        )
     };
-    let (whole_ms, _) = time_ours(false);
-    let (ours_ms, ours_render_ms) = time_ours(true);
+    let (whole_ms, _, _) = time_ours(false);
+    let (ours_ms, ours_render_ms, ours_whole) = time_ours(true);
 
     // The OpenCV baseline.
     let (w, h) = (camera.model.width_px as i32, camera.model.height_px as i32);
@@ -180,12 +188,12 @@ fn main() -> opencv::Result<()> {
         black_box(run_baseline(b)?);
     }
     let t = Instant::now();
-    for b in &blades {
+    for b in blades.iter().skip(10) {
         black_box(run_baseline(b)?);
     }
     let baseline_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
     println!(
-        "heliotwist frame (window render + measure with prior): {ours_ms:.3} ms (render {ours_render_ms:.3} ms)"
+        "heliotwist frame (window render + measure with prior): {ours_ms:.3} ms (render {ours_render_ms:.3} ms; {ours_whole} of {FRAMES} frames needed the whole frame)"
     );
     println!("heliotwist frame, whole-frame render: {whole_ms:.3} ms");
     println!("OpenCV baseline (fill_poly AA, randn, Canny, fit_line): {baseline_ms:.3} ms");

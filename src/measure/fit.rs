@@ -30,6 +30,7 @@ impl Measurer {
                 params: start,
                 rms: f64::INFINITY,
                 iterations: 0,
+                residuals: Vec::new(),
                 normal_matrix: Matrix4::zeros(),
             };
         };
@@ -56,13 +57,7 @@ impl Measurer {
         start: Params,
     ) -> (LmResult<Params>, Vec<Point2<f64>>, Vec<Point2<f64>>) {
         let fit = self.fit(&le, &te, start);
-        let Some(spans) = self
-            .curve_spans(Edge::Leading, &le, &fit.params)
-            .zip(self.curve_spans(Edge::Trailing, &te, &fit.params))
-        else {
-            return (fit, le, te);
-        };
-        let (r, _, _) = self.residuals(&le, &te, &fit.params, &[spans.0, spans.1]);
+        let r = fit.residuals.clone();
         if r.len() != le.len() + te.len() {
             return (fit, le, te);
         }
@@ -90,22 +85,14 @@ impl Measurer {
     /// cancels in them, while the points' noise, nearly independent at 2 px, does not). Near 1
     /// when the model fits; an edge the model does not describe (a scallop it was not told, a tape
     /// boundary merged with the edge) raises it. None with too few points.
-    pub(super) fn residual_structure(
-        &self,
-        le: &[Point2<f64>],
-        te: &[Point2<f64>],
-        p: &Params,
-    ) -> Option<f64> {
+    pub(super) fn residual_structure(fit: &LmResult<Params>, leading: usize) -> Option<f64> {
         const LAG: usize = 4;
-        let spans = [
-            self.curve_spans(Edge::Leading, le, p)?,
-            self.curve_spans(Edge::Trailing, te, p)?,
-        ];
-        let (r, cost, _) = self.residuals(le, te, p, &spans);
-        if r.len() != le.len() + te.len() || le.len() <= LAG || te.len() <= LAG {
+        let r = &fit.residuals;
+        if leading <= LAG || r.len() <= leading + LAG {
             return None;
         }
-        let (a, b) = r.split_at(le.len());
+        let cost: f64 = r.iter().map(|v| v * v).sum();
+        let (a, b) = r.split_at(leading);
         let (mut sum, mut count) = (0.0, 0usize);
         for edge in [a, b] {
             for w in edge.windows(LAG + 1) {

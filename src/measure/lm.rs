@@ -3,7 +3,7 @@
 use nalgebra::{Matrix4, Vector4};
 
 /// The result of [`levenberg_marquardt`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct LmResult<P> {
     /// The parameters at the end.
     pub params: P,
@@ -11,6 +11,8 @@ pub struct LmResult<P> {
     pub rms: f64,
     /// Iterations used.
     pub iterations: usize,
+    /// The residuals at `params` (empty when the fit could not evaluate them).
+    pub residuals: Vec<f64>,
     /// `J^T J` of the last Jacobian computed (at the end, or one converged step before it), in
     /// the step's units: its inverse times the residual variance is the parameters' covariance.
     pub normal_matrix: Matrix4<f64>,
@@ -87,6 +89,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                 params: p,
                 rms: f64::INFINITY,
                 iterations,
+                residuals: Vec::new(),
                 normal_matrix,
             };
         };
@@ -121,6 +124,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                         params: p,
                         rms: rms(cost, r.len()),
                         iterations,
+                        residuals: r,
                         normal_matrix,
                     };
                 }
@@ -136,6 +140,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
         params: p,
         rms: rms(cost, r.len()),
         iterations,
+        residuals: r,
         normal_matrix,
     }
 }

@@ -335,6 +335,7 @@ impl Measurer {
         // prior a few degrees off still centres the profiles on the edges).
         let mut result = None;
         let mut sigma = f64::NAN;
+        let mut structure = f64::NAN;
         for pass in 0..2 {
             let mut points = Vec::new();
             let mut contrasts = Vec::new();
@@ -393,6 +394,7 @@ impl Measurer {
             // dataset study (docs/validation.md) finds the z-scores' variance 0.8: honest, a
             // little conservative.
             sigma = fit.sigma(0, le.len() + te.len()).unwrap_or(f64::NAN);
+            structure = Self::residual_structure(&fit, le.len()).unwrap_or(f64::NAN);
             let fitted = fit.params;
             quality.fit_residual_px = fit.rms;
             quality.iterations += fit.iterations;
@@ -410,9 +412,7 @@ impl Measurer {
         let Some((le, te)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
-        quality.residual_structure = self
-            .residual_structure(&le, &te, &params)
-            .unwrap_or(f64::NAN);
+        quality.residual_structure = structure;
         if quality.residual_structure > MAX_RESIDUAL_STRUCTURE {
             return reject(
                 InvalidReason::ModelMismatch {
