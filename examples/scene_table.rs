@@ -1,10 +1,11 @@
 //! The scene table in docs/validation.md: the measurement on scenes harder than the renderer's
 //! default - stars, the sunlit Earth behind the blade (the blade darker than its background), a
 //! limb across the station (the edge's polarity changing along it), a Sun glint beside it, part of
-//! the station occluded, a PSF from 0.5 to 3 px that the measurement is not told, and lens
-//! distortion known and unknown. Each row: frames valid, RMS and bias of the valid estimates, the
-//! largest error, and how many valid estimates were more than 0.05 deg off ("wrong": the
-//! measurement's stated accuracy is 0.03 deg over the span).
+//! the station occluded, a PSF from 0.5 to 3 px that the measurement is not told, lens distortion
+//! and an edge scallop between rungs, each known and not told. Each row: frames valid, RMS and bias
+//! of the valid estimates, the largest error, the z-scores' RMS, the residuals' structure
+//! (`Quality::residual_structure`), and how many valid estimates were more than 0.05 deg off
+//! ("wrong": the measurement's stated accuracy is 0.03 deg over the span).
 //!
 //! Backgrounds are composited physically: the renderer draws the blade noiseless, its coverage
 //! (signal / membrane signal, clipped to 1) says how much of the background it hides, and the sum
