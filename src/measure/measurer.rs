@@ -413,33 +413,27 @@ impl Measurer {
             return reject(InvalidReason::NoEdges, quality);
         };
         quality.residual_structure = structure;
-        if quality.residual_structure > MAX_RESIDUAL_STRUCTURE {
-            return reject(
-                InvalidReason::ModelMismatch {
-                    structure: quality.residual_structure,
-                    max: MAX_RESIDUAL_STRUCTURE,
-                },
-                quality,
-            );
-        }
+        // The checks on a converged fit, in order: the model describes the edges, the station's
+        // edges are in sight, the blur is within what the edge locator is validated for.
         let occlusion = self.occlusion_ratio(&params);
-        if occlusion >= super::occlusion::MAX_OCCLUSION_RATIO {
-            return reject(
+        let failed = [
+            (structure > MAX_RESIDUAL_STRUCTURE).then_some(InvalidReason::ModelMismatch {
+                structure,
+                max: MAX_RESIDUAL_STRUCTURE,
+            }),
+            (occlusion >= super::occlusion::MAX_OCCLUSION_RATIO).then_some(
                 InvalidReason::SelfOccluded {
                     ratio: occlusion,
                     max: super::occlusion::MAX_OCCLUSION_RATIO,
                 },
-                quality,
-            );
-        }
-        if quality.blur_sigma_px > MAX_BLUR_PX {
-            return reject(
-                InvalidReason::TooBlurred {
-                    sigma_px: quality.blur_sigma_px,
-                    max_px: MAX_BLUR_PX,
-                },
-                quality,
-            );
+            ),
+            (quality.blur_sigma_px > MAX_BLUR_PX).then_some(InvalidReason::TooBlurred {
+                sigma_px: quality.blur_sigma_px,
+                max_px: MAX_BLUR_PX,
+            }),
+        ];
+        if let Some(reason) = failed.into_iter().flatten().next() {
+            return reject(reason, quality);
         }
         if quality.fit_residual_px.is_nan()
             || quality.fit_residual_px > self.config.max_residual_px
