@@ -285,7 +285,7 @@ fn a_window_equals_the_crop_of_the_full_frame() {
                 &scene,
                 s.station_m(),
                 seed,
-                &[rect],
+                rect,
                 &mut win,
             );
             let r = rect.clipped(w, h);

@@ -57,7 +57,7 @@ impl Measurer {
         start: Params,
     ) -> (LmResult<Params>, Vec<Point2<f64>>, Vec<Point2<f64>>) {
         let fit = self.fit(&le, &te, start);
-        let r = fit.residuals.clone();
+        let r = &fit.residuals;
         if r.len() != le.len() + te.len() {
             return (fit, le, te);
         }
@@ -126,10 +126,11 @@ impl Measurer {
             let mut half = self.span_for_px(edge, start, need_px);
             for _ in 0..40 {
                 let r = (self.station_m + direction * half).clamp(lo_limit, hi_limit);
-                if r == limit && beyond(r)? < 0.0 {
+                let past = beyond(r)?;
+                if r == limit && past < 0.0 {
                     return Some(r);
                 }
-                if beyond(r)? >= 0.0 {
+                if past >= 0.0 {
                     let mut outer = r;
                     for _ in 0..30 {
                         let mid = 0.5 * (inner + outer);
@@ -197,19 +198,18 @@ impl Measurer {
                 for foot in &curve.feet {
                     let (i, t) = (foot.segment, foot.t);
                     let row = out.next()?;
-                    let along = |weight: &dyn Fn(f64) -> f64| {
-                        -foot.normal.dot(
-                            &(motion[i] * ((1.0 - t) * weight(spans[i]))
-                                + motion[i + 1] * (t * weight(spans[i + 1]))),
-                        )
-                    };
+                    // The foot's motion: its nodes' motions weighted by position along the
+                    // segment times (for g and k) each node's dr or dr^2 / 2.
+                    let moved =
+                        |wa: f64, wb: f64| -foot.normal.dot(&(motion[i] * wa + motion[i + 1] * wb));
+                    let (wa, wb) = (1.0 - t, t);
                     if j == 0 {
-                        let dr = |r: f64| r - self.station_m;
-                        row[0] = along(&|_| 1.0);
-                        row[1] = along(&dr);
-                        row[2] = along(&|r| 0.5 * dr(r) * dr(r));
+                        let (da, db) = (spans[i] - self.station_m, spans[i + 1] - self.station_m);
+                        row[0] = moved(wa, wb);
+                        row[1] = moved(wa * da, wb * db);
+                        row[2] = moved(wa * (0.5 * da * da), wb * (0.5 * db * db));
                     } else {
-                        row[3] = along(&|_| 1.0);
+                        row[3] = moved(wa, wb);
                     }
                 }
             }
@@ -347,7 +347,11 @@ fn distance_to_polyline(curve: &[Point2<f64>], q: &Point2<f64>, hint: Option<usi
             // Walk forward while q lies beyond the segment's end, else backward while before its
             // start (the curve is smooth and its segments short), then try the segments walked
             // and one on either side in order: near a vertex q can project inside both.
-            let t_at = |i: usize| at(i).map(|(_, _, t)| t);
+            let t_at = |i: usize| {
+                let d = curve[i + 1] - curve[i];
+                let len2 = d.norm_squared();
+                (len2 != 0.0).then(|| (q - curve[i]).dot(&d) / len2)
+            };
             let mut i = h;
             while i + 1 < segments && t_at(i).is_some_and(|t| t > 1.0) {
                 i += 1;

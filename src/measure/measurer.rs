@@ -366,7 +366,8 @@ impl Measurer {
                     quality,
                 );
             }
-            let (le, te) = (&points[0], &points[1]);
+            let te = points.pop().unwrap_or_default();
+            let le = points.pop().unwrap_or_default();
             let need = self.config.min_points_per_edge;
             quality.edge_points = le.len() + te.len();
             quality.contrast_dn = median(&mut contrasts);
@@ -381,11 +382,11 @@ impl Measurer {
                     needed: need,
                 })
             };
-            if let Some(reason) = weak(le, te) {
+            if let Some(reason) = weak(&le, &te) {
                 return reject(reason, quality);
             }
             // The robust refit may drop points: the same count holds after it.
-            let (fit, le, te) = self.fit_robust(le.clone(), te.clone(), params);
+            let (fit, le, te) = self.fit_robust(le, te, params);
             if let Some(reason) = weak(&le, &te) {
                 return reject(reason, quality);
             }
@@ -400,7 +401,7 @@ impl Measurer {
             quality.iterations += fit.iterations;
             let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
-            result = Some((le.clone(), te.clone()));
+            result = Some((le, te));
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
             // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px

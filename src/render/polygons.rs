@@ -57,14 +57,12 @@ pub(super) fn polygons(
     // A chordwise line `s_m` from the edge (sign: which edge), following the edge's scallop.
     let inset = |r: f64| scallop_inset_m(scene.rung_spacing_m, scene.edge_scallop_m, r);
     let curve_at = |s_m: f64| {
-        let sign = s_m.signum();
-        let from_edge = half - s_m.abs();
+        if scene.edge_scallop_m == 0.0 {
+            return curve(camera, blade, &samples, |_| s_m);
+        }
+        let (sign, from_edge) = (s_m.signum(), half - s_m.abs());
         curve(camera, blade, &samples, |r| {
-            if scene.edge_scallop_m == 0.0 {
-                s_m
-            } else {
-                sign * (half - inset(r) - from_edge)
-            }
+            sign * (half - inset(r) - from_edge)
         })
     };
     let join = |a: &[Point2<f64>], b: &[Point2<f64>]| -> Vec<Point2<f64>> {

@@ -88,10 +88,9 @@ impl Renderer {
         self.render_region(camera, blade, scene, station_m, seed, None, frame);
     }
 
-    /// Render only the pixels of `rects` (each clipped to the frame) into `frame`, leaving the
-    /// others as they were: bit for bit the same values as those pixels of
-    /// [`Renderer::render_into`] (the noise is counter-based, the blade's coverage exact in any
-    /// window; pixels in two rectangles are written twice, the same both times).
+    /// Render only the pixels of `rect` (clipped to the frame) into `frame`, leaving the others as
+    /// they were: bit for bit the same values as those pixels of [`Renderer::render_into`] (the
+    /// noise is counter-based, the blade's coverage exact in any window).
     #[allow(clippy::too_many_arguments)]
     pub fn render_window_into(
         &mut self,
@@ -100,12 +99,10 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
         seed: u64,
-        rects: &[Rect],
+        rect: Rect,
         frame: &mut Frame,
     ) {
-        for rect in rects {
-            self.render_region(camera, blade, scene, station_m, seed, Some(*rect), frame);
-        }
+        self.render_region(camera, blade, scene, station_m, seed, Some(rect), frame);
     }
 
     #[allow(clippy::too_many_arguments)]
