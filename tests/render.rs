@@ -224,7 +224,7 @@ fn golden_images_match_synthetic_data() {
 }
 
 /// A window rendered alone equals that window of the full frame, byte for byte: several seeds,
-/// twist states, PSFs and star fields, windows on the station, across the blade's edge, in a
+/// twist states (to +/-30 deg), PSFs, star fields, edge tapes and a scallop, windows on the station, across the blade's edge, in a
 /// corner of sky and over the frame's border (the noise is counter-based; the coverage is exact in
 /// any window).
 #[test]
@@ -266,14 +266,21 @@ fn a_window_equals_the_crop_of_the_full_frame() {
         },
     ];
     let mut renderer = Renderer::new();
-    for (seed, twist, profile, psf, stars) in [
-        (1u64, 5.0, TwistProfile::Collective, 0.5, 0usize),
-        (7, 20.0, TwistProfile::Collective, 1.5, 40),
-        (12_345, -10.0, TwistProfile::Cyclic, 0.5, 10),
+    // (seed, twist deg, profile, PSF px, stars, edge tapes and a scallop)
+    for (seed, twist, profile, psf, stars, taped) in [
+        (1u64, 5.0, TwistProfile::Collective, 0.5, 0usize, false),
+        (7, 20.0, TwistProfile::Collective, 1.5, 40, false),
+        (12_345, -10.0, TwistProfile::Cyclic, 0.5, 10, false),
+        (99, 30.0, TwistProfile::Cyclic, 1.0, 20, true),
+        (5, -30.0, TwistProfile::Collective, 0.5, 0, true),
     ] {
         let mut scene = s.scene(camera.model.max_dn(), true);
         scene.psf_sigma_px = psf;
         scene.stars = stars;
+        if taped {
+            scene.edge_tape_width_m = 0.05;
+            scene.edge_scallop_m = 0.01;
+        }
         let blade =
             DeformedBlade::from_profile(&s.blade_geometry(), profile, f64::to_radians(twist));
         let full = render_frame(&camera, &blade, &scene, s.station_m(), seed);

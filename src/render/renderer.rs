@@ -312,14 +312,22 @@ impl Renderer {
     ) -> Option<()> {
         self.window = None;
         self.blade_box = None;
-        let polys = polygons(camera, blade, scene, station_m)?;
-        let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
         let radius = if scene.psf_sigma_px > 0.0 {
             (3.0 * scene.psf_sigma_px).ceil() as usize
         } else {
             0
         };
         let margin = radius as i64 + 1;
+        // The rows whose pixels the clip's pixels need (the PSF's reach around it): the outline
+        // is sampled finely only where it may cross them.
+        let rows = clip.map(|r| {
+            (
+                (r.y0 as i64 - margin) as f64 - 0.5,
+                ((r.y0 + r.height) as i64 + margin) as f64 - 0.5,
+            )
+        });
+        let polys = polygons(camera, blade, scene, station_m, rows)?;
+        let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
         let (mut xmin, mut ymin, mut xmax, mut ymax) = (
             f64::INFINITY,
             f64::INFINITY,
@@ -339,11 +347,22 @@ impl Renderer {
         if x1 <= x0 || y1 <= y0 {
             return None;
         }
-        self.blade_box = Some(Window {
-            x0,
-            y0,
-            width: (x1 - x0) as usize,
-            height: (y1 - y0) as usize,
+        // The stars' exclusion box, from the coarse samples (the same for a window and the whole
+        // frame, so a window's stars are the whole frame's).
+        let [cx0, cy0, cx1, cy1] = polys.coarse_bounds;
+        let (bx0, by0) = (
+            ((cx0.floor() as i64) - margin).clamp(0, w),
+            ((cy0.floor() as i64) - margin).clamp(0, h),
+        );
+        let (bx1, by1) = (
+            ((cx1.ceil() as i64) + margin + 1).clamp(0, w),
+            ((cy1.ceil() as i64) + margin + 1).clamp(0, h),
+        );
+        self.blade_box = (bx1 > bx0 && by1 > by0).then_some(Window {
+            x0: bx0,
+            y0: by0,
+            width: (bx1 - bx0) as usize,
+            height: (by1 - by0) as usize,
         });
         if let Some(r) = clip {
             // Only what the rectangle's pixels need: the rectangle and the PSF's reach around it
