@@ -49,12 +49,12 @@ fn main() -> opencv::Result<()> {
         let prior = track.prior_for(count);
         let window = prior
             .filter(|_| windowed)
-            .and_then(|p| measurer.read_rect(p).map(|r| (p, r)));
+            .and_then(|p| measurer.read_rects(p).map(|r| (p, r)));
         let m = match window.and_then(|(p, rect)| {
             let t = Instant::now();
-            renderer.render_window_into(&camera, b, &scene, station, seed, rect, &mut frame);
+            renderer.render_window_into(&camera, b, &scene, station, seed, &rect, &mut frame);
             render_s.set(render_s.get() + t.elapsed().as_secs_f64());
-            measurer.measure_within(&frame, p, rect)
+            measurer.measure_within(&frame, p, &rect)
         }) {
             Some(m) => m,
             None => {

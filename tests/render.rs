@@ -284,7 +284,20 @@ fn a_window_equals_the_crop_of_the_full_frame() {
         let blade =
             DeformedBlade::from_profile(&s.blade_geometry(), profile, f64::to_radians(twist));
         let full = render_frame(&camera, &blade, &scene, s.station_m(), seed);
-        for rect in rects {
+        // Each rectangle alone, then two at once (the loop's two edge windows: one outline, two
+        // clips; the second pair overlaps).
+        let mut sets: Vec<Vec<Rect>> = rects.iter().map(|r| vec![*r]).collect();
+        sets.push(vec![rects[0], rects[2]]);
+        sets.push(vec![
+            rects[0],
+            Rect {
+                x0: 1100,
+                y0: 650,
+                width: 200,
+                height: 400,
+            },
+        ]);
+        for set in sets {
             let mut win = Frame::new(w, h);
             renderer.render_window_into(
                 &camera,
@@ -292,21 +305,24 @@ fn a_window_equals_the_crop_of_the_full_frame() {
                 &scene,
                 s.station_m(),
                 seed,
-                rect,
+                &set,
                 &mut win,
             );
-            let r = rect.clipped(w, h);
-            let mut differ = 0;
-            for v in r.y0..r.y0 + r.height {
-                for u in r.x0..r.x0 + r.width {
-                    differ += (win.get_pixel(u, v) != full.get_pixel(u, v)) as usize;
+            let clipped: Vec<Rect> = set.iter().map(|r| r.clipped(w, h)).collect();
+            let held = |u: u32, v: u32| clipped.iter().any(|r| r.contains(u as f64, v as f64));
+            let (mut differ, mut written_outside) = (0, 0);
+            for v in 0..h {
+                for u in 0..w {
+                    if held(u, v) {
+                        differ += (win.get_pixel(u, v) != full.get_pixel(u, v)) as usize;
+                    } else {
+                        // Outside the windows nothing was written.
+                        written_outside += (win.get_pixel(u, v)[0] != 0) as usize;
+                    }
                 }
             }
-            assert_eq!(differ, 0, "seed {seed}, twist {twist}, {rect:?}");
-            // Outside the window nothing was written.
-            if r.x0 > 0 {
-                assert_eq!(win.get_pixel(r.x0 - 1, r.y0)[0], 0);
-            }
+            assert_eq!(differ, 0, "seed {seed}, twist {twist}, {set:?}");
+            assert_eq!(written_outside, 0, "seed {seed}, twist {twist}, {set:?}");
         }
     }
 }

@@ -8,29 +8,34 @@ use super::measurer::{reject, Edge, Measurer, Params};
 use crate::render::{Frame, Rect};
 
 impl Measurer {
-    /// The pixels a measurement from `prior` reads, with room for the fit's second pass to move
-    /// the edges by 2 deg of twist (and 4 px besides): the window a closed loop needs rendered.
-    /// None when the prior puts an edge out of view. (One rectangle over both edges: rendering
-    /// each edge's own rectangle reads 60 % fewer pixels but costs more, since the renderer's
-    /// time per window is mostly the blade's outline, not the pixels: 0.31 vs 0.25 ms in
-    /// `cargo bench --bench loop`.)
-    pub fn read_rect(&self, prior: Prior) -> Option<Rect> {
+    /// The pixels a measurement from `prior` reads, one rectangle per edge (leading, trailing),
+    /// with room for the fit's second pass to move the edges by 2 deg of twist (and 4 px
+    /// besides): the windows a closed loop needs rendered. None when the prior puts an edge out
+    /// of view. (The blade's inside between the edges, ~60 % of one rectangle over both, is never
+    /// read.)
+    pub fn read_rects(&self, prior: Prior) -> Option<[Rect; 2]> {
         let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
         let half = self.config.profile_half_px;
-        let (mut x0, mut y0, mut x1, mut y1) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for dtheta in [-2f64, 0.0, 2.0] {
-            let p = Params {
-                theta: prior.differential_twist_rad + dtheta.to_radians(),
-                gradient: prior.twist_gradient_rad_per_m,
-                curvature: prior.twist_curvature_rad_per_m2,
-                pressure: prior.solar_pressure_pa,
-            };
-            for edge in [Edge::Leading, Edge::Trailing] {
+        let mut rects = [Rect {
+            x0: 0,
+            y0: 0,
+            width: 0,
+            height: 0,
+        }; 2];
+        for (slot, edge) in rects.iter_mut().zip([Edge::Leading, Edge::Trailing]) {
+            let (mut x0, mut y0, mut x1, mut y1) = (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for dtheta in [-2f64, 0.0, 2.0] {
+                let p = Params {
+                    theta: prior.differential_twist_rad + dtheta.to_radians(),
+                    gradient: prior.twist_gradient_rad_per_m,
+                    curvature: prior.twist_curvature_rad_per_m2,
+                    pressure: prior.solar_pressure_pa,
+                };
                 let (q0, t) = self.edge_frame(edge, &p)?;
                 let along = self.window_px(edge, &p) + self.config.spacing_px;
                 let n = Vector2::new(-t.y, t.x);
@@ -44,33 +49,43 @@ impl Measurer {
                     }
                 }
             }
+            let margin = 4.0;
+            let (x0, y0) = (
+                (x0 - margin).floor().max(0.0),
+                (y0 - margin).floor().max(0.0),
+            );
+            let (x1, y1) = (
+                (x1 + margin).ceil().min(w as f64),
+                (y1 + margin).ceil().min(h as f64),
+            );
+            if !(x1 > x0 + 3.0 && y1 > y0 + 3.0) {
+                return None;
+            }
+            *slot = Rect {
+                x0: x0 as u32,
+                y0: y0 as u32,
+                width: (x1 - x0) as u32,
+                height: (y1 - y0) as u32,
+            };
         }
-        let margin = 4.0;
-        let (x0, y0) = (
-            (x0 - margin).floor().max(0.0),
-            (y0 - margin).floor().max(0.0),
-        );
-        let (x1, y1) = (
-            (x1 + margin).ceil().min(w as f64),
-            (y1 + margin).ceil().min(h as f64),
-        );
-        (x1 > x0 + 3.0 && y1 > y0 + 3.0).then_some(Rect {
-            x0: x0 as u32,
-            y0: y0 as u32,
-            width: (x1 - x0) as u32,
-            height: (y1 - y0) as u32,
-        })
+        Some(rects)
     }
 
-    /// Measure from `prior` reading only the pixels of `rect` (the rest of `frame` may be stale):
-    /// the same result as [`Measurer::measure`] whenever it returns one. None when the measurement
-    /// would read outside it or needs the whole-region search: render the full frame then.
-    pub fn measure_within(&self, frame: &Frame, prior: Prior, rect: Rect) -> Option<MeasureResult> {
+    /// Measure from `prior` reading only the pixels of `rects` (the rest of `frame` may be
+    /// stale): the same result as [`Measurer::measure`] whenever it returns one. None when the
+    /// measurement would read outside them or needs the whole-region search: render the full
+    /// frame then.
+    pub fn measure_within(
+        &self,
+        frame: &Frame,
+        prior: Prior,
+        rects: &[Rect],
+    ) -> Option<MeasureResult> {
         if frame.dimensions() != (self.camera.model.width_px, self.camera.model.height_px) {
             return Some(self.measure(frame, Some(prior)));
         }
         let limit = ReadLimit {
-            rect,
+            rects: rects.to_vec(),
             escaped: std::cell::Cell::new(false),
         };
         let result = self.measure_from_limited(frame, prior, false, Some(&limit));
@@ -97,17 +112,18 @@ impl Measurer {
 /// The pixels a windowed measurement may read, and whether it tried to read others.
 #[derive(Debug)]
 pub(super) struct ReadLimit {
-    pub(super) rect: Rect,
+    pub(super) rects: Vec<Rect>,
     pub(super) escaped: std::cell::Cell<bool>,
 }
 
 impl ReadLimit {
-    /// Whether the straight profile from `a` to `b` reads only pixels of the rectangle (a
+    /// Whether the straight profile from `a` to `b` reads only pixels of one rectangle (a
     /// bilinear sample at p reads floor(p) and its right and lower neighbours).
     pub(super) fn holds(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        let r = &self.rect;
-        [a, b]
-            .iter()
-            .all(|p| r.contains(p.x, p.y) && r.contains(p.x + 1.0, p.y + 1.0))
+        self.rects.iter().any(|r| {
+            [a, b]
+                .iter()
+                .all(|p| r.contains(p.x, p.y) && r.contains(p.x + 1.0, p.y + 1.0))
+        })
     }
 }

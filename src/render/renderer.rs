@@ -52,7 +52,8 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
     ) -> Option<SignalWindow> {
-        self.signal_window(camera, blade, scene, station_m, None)?;
+        let outline = self.outline(camera, blade, scene, station_m, None)?;
+        self.signal_in(scene, &outline, None)?;
         let win = self.window?;
         let mut signal = vec![0.0; win.width * win.height];
         let src = if scene.psf_sigma_px > 0.0 {
@@ -88,9 +89,11 @@ impl Renderer {
         self.render_region(camera, blade, scene, station_m, seed, None, frame);
     }
 
-    /// Render only the pixels of `rect` (clipped to the frame) into `frame`, leaving the others as
-    /// they were: bit for bit the same values as those pixels of [`Renderer::render_into`] (the
-    /// noise is counter-based, the blade's coverage exact in any window).
+    /// Render only the pixels of `rects` (each clipped to the frame) into `frame`, leaving the
+    /// others as they were: bit for bit the same values as those pixels of
+    /// [`Renderer::render_into`] (the noise is counter-based, the blade's coverage exact in any
+    /// window; a pixel in two rectangles is written twice, the same both times). The outline is
+    /// computed once for all of them.
     #[allow(clippy::too_many_arguments)]
     pub fn render_window_into(
         &mut self,
@@ -99,10 +102,10 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
         seed: u64,
-        rect: Rect,
+        rects: &[Rect],
         frame: &mut Frame,
     ) {
-        self.render_region(camera, blade, scene, station_m, seed, Some(rect), frame);
+        self.render_region(camera, blade, scene, station_m, seed, Some(rects), frame);
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -113,7 +116,7 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
         seed: u64,
-        rect: Option<Rect>,
+        rects: Option<&[Rect]>,
         frame: &mut Frame,
     ) {
         let (fw, fh) = (camera.model.width_px, camera.model.height_px);
@@ -127,61 +130,20 @@ impl Renderer {
             width: fw,
             height: fh,
         };
-        let r = rect.map_or(full, |r| r.clipped(fw, fh));
-        let (rx0, ry0) = (r.x0 as usize, r.y0 as usize);
-        let (rx1, ry1) = (rx0 + r.width as usize, ry0 + r.height as usize);
-        let in_view = self
-            .signal_window(camera, blade, scene, station_m, rect.map(|_| r))
-            .is_some();
+        let clips: Vec<Rect> = match rects {
+            None => vec![full],
+            Some(rs) => rs
+                .iter()
+                .map(|r| r.clipped(fw, fh))
+                .filter(|r| r.width > 0 && r.height > 0)
+                .collect(),
+        };
+        if clips.is_empty() {
+            return;
+        }
         let sensor = scene.sensor;
         let data: &mut [u16] = frame;
-        if scene.noise {
-            if self.sky.as_ref().map(|(s, _)| *s) != Some(sensor) {
-                self.sky = Some((sensor, sensor.sky_table()));
-            }
-            let table = match &self.sky {
-                Some((_, t)) => t.as_slice(),
-                None => unreachable!("set above"),
-            };
-            // Sky: pixel i takes 12 bits of the draw for group i / 5.
-            if r == full {
-                let mut chunks = data.chunks_exact_mut(5);
-                for (g, chunk) in (&mut chunks).enumerate() {
-                    let bits = counter_bits(seed, STREAM_SKY, g as u64);
-                    chunk[0] = table[(bits & 0xFFF) as usize];
-                    chunk[1] = table[((bits >> 12) & 0xFFF) as usize];
-                    chunk[2] = table[((bits >> 24) & 0xFFF) as usize];
-                    chunk[3] = table[((bits >> 36) & 0xFFF) as usize];
-                    chunk[4] = table[((bits >> 48) & 0xFFF) as usize];
-                }
-                let done = (w * h / 5) * 5;
-                let rest = chunks.into_remainder();
-                let bits = counter_bits(seed, STREAM_SKY, (done / 5) as u64);
-                for (k, px) in rest.iter_mut().enumerate() {
-                    *px = table[((bits >> (12 * k)) & 0xFFF) as usize];
-                }
-            } else {
-                // The same draws as the whole frame's, one per group of five pixels.
-                for v in ry0..ry1 {
-                    let (start, end) = (v * w + rx0, v * w + rx1);
-                    let mut i = start;
-                    while i < end {
-                        let (group, first) = (i / 5, i % 5);
-                        let bits = counter_bits(seed, STREAM_SKY, group as u64);
-                        let stop = end.min((group + 1) * 5);
-                        for (k, px) in data[i..stop].iter_mut().enumerate() {
-                            *px = table[((bits >> (12 * (first + k))) & 0xFFF) as usize];
-                        }
-                        i = stop;
-                    }
-                }
-            }
-        } else {
-            let dark = sensor.quantise(sensor.dark_offset_dn);
-            for v in ry0..ry1 {
-                data[v * w + rx0..v * w + rx1].fill(dark);
-            }
-        }
+        self.sky_into(scene, seed, &clips, full, data);
         let put = |data: &mut [u16], u: usize, v: usize, signal: f64| {
             let i = v * w + u;
             data[i] = if scene.noise {
@@ -193,22 +155,43 @@ impl Renderer {
                 sensor.quantise(sensor.dark_offset_dn + signal)
             };
         };
-        let window = if in_view { self.window } else { None };
-        if let Some(win) = window {
-            let src = if scene.psf_sigma_px > 0.0 {
-                &self.out
-            } else {
-                &self.signal
-            };
-            for (row, &(a, b)) in self.spans.iter().enumerate() {
-                let v = win.y0 as usize + row;
-                if v < ry0 || v >= ry1 {
+        // The blade: one outline (sampled finely over the rows the clips need, with the PSF's
+        // reach), then each clip's signal.
+        let margin = psf_radius(scene) as i64 + 1;
+        let rows = rects.map(|_| {
+            let top = clips.iter().map(|c| c.y0 as i64).min().unwrap_or(0);
+            let bottom = clips
+                .iter()
+                .map(|c| (c.y0 + c.height) as i64)
+                .max()
+                .unwrap_or(0);
+            ((top - margin) as f64 - 0.5, (bottom + margin) as f64 - 0.5)
+        });
+        if let Some(outline) = self.outline(camera, blade, scene, station_m, rows) {
+            for clip in &clips {
+                let restrict = rects.map(|_| *clip);
+                if self.signal_in(scene, &outline, restrict).is_none() {
                     continue;
                 }
-                for c in a..b.max(a) {
-                    let u = win.x0 as usize + c;
-                    if u >= rx0 && u < rx1 {
-                        put(data, u, v, src.get(row, c));
+                let Some(win) = self.window else { continue };
+                let (rx0, ry0) = (clip.x0 as usize, clip.y0 as usize);
+                let (rx1, ry1) = (rx0 + clip.width as usize, ry0 + clip.height as usize);
+                let src = if scene.psf_sigma_px > 0.0 {
+                    &self.out
+                } else {
+                    &self.signal
+                };
+                for (row, &(a, b)) in self.spans.iter().enumerate() {
+                    let v = win.y0 as usize + row;
+                    if v < ry0 || v >= ry1 {
+                        continue;
+                    }
+                    let (c0, c1) = (
+                        a.max(rx0.saturating_sub(win.x0 as usize)),
+                        b.min(rx1.saturating_sub(win.x0 as usize)),
+                    );
+                    for c in c0..c1.max(c0) {
+                        put(data, win.x0 as usize + c, v, src.get(row, c));
                     }
                 }
             }
@@ -235,7 +218,13 @@ impl Renderer {
             for dv in -2..=2 {
                 for du in -2..=2 {
                     let (u, v) = (cu + du, cv + dv);
-                    if u < rx0 as i64 || v < ry0 as i64 || u >= rx1 as i64 || v >= ry1 as i64 {
+                    let held = clips.iter().any(|c| {
+                        u >= c.x0 as i64
+                            && v >= c.y0 as i64
+                            && u < (c.x0 + c.width) as i64
+                            && v < (c.y0 + c.height) as i64
+                    });
+                    if !held {
                         continue;
                     }
                     let d2 = (u as f64 - su).powi(2) + (v as f64 - sv).powi(2);
@@ -248,6 +237,74 @@ impl Renderer {
                 }
             }
         }
+    }
+
+    /// The sky (dark offset and read noise) into the pixels of `clips`: pixel i takes 12 bits of
+    /// the draw for group i / 5, so any window draws what the whole frame does.
+    fn sky_into(&mut self, scene: &Scene, seed: u64, clips: &[Rect], full: Rect, data: &mut [u16]) {
+        let sensor = scene.sensor;
+        let w = full.width as usize;
+        if !scene.noise {
+            let dark = sensor.quantise(sensor.dark_offset_dn);
+            for c in clips {
+                let (x0, x1) = (c.x0 as usize, (c.x0 + c.width) as usize);
+                for v in c.y0 as usize..(c.y0 + c.height) as usize {
+                    data[v * w + x0..v * w + x1].fill(dark);
+                }
+            }
+            return;
+        }
+        if self.sky.as_ref().map(|(s, _)| *s) != Some(sensor) {
+            self.sky = Some((sensor, sensor.sky_table()));
+        }
+        let Some((_, table)) = &self.sky else {
+            return;
+        };
+        for c in clips {
+            if *c == full {
+                let len = data.len();
+                let mut chunks = data.chunks_exact_mut(5);
+                for (g, chunk) in (&mut chunks).enumerate() {
+                    let bits = counter_bits(seed, STREAM_SKY, g as u64);
+                    chunk[0] = table[(bits & 0xFFF) as usize];
+                    chunk[1] = table[((bits >> 12) & 0xFFF) as usize];
+                    chunk[2] = table[((bits >> 24) & 0xFFF) as usize];
+                    chunk[3] = table[((bits >> 36) & 0xFFF) as usize];
+                    chunk[4] = table[((bits >> 48) & 0xFFF) as usize];
+                }
+                let done = (len / 5) * 5;
+                let rest = chunks.into_remainder();
+                let bits = counter_bits(seed, STREAM_SKY, (done / 5) as u64);
+                for (k, px) in rest.iter_mut().enumerate() {
+                    *px = table[((bits >> (12 * k)) & 0xFFF) as usize];
+                }
+                continue;
+            }
+            // The same draws as the whole frame's, one per group of five pixels.
+            let (x0, x1) = (c.x0 as usize, (c.x0 + c.width) as usize);
+            for v in c.y0 as usize..(c.y0 + c.height) as usize {
+                let (start, end) = (v * w + x0, v * w + x1);
+                let mut i = start;
+                while i < end {
+                    let (group, first) = (i / 5, i % 5);
+                    let bits = counter_bits(seed, STREAM_SKY, group as u64);
+                    let stop = end.min((group + 1) * 5);
+                    for (k, px) in data[i..stop].iter_mut().enumerate() {
+                        *px = table[((bits >> (12 * (first + k))) & 0xFFF) as usize];
+                    }
+                    i = stop;
+                }
+            }
+        }
+    }
+}
+
+/// The PSF's truncation radius (px): 3 sigma, none without a PSF.
+fn psf_radius(scene: &Scene) -> usize {
+    if scene.psf_sigma_px > 0.0 {
+        (3.0 * scene.psf_sigma_px).ceil() as usize
+    } else {
+        0
     }
 }
 
@@ -300,32 +357,38 @@ struct Window {
     height: usize,
 }
 
+/// The blade's outline for one frame: its polygons, the pixel box they cover (with the PSF's
+/// margin) and the PSF's radius.
+struct Outline {
+    polys: super::polygons::Polygons,
+    /// Columns x0..x1, rows y0..y1 (clamped to the frame).
+    x0: i64,
+    y0: i64,
+    x1: i64,
+    y1: i64,
+    radius: usize,
+}
+
+impl Outline {
+    fn margin(&self) -> i64 {
+        self.radius as i64 + 1
+    }
+}
+
 impl Renderer {
-    /// Compute the window's signal into the scratch buffers (`signal`, blurred into `out`).
-    fn signal_window(
+    /// The blade's outline, sampled finely where it may cross `rows` (all of it without), and
+    /// the stars' exclusion box into `blade_box`. None when nothing of the blade is in the frame.
+    fn outline(
         &mut self,
         camera: &MountedCamera,
         blade: &DeformedBlade,
         scene: &Scene,
         station_m: f64,
-        clip: Option<Rect>,
-    ) -> Option<()> {
-        self.window = None;
+        rows: Option<(f64, f64)>,
+    ) -> Option<Outline> {
         self.blade_box = None;
-        let radius = if scene.psf_sigma_px > 0.0 {
-            (3.0 * scene.psf_sigma_px).ceil() as usize
-        } else {
-            0
-        };
+        let radius = psf_radius(scene);
         let margin = radius as i64 + 1;
-        // The rows whose pixels the clip's pixels need (the PSF's reach around it): the outline
-        // is sampled finely only where it may cross them.
-        let rows = clip.map(|r| {
-            (
-                (r.y0 as i64 - margin) as f64 - 0.5,
-                ((r.y0 + r.height) as i64 + margin) as f64 - 0.5,
-            )
-        });
         let polys = polygons(camera, blade, scene, station_m, rows)?;
         let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
         let (mut xmin, mut ymin, mut xmax, mut ymax) = (
@@ -340,10 +403,10 @@ impl Renderer {
             ymin = ymin.min(p.y);
             ymax = ymax.max(p.y);
         }
-        let mut x0 = ((xmin.floor() as i64) - margin).clamp(0, w);
-        let mut x1 = ((xmax.ceil() as i64) + margin + 1).clamp(0, w);
-        let mut y0 = ((ymin.floor() as i64) - margin).clamp(0, h);
-        let mut y1 = ((ymax.ceil() as i64) + margin + 1).clamp(0, h);
+        let x0 = ((xmin.floor() as i64) - margin).clamp(0, w);
+        let x1 = ((xmax.ceil() as i64) + margin + 1).clamp(0, w);
+        let y0 = ((ymin.floor() as i64) - margin).clamp(0, h);
+        let y1 = ((ymax.ceil() as i64) + margin + 1).clamp(0, h);
         if x1 <= x0 || y1 <= y0 {
             return None;
         }
@@ -364,6 +427,23 @@ impl Renderer {
             width: (bx1 - bx0) as usize,
             height: (by1 - by0) as usize,
         });
+        Some(Outline {
+            polys,
+            x0,
+            y0,
+            x1,
+            y1,
+            radius,
+        })
+    }
+
+    /// Compute the signal of the outline's pixels inside `clip` (and the PSF's reach around it;
+    /// all of them without) into the scratch buffers (`signal`, blurred into `out`) and `window`.
+    /// None when the clip holds none of the blade's pixels.
+    fn signal_in(&mut self, scene: &Scene, outline: &Outline, clip: Option<Rect>) -> Option<()> {
+        self.window = None;
+        let (mut x0, mut y0, mut x1, mut y1) = (outline.x0, outline.y0, outline.x1, outline.y1);
+        let (radius, margin) = (outline.radius, outline.margin());
         if let Some(r) = clip {
             // Only what the rectangle's pixels need: the rectangle and the PSF's reach around it
             // (the coverage is exact in any window, so those pixels come out the same).
@@ -375,6 +455,7 @@ impl Renderer {
                 return None;
             }
         }
+        let polys = &outline.polys;
         let (ww, wh) = ((x1 - x0) as usize, (y1 - y0) as usize);
         let (mem, tape_dn) = (scene.membrane_dn(), scene.tape_dn());
         // All polygons in one accumulation, weighted by their signal: body and tapes are disjoint,
@@ -388,7 +469,8 @@ impl Renderer {
             self.coverage.add_polygon_weighted(b, tape_dn - mem);
         }
         self.signal.prepare(ww, wh);
-        self.spans = vec![(0, 0); wh];
+        self.spans.clear();
+        self.spans.resize(wh, (0, 0));
         for r in 0..wh {
             if let Some((c0, deposits)) = self.coverage.row_deposits(r) {
                 let dst = self.signal.row(r, c0, c0 + deposits.len());

@@ -202,12 +202,12 @@ impl Sensor for ImageSensor<'_> {
         let prior = self.track.prior_for(index);
         let window = match prior {
             Some(prior) if !self.config.full_frames && !hooked => {
-                self.measurer.read_rect(prior).map(|rect| (prior, rect))
+                self.measurer.read_rects(prior).map(|rects| (prior, rects))
             }
             _ => None,
         };
         let mut windowed = None;
-        if let Some((prior, rect)) = window {
+        if let Some((prior, rects)) = window {
             let t0 = Instant::now();
             self.renderer.render_window_into(
                 &self.measurer.camera,
@@ -215,11 +215,11 @@ impl Sensor for ImageSensor<'_> {
                 &self.config.scene,
                 station_m,
                 seed,
-                rect,
+                &rects,
                 &mut self.frame,
             );
             let t1 = Instant::now();
-            windowed = self.measurer.measure_within(&self.frame, prior, rect);
+            windowed = self.measurer.measure_within(&self.frame, prior, &rects);
             let t2 = Instant::now();
             self.times.render_s += (t1 - t0).as_secs_f64();
             self.times.measure_s += (t2 - t1).as_secs_f64();
