@@ -124,6 +124,7 @@ impl Distortion {
     }
 
     /// Apply distortion to normalised image coordinates (x/z, y/z).
+    #[inline]
     pub fn distort(&self, normalised: Point2<f64>) -> Point2<f64> {
         let (x, y) = (normalised.x, normalised.y);
         let r2 = x * x + y * y;
@@ -356,6 +357,7 @@ impl CameraModel {
 
     /// Project a point in the camera frame to pixels, whether or not it lands inside the image.
     /// Fails only for points on or behind the image plane.
+    #[inline]
     pub fn project_unbounded(
         &self,
         point_in_camera: &Point3<f64>,
@@ -419,6 +421,7 @@ pub struct BladeProjector<'a> {
 
 impl BladeProjector<'_> {
     /// Project a blade-frame point whether or not it lands inside the image.
+    #[inline]
     pub fn pixel_unbounded(
         &self,
         point_in_blade: &Point3<f64>,

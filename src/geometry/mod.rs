@@ -62,6 +62,7 @@ impl Coning {
 
     /// The blade-frame point at span `r_m`, chordwise coordinate `s_m` (+c/2 leading edge), of a
     /// section twisted by `theta_rad` about the coned span axis (Eq. 4.2 applied locally).
+    #[inline]
     pub fn section_point(&self, r_m: f64, s_m: f64, theta_rad: f64) -> Point3<f64> {
         let w = self.deflection_m(r_m);
         let slope = self.slope_rad(r_m);

@@ -58,13 +58,14 @@ impl Measurer {
     ) -> (LmResult<Params>, Vec<Point2<f64>>, Vec<Point2<f64>>) {
         let fit = self.fit(&le, &te, start);
         let r = &fit.residuals;
-        if r.len() != le.len() + te.len() {
+        if r.is_empty() || r.len() != le.len() + te.len() {
             return (fit, le, te);
         }
         let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
-        abs.sort_by(f64::total_cmp);
-        let cut = (4.0 * 1.4826 * abs[abs.len() / 2]).max(0.3);
-        if abs.last().is_none_or(|&worst| worst <= cut) {
+        let worst = abs.iter().copied().max_by(f64::total_cmp).unwrap_or(0.0);
+        let mid = abs.len() / 2;
+        let cut = (4.0 * 1.4826 * *abs.select_nth_unstable_by(mid, f64::total_cmp).1).max(0.3);
+        if worst <= cut {
             return (fit, le, te);
         }
         let keep = |pts: &[Point2<f64>], res: &[f64]| -> Vec<Point2<f64>> {
