@@ -4,7 +4,8 @@
 //! timed too) against a baseline written
 //! with OpenCV calls as a user would write it (the blade's outline filled anti-aliased with
 //! `fill_poly` into an 8-bit frame, `randn` noise, then Canny and `fit_line` in the station's region
-//! of interest). Prints both mean times and their ratio. Run: `cargo bench --bench loop`.
+//! of interest). Five rounds alternate the two; prints the median time of each, their ratio and
+//! the ranges. Run: `cargo bench --bench loop`.
 //!
 //! The baseline's twist estimate (from the fitted edge lines' separation at the station) is a
 //! timing stand-in: it is returned so the work is not optimised away, not scored.
@@ -21,6 +22,7 @@ use opencv::core::{self, Mat, Point, Point2f, Rect, Scalar, Vector};
 use opencv::prelude::*;
 
 const FRAMES: usize = 120;
+const ROUNDS: usize = 5;
 
 fn main() -> opencv::Result<()> {
     let s = Scenario::default();
@@ -88,8 +90,6 @@ fn main() -> opencv::Result<()> {
             whole.get(),
         )
     };
-    let (whole_ms, _, _) = time_ours(false);
-    let (ours_ms, ours_render_ms, ours_whole) = time_ours(true);
 
     // The OpenCV baseline.
     let (w, h) = (camera.model.width_px as i32, camera.model.height_px as i32);
@@ -184,19 +184,62 @@ fn main() -> opencv::Result<()> {
         let width = ((a[2] - c[2]).powi(2) + (a[3] - c[3]).powi(2)).sqrt() as f64;
         Ok((width / zero_width).clamp(-1.0, 1.0).acos())
     };
-    for b in blades.iter().take(10) {
-        black_box(run_baseline(b)?);
+    let mut time_baseline = || -> opencv::Result<f64> {
+        for b in blades.iter().take(10) {
+            black_box(run_baseline(b)?);
+        }
+        let t = Instant::now();
+        for b in blades.iter().skip(10) {
+            black_box(run_baseline(b)?);
+        }
+        Ok(1e3 * t.elapsed().as_secs_f64() / FRAMES as f64)
+    };
+    // Rounds alternate the two, so both see the same state of the machine (its clock and cache
+    // vary between runs by 20 %); each figure is the median over the rounds.
+    let (mut ours, mut renders, mut wholes, mut baselines, mut ratios) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut needed_whole = 0;
+    for _ in 0..ROUNDS {
+        let (ms, render_ms, whole) = time_ours(true);
+        let (whole_ms, _, _) = time_ours(false);
+        let base_ms = time_baseline()?;
+        ours.push(ms);
+        renders.push(render_ms);
+        wholes.push(whole_ms);
+        baselines.push(base_ms);
+        ratios.push(base_ms / ms);
+        needed_whole += whole;
     }
-    let t = Instant::now();
-    for b in blades.iter().skip(10) {
-        black_box(run_baseline(b)?);
-    }
-    let baseline_ms = 1e3 * t.elapsed().as_secs_f64() / FRAMES as f64;
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        format!("{lo:.3}-{hi:.3}")
+    };
+    println!("{ROUNDS} alternating rounds of {FRAMES} frames each; medians (range)");
     println!(
-        "heliotwist frame (window render + measure with prior): {ours_ms:.3} ms (render {ours_render_ms:.3} ms; {ours_whole} of {FRAMES} frames needed the whole frame)"
+        "heliotwist frame (window render + measure with prior): {:.3} ms ({}; render {:.3} ms; {needed_whole} of {} frames needed the whole frame)",
+        median(&mut ours),
+        range(&ours),
+        median(&mut renders),
+        ROUNDS * FRAMES
     );
-    println!("heliotwist frame, whole-frame render: {whole_ms:.3} ms");
-    println!("OpenCV baseline (fill_poly AA, randn, Canny, fit_line): {baseline_ms:.3} ms");
-    println!("ratio baseline / heliotwist: {:.1}", baseline_ms / ours_ms);
+    println!(
+        "heliotwist frame, whole-frame render: {:.3} ms",
+        median(&mut wholes)
+    );
+    println!(
+        "OpenCV baseline (fill_poly AA, randn, Canny, fit_line): {:.3} ms ({})",
+        median(&mut baselines),
+        range(&baselines)
+    );
+    println!(
+        "ratio baseline / heliotwist: {:.1} ({})",
+        median(&mut ratios),
+        range(&ratios)
+    );
     Ok(())
 }

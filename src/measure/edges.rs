@@ -260,9 +260,13 @@ fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
 /// checks (truncation is the floor for non-negative coordinates).
 #[inline]
 fn bilinear_inside(values: &[u16], width: usize, height: usize, u: f64, v: f64) -> f64 {
-    let (x, y) = ((u as usize).min(width - 2), (v as usize).min(height - 2));
+    // Through i32 (a frame is far narrower than 2^31 px): a cheaper conversion than to usize.
+    let (x, y) = (
+        (u as i32).min(width as i32 - 2),
+        (v as i32).min(height as i32 - 2),
+    );
     let (fx, fy) = (u - x as f64, v - y as f64);
-    let i = y * width + x;
+    let i = y as usize * width + x as usize;
     let (a, b) = (values[i] as f64, values[i + 1] as f64);
     let (c, d) = (values[i + width] as f64, values[i + width + 1] as f64);
     (1.0 - fy) * ((1.0 - fx) * a + fx * b) + fy * ((1.0 - fx) * c + fx * d)
