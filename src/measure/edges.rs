@@ -59,10 +59,7 @@ impl Measurer {
             if !(inside_frame(&first, width, height) && inside_frame(&last, width, height)) {
                 continue;
             }
-            for (v, &tau) in profile.iter_mut().zip(&taus) {
-                let p = c + normal * tau;
-                *v = bilinear_inside(raw, width, height, p.x, p.y);
-            }
+            sample_profile(raw, width, height, c, normal, &taus, &mut profile);
             saturated.1 += 1;
             if profile[0] >= max - 0.5 {
                 saturated.0 += 1;
@@ -254,6 +251,24 @@ fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
         && p.y >= 0.0
         && p.x <= (width - 1) as f64
         && p.y <= (height - 1) as f64
+}
+
+/// The profile's samples at `c + normal * tau` for each `tau`, every point inside the frame. Its
+/// own function, so its tight loop keeps its values in registers.
+#[inline(never)]
+fn sample_profile(
+    raw: &[u16],
+    width: usize,
+    height: usize,
+    c: Point2<f64>,
+    normal: Vector2<f64>,
+    taus: &[f64],
+    profile: &mut [f64],
+) {
+    for (v, &tau) in profile.iter_mut().zip(taus) {
+        let p = c + normal * tau;
+        *v = bilinear_inside(raw, width, height, p.x, p.y);
+    }
 }
 
 /// [`bilinear`] at a point known to be inside (see [`inside_frame`]): the same value, without the
