@@ -297,17 +297,22 @@ struct Foot {
 /// it passed and their neighbours; without one, every segment is tried.
 fn distance_to_polyline(curve: &[Point2<f64>], q: &Point2<f64>, hint: Option<usize>) -> Foot {
     let segments = curve.len().saturating_sub(1);
-    // (clamped distance, foot)
-    let at = |i: usize| {
+    // The squared distance to segment i (clamped to it) and the parameter of the foot; the
+    // nearest segment's foot is then built once.
+    let near = |i: usize| {
         let (a, b) = (curve[i], curve[i + 1]);
         let d = b - a;
         let len2 = d.norm_squared();
         if len2 == 0.0 {
             return None;
         }
-        let t_raw = (q - a).dot(&d) / len2;
-        let t = t_raw.clamp(0.0, 1.0);
-        let left = Vector2::new(-d.y, d.x) / len2.sqrt();
+        let t = ((q - a).dot(&d) / len2).clamp(0.0, 1.0);
+        Some(((q - (a + d * t)).norm_squared(), t))
+    };
+    let foot = |i: usize, t: f64| {
+        let (a, b) = (curve[i], curve[i + 1]);
+        let d = b - a;
+        let left = Vector2::new(-d.y, d.x) / d.norm();
         let off = q - (a + d * t);
         let dist = off.norm();
         // The distance to the polyline itself (clamped to the segment), signed by the side: a
@@ -319,27 +324,18 @@ fn distance_to_polyline(curve: &[Point2<f64>], q: &Point2<f64>, hint: Option<usi
         } else {
             left
         };
-        let foot = Foot {
+        Foot {
             signed: sign * dist,
             segment: i,
             t,
             normal,
-        };
-        Some((dist, foot, t_raw))
+        }
     };
-    let mut best = (
-        f64::INFINITY,
-        Foot {
-            signed: f64::INFINITY,
-            segment: 0,
-            t: 0.0,
-            normal: Vector2::zeros(),
-        },
-    );
+    let mut best: Option<(f64, usize, f64)> = None;
     let mut consider = |i: usize| {
-        if let Some((dist, foot, _)) = at(i) {
-            if dist < best.0 {
-                best = (dist, foot);
+        if let Some((dist2, t)) = near(i) {
+            if best.is_none_or(|(b, _, _)| dist2 < b) {
+                best = Some((dist2, i, t));
             }
         }
     };
@@ -369,7 +365,15 @@ fn distance_to_polyline(curve: &[Point2<f64>], q: &Point2<f64>, hint: Option<usi
     for i in range {
         consider(i);
     }
-    best.1
+    match best {
+        Some((_, i, t)) => foot(i, t),
+        None => Foot {
+            signed: f64::INFINITY,
+            segment: 0,
+            t: 0.0,
+            normal: Vector2::zeros(),
+        },
+    }
 }
 
 #[cfg(test)]
