@@ -236,10 +236,12 @@ fn main() -> opencv::Result<()> {
         median(&mut baselines),
         range(&baselines)
     );
+    let each: Vec<String> = ratios.iter().map(|r| format!("{r:.1}")).collect();
     println!(
-        "ratio baseline / heliotwist: {:.1} ({})",
+        "ratio baseline / heliotwist: {:.1} ({}; rounds {})",
         median(&mut ratios),
-        range(&ratios)
+        range(&ratios),
+        each.join(" ")
     );
     Ok(())
 }
