@@ -32,7 +32,6 @@ impl Measurer {
                 iterations: 0,
                 residuals: Vec::new(),
                 normal_matrix: Matrix4::zeros(),
-                jacobian: Vec::new(),
             };
         };
         let spans = [spans.0, spans.1];

@@ -16,9 +16,6 @@ pub struct LmResult<P> {
     /// `J^T J` of the last Jacobian computed (at the end, or one converged step before it), in
     /// the step's units: its inverse times the residual variance is the parameters' covariance.
     pub normal_matrix: Matrix4<f64>,
-    /// The Jacobian rows (step units) behind `normal_matrix`, one per residual; empty when the
-    /// fit has none.
-    pub jacobian: Vec<Vector4<f64>>,
 }
 
 /// A step that improves the cost by less than this fraction of it ends the fit. For a least-squares
@@ -85,7 +82,6 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
     let mut iterations = 0;
     let rms = |cost: f64, n: usize| (cost / n.max(1) as f64).sqrt();
     let mut normal_matrix = Matrix4::zeros();
-    let mut last_jacobian = Vec::new();
     for _ in 0..30 {
         iterations += 1;
         let Some(jac) = jacobian(&p, &r, &aux).filter(|j| j.len() == r.len()) else {
@@ -95,7 +91,6 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                 iterations,
                 residuals: Vec::new(),
                 normal_matrix,
-                jacobian: Vec::new(),
             };
         };
         let mut jtj = Matrix4::zeros();
@@ -105,7 +100,6 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
             jtr += jv * *res;
         }
         normal_matrix = jtj;
-        last_jacobian = jac;
         let mut improved = false;
         for _ in 0..8 {
             let mut a = jtj;
@@ -132,7 +126,6 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                         iterations,
                         residuals: r,
                         normal_matrix,
-                        jacobian: last_jacobian,
                     };
                 }
                 break;
@@ -149,7 +142,6 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
         iterations,
         residuals: r,
         normal_matrix,
-        jacobian: last_jacobian,
     }
 }
 
@@ -163,52 +155,6 @@ impl<P> LmResult<P> {
         let var = self.normal_matrix.try_inverse()?[(j, j)] * variance;
         (var.is_finite() && var >= 0.0).then(|| var.sqrt())
     }
-
-    /// The standard error of parameter `j` allowing for residuals of unequal variance and
-    /// correlated with their neighbours: the sandwich `A^-1 M A^-1` with `A = J^T J` and `M` the
-    /// Newey-West estimate `sum_i sum_l w_l J_i r_i r_{i+l} J_{i+l}^T` over pairs up to `L` rows
-    /// apart within each of `runs` (consecutive rows along one edge), Bartlett weights
-    /// `w_l = 1 - l / (L + 1)`, times n / (n - 4). `L` is `lag(run length)`: [`newey_west_lag`]
-    /// for the usual rule, `|_| 0` for White's heteroscedasticity-consistent estimate. None when
-    /// the normal matrix is singular or the Jacobian does not match the residuals.
-    pub fn sigma_correlated(
-        &self,
-        j: usize,
-        runs: &[std::ops::Range<usize>],
-        lag: impl Fn(usize) -> usize,
-    ) -> Option<f64> {
-        let (r, jac) = (&self.residuals, &self.jacobian);
-        if r.len() != jac.len() || r.len() <= 4 || j >= 4 {
-            return None;
-        }
-        // Only row j of A^-1 enters: var_j = a^T M a with a = A^-1 e_j, so each row reduces to
-        // the scalar u_i = (a . J_i) r_i.
-        let a = self.normal_matrix.try_inverse()?.column(j).into_owned();
-        let u: Vec<f64> = jac.iter().zip(r).map(|(ji, ri)| a.dot(ji) * ri).collect();
-        let mut var = 0.0;
-        for run in runs {
-            let u = u.get(run.clone())?;
-            let lag = lag(u.len());
-            for l in 0..=lag.min(u.len().saturating_sub(1)) {
-                let w = if l == 0 {
-                    1.0
-                } else {
-                    2.0 * (1.0 - l as f64 / (lag + 1) as f64)
-                };
-                var += w * u.iter().zip(&u[l..]).map(|(x, y)| x * y).sum::<f64>();
-            }
-        }
-        let n = r.len() as f64;
-        let var = var * n / (n - 4.0);
-        (var.is_finite() && var >= 0.0).then(|| var.sqrt())
-    }
-}
-
-/// The Newey-West bandwidth rule of thumb for the Bartlett kernel, `floor(4 (n / 100)^(2/9))`
-/// (Newey and West 1994, "Automatic lag selection in covariance matrix estimation"): 4 for the
-/// 100-270 points of one edge.
-pub fn newey_west_lag(n: usize) -> usize {
-    (4.0 * (n as f64 / 100.0).powf(2.0 / 9.0)).floor() as usize
 }
 
 #[cfg(test)]
@@ -238,64 +184,5 @@ mod tests {
         );
         assert!((fit.params - truth).abs().max() < 1e-7, "{:?}", fit.params);
         assert!(fit.rms < 1e-9);
-    }
-
-    /// A cubic fitted to 200 points whose noise is a moving average z_i + 0.8 z_(i-1) (correlation
-    /// rho = 0.8 / 1.64 = 0.49 between neighbours, none beyond): the textbook covariance, which
-    /// assumes independent residuals, is low by the long-run factor 1 + 2 rho = 1.98 (asserted
-    /// below 0.6 of the observed variance); the Newey-West estimate at lag 4 keeps the Bartlett
-    /// weight 2 (1 - 1/5) = 1.6 of the lag-1 term's 2, so its expectation is
-    /// (1 + 1.6 rho) / (1 + 2 rho) = 0.90 of the truth. Over 2000 draws the mean estimate is
-    /// within 0.08 of that (the observed variance's sampling error is 3 %, and the residuals of
-    /// a 4-parameter fit are a little smaller than the noise).
-    #[test]
-    fn newey_west_sigma_follows_correlated_noise() {
-        let xs: Vec<f64> = (0..200).map(|i| i as f64 / 100.0 - 1.0).collect();
-        let model = |p: &Vector4<f64>, x: f64| p[0] + p[1] * x + p[2] * x * x + p[3] * x * x * x;
-        // xorshift64* and Box-Muller, independent of the crate's generators.
-        let mut state = 0x2545_F491_4F6C_DD1Du64;
-        let mut uniform = || {
-            state ^= state >> 12;
-            state ^= state << 25;
-            state ^= state >> 27;
-            ((state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let mut normal = || {
-            let (a, b) = (uniform(), uniform());
-            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-        };
-        let (mut est, mut hac, mut textbook) = (Vec::new(), 0.0, 0.0);
-        let draws = 2000;
-        for _ in 0..draws {
-            let z: Vec<f64> = (0..=xs.len()).map(|_| normal()).collect();
-            let ys: Vec<f64> = (0..xs.len()).map(|i| z[i + 1] + 0.8 * z[i]).collect();
-            let residuals = |p: &Vector4<f64>| {
-                let r: Vec<f64> = xs.iter().zip(&ys).map(|(&x, y)| model(p, x) - y).collect();
-                let cost = r.iter().map(|v| v * v).sum();
-                (r, cost)
-            };
-            let fit = levenberg_marquardt(Vector4::zeros(), [1e-6; 4], |p, d| p + d, residuals);
-            est.push(fit.params[0]);
-            let s = fit
-                .sigma_correlated(0, &[0..xs.len()], newey_west_lag)
-                .expect("sigma");
-            hac += s * s / draws as f64;
-            let t = fit.sigma(0, xs.len()).expect("sigma");
-            textbook += t * t / draws as f64;
-        }
-        let mean = est.iter().sum::<f64>() / draws as f64;
-        let observed = est.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (draws - 1) as f64;
-        assert_eq!(newey_west_lag(xs.len()), 4);
-        let rho = 0.8 / (1.0 + 0.8 * 0.8);
-        let expected = (1.0 + 2.0 * (1.0 - 1.0 / 5.0) * rho) / (1.0 + 2.0 * rho);
-        assert!(
-            (hac / observed - expected).abs() < 0.08,
-            "Newey-West {hac} vs observed {observed}: {} (expected {expected})",
-            hac / observed
-        );
-        assert!(
-            textbook / observed < 0.6,
-            "textbook {textbook} vs observed {observed}"
-        );
     }
 }

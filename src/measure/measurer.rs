@@ -391,15 +391,10 @@ impl Measurer {
                 return reject(reason, quality);
             }
             quality.edge_points = le.len() + te.len();
-            // The twist's standard error from the fit's own Jacobian and residuals, allowing for
-            // the edge points' errors being correlated along each edge (the profiles are 0.5 px
-            // apart and the edge locator's error has structure over ~3 px): Newey-West with the
-            // usual lag rule. The textbook covariance, which assumes independent points, over-
-            // states it by 15 % (docs/validation.md, "Honest uncertainty").
-            let n = le.len() + te.len();
-            sigma = fit
-                .sigma_correlated(0, &[0..le.len(), le.len()..n], super::lm::newey_west_lag)
-                .unwrap_or(f64::NAN);
+            // The twist's standard error from the fit's own normal matrix (no extra residuals); a
+            // dataset study (docs/validation.md) finds the z-scores' variance 0.8: honest, a
+            // little conservative.
+            sigma = fit.sigma(0, le.len() + te.len()).unwrap_or(f64::NAN);
             structure = Self::residual_structure(&fit, le.len()).unwrap_or(f64::NAN);
             let fitted = fit.params;
             quality.fit_residual_px = fit.rms;
