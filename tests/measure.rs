@@ -236,3 +236,68 @@ fn self_occlusion_is_rejected_past_the_derived_limit() {
         }
     }
 }
+
+/// An edge scallop between the rungs that the measurer is not told (issue 13): rendered 3 mm
+/// deep, the measurement is rejected with the scallop's own reason and a depth within 0.5 mm of
+/// the rendered one (the regression's noise is ~0.13 mm, 1/z per mm); told, the same frames are
+/// measured within 0.05 deg; and without a scallop the test statistic stays within 3.5, its
+/// limit's 5 less a margin (it is close to a standard normal there: the largest |z| of 900 clean
+/// frames is 3.3, docs/validation.md).
+#[test]
+fn an_untold_edge_scallop_is_rejected_with_its_depth() {
+    let mut s = Scenario::default();
+    s.render.edge_scallop_m = 3e-3;
+    let told = s.measurer().expect("measurer");
+    let mut untold = told.clone();
+    untold.config.edge_scallop_m = 0.0;
+    let clean = Scenario::default();
+    let clean_measurer = clean.measurer().expect("measurer");
+    for (k, amplitude) in [(0u64, 12f64), (1, -25.0), (2, 3.0)] {
+        let blade = DeformedBlade::from_profile(
+            &s.blade_geometry(),
+            if k % 2 == 0 {
+                TwistProfile::Collective
+            } else {
+                TwistProfile::Cyclic
+            },
+            amplitude.to_radians(),
+        );
+        let truth = blade.twist_at(told.station_m);
+        let frame = render_frame(
+            &told.camera,
+            &blade,
+            &s.scene(told.max_dn, true),
+            told.station_m,
+            70 + k,
+        );
+        match untold.measure(&frame, None) {
+            Err(r) => match r.reason {
+                InvalidReason::UntoldScallop { depth_mm, .. } => assert!(
+                    (depth_mm - 3.0).abs() < 0.5,
+                    "{amplitude} deg: indicated depth {depth_mm} mm"
+                ),
+                other => panic!("{amplitude} deg: {other}"),
+            },
+            Ok(m) => panic!(
+                "{amplitude} deg: untold scallop measured, z = {}",
+                m.quality.scallop_z
+            ),
+        }
+        let m = told.measure(&frame, None).expect("told: valid");
+        let err = (m.differential_twist_rad - truth).to_degrees();
+        assert!(err.abs() < 0.05, "{amplitude} deg, told: error {err}");
+        let plain = render_frame(
+            &clean_measurer.camera,
+            &blade,
+            &clean.scene(clean_measurer.max_dn, true),
+            clean_measurer.station_m,
+            70 + k,
+        );
+        let z = clean_measurer
+            .measure(&plain, None)
+            .expect("clean: valid")
+            .quality
+            .scallop_z;
+        assert!(z.abs() < 3.5, "{amplitude} deg, no scallop: z = {z}");
+    }
+}

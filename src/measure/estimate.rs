@@ -101,6 +101,19 @@ pub enum InvalidReason {
         /// The largest accepted.
         max: f64,
     },
+    /// The edges sag between the rungs by more than the model is told (`[render] edge_scallop_m`):
+    /// the residuals carry the scallop's pattern (`measure::scallop`).
+    #[error("the edges sag between the rungs by about {depth_mm:.1} mm, the model assumes {assumed_mm:.1} mm (set [render] edge_scallop_m; scallop test z = {z:.1}, at most {max:.0} accepted)")]
+    UntoldScallop {
+        /// The depth the residuals indicate (mm; an underestimate).
+        depth_mm: f64,
+        /// The depth the measurer assumes (mm).
+        assumed_mm: f64,
+        /// The test statistic ([`Quality::scallop_z`]).
+        z: f64,
+        /// The largest |z| accepted.
+        max: f64,
+    },
     /// The edges are blurred beyond what the edge locator is validated for (the optics out of
     /// focus, motion smear): its error grows faster than the fit's sigma says.
     #[error("edges blurred to sigma {sigma_px:.2} px; the measurement holds to {max_px:.1} px")]
@@ -131,6 +144,10 @@ pub struct Quality {
     /// The fit's residual RMS over what the points' noise alone leaves (near 1 when the model
     /// describes the edges; see `measure::fit`).
     pub residual_structure: f64,
+    /// The test statistic for an edge scallop between the rungs that the model lacks: the
+    /// residuals' projection on a scallop's pattern over the points' noise (`measure::scallop`;
+    /// near zero without one).
+    pub scallop_z: f64,
 }
 
 /// A frame measured: the differential twist at the station and what the fit found with it.

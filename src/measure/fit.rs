@@ -32,6 +32,7 @@ impl Measurer {
                 iterations: 0,
                 residuals: Vec::new(),
                 normal_matrix: Matrix4::zeros(),
+                jacobian: Vec::new(),
             };
         };
         let spans = [spans.0, spans.1];
@@ -87,12 +88,21 @@ impl Measurer {
     /// when the model fits; an edge the model does not describe (a scallop it was not told, a tape
     /// boundary merged with the edge) raises it. None with too few points.
     pub(super) fn residual_structure(fit: &LmResult<Params>, leading: usize) -> Option<f64> {
-        const LAG: usize = 4;
         let r = &fit.residuals;
+        let noise = Self::residual_noise(r, leading)?;
+        let cost: f64 = r.iter().map(|v| v * v).sum();
+        let rms = (cost / r.len() as f64).sqrt();
+        Some(rms / noise)
+    }
+
+    /// The points' noise in residuals `r` whose first `leading` belong to the leading edge:
+    /// `sqrt(mean((r_i+4 - r_i)^2) / 2)` over each edge (see [`Measurer::residual_structure`]).
+    /// None with too few points or none.
+    pub(super) fn residual_noise(r: &[f64], leading: usize) -> Option<f64> {
+        const LAG: usize = 4;
         if leading <= LAG || r.len() <= leading + LAG {
             return None;
         }
-        let cost: f64 = r.iter().map(|v| v * v).sum();
         let (a, b) = r.split_at(leading);
         let (mut sum, mut count) = (0.0, 0usize);
         for edge in [a, b] {
@@ -102,8 +112,7 @@ impl Measurer {
             }
         }
         let noise = (sum / count as f64 / 2.0).sqrt();
-        let rms = (cost / r.len() as f64).sqrt();
-        (noise > 0.0).then(|| rms / noise)
+        (noise > 0.0).then_some(noise)
     }
 
     /// The spans of one edge's model-curve nodes for a fit from `start`: the curve reaches 10 px
@@ -111,7 +120,12 @@ impl Measurer {
     /// span, so the two sides need different lengths of blade), nodes at most 1.5 px apart (a
     /// chord then stays within 1e-4 px of the curve). The same spans serve every step of the fit:
     /// the model's nodes are material points of the edge.
-    fn curve_spans(&self, edge: Edge, pts: &[Point2<f64>], start: &Params) -> Option<Vec<f64>> {
+    pub(super) fn curve_spans(
+        &self,
+        edge: Edge,
+        pts: &[Point2<f64>],
+        start: &Params,
+    ) -> Option<Vec<f64>> {
         const MARGIN_PX: f64 = 10.0;
         let (q0, tangent) = self.edge_frame(edge, start)?;
         let along = |q: &Point2<f64>| (q - q0).dot(&tangent);
@@ -221,7 +235,7 @@ impl Measurer {
     /// Distances of the points to the model's projected edge curves (polylines through the nodes
     /// at `spans`), their squared sum, and the curves with each point's foot on them (for the
     /// Jacobian).
-    fn residuals(
+    pub(super) fn residuals(
         &self,
         le: &[Point2<f64>],
         te: &[Point2<f64>],
@@ -274,7 +288,7 @@ const FIT_PROBE: [f64; 4] = [1e-6, 1e-7, 1e-8, 1e-3];
 
 /// One edge's projected model curve in a residual evaluation: its nodes (px) and the foot of each
 /// edge point on it.
-struct ModelCurve {
+pub(super) struct ModelCurve {
     edge: Edge,
     nodes: Vec<Point2<f64>>,
     feet: Vec<Foot>,

@@ -16,6 +16,9 @@ pub struct LmResult<P> {
     /// `J^T J` of the last Jacobian computed (at the end, or one converged step before it), in
     /// the step's units: its inverse times the residual variance is the parameters' covariance.
     pub normal_matrix: Matrix4<f64>,
+    /// The Jacobian rows (step units) behind `normal_matrix`, one per residual; empty when the
+    /// fit has none.
+    pub jacobian: Vec<Vector4<f64>>,
 }
 
 /// A step that improves the cost by less than this fraction of it ends the fit. For a least-squares
@@ -82,6 +85,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
     let mut iterations = 0;
     let rms = |cost: f64, n: usize| (cost / n.max(1) as f64).sqrt();
     let mut normal_matrix = Matrix4::zeros();
+    let mut last_jacobian = Vec::new();
     for _ in 0..30 {
         iterations += 1;
         let Some(jac) = jacobian(&p, &r, &aux).filter(|j| j.len() == r.len()) else {
@@ -91,6 +95,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                 iterations,
                 residuals: Vec::new(),
                 normal_matrix,
+                jacobian: Vec::new(),
             };
         };
         let mut jtj = Matrix4::zeros();
@@ -100,6 +105,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
             jtr += jv * *res;
         }
         normal_matrix = jtj;
+        last_jacobian = jac;
         let mut improved = false;
         for _ in 0..8 {
             let mut a = jtj;
@@ -126,6 +132,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                         iterations,
                         residuals: r,
                         normal_matrix,
+                        jacobian: last_jacobian,
                     };
                 }
                 break;
@@ -142,6 +149,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
         iterations,
         residuals: r,
         normal_matrix,
+        jacobian: last_jacobian,
     }
 }
 

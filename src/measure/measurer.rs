@@ -71,6 +71,9 @@ pub struct MeasureConfig {
     pub edge_scallop_m: f64,
     /// Spacing of the rungs the scallop hangs between (m).
     pub rung_spacing_m: f64,
+    /// Largest |z| of the untold-scallop test accepted ([`Quality::scallop_z`];
+    /// `measure::scallop`): 5 by default, infinity to lift the gate for a study.
+    pub max_scallop_z: f64,
 }
 
 impl Default for MeasureConfig {
@@ -86,6 +89,7 @@ impl Default for MeasureConfig {
             search_on_failure: true,
             edge_scallop_m: 0.0,
             rung_spacing_m: 200.0 / 19.0,
+            max_scallop_z: super::scallop::MAX_SCALLOP_Z,
         }
     }
 }
@@ -392,8 +396,8 @@ impl Measurer {
             }
             quality.edge_points = le.len() + te.len();
             // The twist's standard error from the fit's own normal matrix (no extra residuals); a
-            // dataset study (docs/validation.md) finds the z-scores' variance 0.8: honest, a
-            // little conservative.
+            // dataset study (docs/validation.md, "Honest uncertainty") finds it on the safe side
+            // where the error is noise, by a factor that depends on the population.
             sigma = fit.sigma(0, le.len() + te.len()).unwrap_or(f64::NAN);
             structure = Self::residual_structure(&fit, le.len()).unwrap_or(f64::NAN);
             let fitted = fit.params;
@@ -401,7 +405,7 @@ impl Measurer {
             quality.iterations += fit.iterations;
             let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
-            result = Some((le, te));
+            result = Some((le, te, fit));
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
             // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px
@@ -410,14 +414,25 @@ impl Measurer {
                 break;
             }
         }
-        let Some((le, te)) = result else {
+        let Some((le, te, fit)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
         quality.residual_structure = structure;
-        // The checks on a converged fit, in order: the model describes the edges, the station's
-        // edges are in sight, the blur is within what the edge locator is validated for.
+        let (scallop_z, missing_depth_m) = self
+            .scallop_z(&le, &te, &fit)
+            .unwrap_or((f64::NAN, f64::NAN));
+        quality.scallop_z = scallop_z;
+        // The checks on a converged fit, in order: no scallop between the rungs that the model
+        // lacks, the model describes the edges, the station's edges are in sight, the blur is
+        // within what the edge locator is validated for.
         let occlusion = self.occlusion_ratio(&params);
         let failed = [
+            (scallop_z.abs() > self.config.max_scallop_z).then_some(InvalidReason::UntoldScallop {
+                depth_mm: 1e3 * (self.config.edge_scallop_m + missing_depth_m),
+                assumed_mm: 1e3 * self.config.edge_scallop_m,
+                z: scallop_z,
+                max: self.config.max_scallop_z,
+            }),
             (structure > MAX_RESIDUAL_STRUCTURE).then_some(InvalidReason::ModelMismatch {
                 structure,
                 max: MAX_RESIDUAL_STRUCTURE,

@@ -46,6 +46,7 @@ pub mod fit;
 pub mod lm;
 pub mod measurer;
 pub mod occlusion;
+mod scallop;
 pub mod search;
 pub mod window;
 
