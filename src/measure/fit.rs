@@ -10,13 +10,14 @@ impl Measurer {
     /// Levenberg-Marquardt on (theta, gradient, curvature, pressure) over the normal distances of
     /// both edges' points to the projected model curves. The twist's span curvature matters: over
     /// the +/-18 m of span the edge windows cover, a 45 deg collective bends 0.36 deg away from its
-    /// tangent.
+    /// tangent. Returns the fit and the spans of its model curves' nodes (empty when it could not
+    /// start), with which its residuals were computed.
     pub(super) fn fit(
         &self,
         le: &[Point2<f64>],
         te: &[Point2<f64>],
         start: Params,
-    ) -> LmResult<Params> {
+    ) -> (LmResult<Params>, [Vec<f64>; 2]) {
         // The Jacobian from the model curves alone: the derivative of a point's distance to the
         // curve is minus the curve's motion at the point's foot along the normal (the foot is
         // where the distance is stationary), the motion interpolated between the two nodes of
@@ -26,7 +27,7 @@ impl Measurer {
             .curve_spans(Edge::Leading, le, &start)
             .zip(self.curve_spans(Edge::Trailing, te, &start))
         else {
-            return LmResult {
+            let failed = LmResult {
                 params: start,
                 rms: f64::INFINITY,
                 iterations: 0,
@@ -34,14 +35,16 @@ impl Measurer {
                 normal_matrix: Matrix4::zeros(),
                 jacobian: Vec::new(),
             };
+            return (failed, [Vec::new(), Vec::new()]);
         };
         let spans = [spans.0, spans.1];
-        levenberg_marquardt_with_jacobian(
+        let fit = levenberg_marquardt_with_jacobian(
             start,
             fit_step,
             |p| self.residuals(le, te, p, &spans),
             |p, r, curves: &Vec<ModelCurve>| self.curve_jacobian(p, r.len(), curves, &spans),
-        )
+        );
+        (fit, spans)
     }
 
     /// [`Measurer::fit`], then once more without the points whose distance to the fitted curves
@@ -49,25 +52,25 @@ impl Measurer {
     /// 0.3 px: an edge point found on something else (an occluder's boundary, a star beside the
     /// edge, the limb behind it) pulls a least-squares fit, and the line test before the fit only
     /// drops points more than 1 px off a straight line. With the sensor's noise alone the points
-    /// scatter ~0.1 px, so the cut removes almost nothing from a clean frame. Returns the fit and
-    /// the points it used.
+    /// scatter ~0.1 px, so the cut removes almost nothing from a clean frame. Returns the fit, its
+    /// curves' spans and the points it used.
     pub(super) fn fit_robust(
         &self,
         le: Vec<Point2<f64>>,
         te: Vec<Point2<f64>>,
         start: Params,
-    ) -> (LmResult<Params>, Vec<Point2<f64>>, Vec<Point2<f64>>) {
-        let fit = self.fit(&le, &te, start);
+    ) -> RobustFit {
+        let (fit, spans) = self.fit(&le, &te, start);
         let r = &fit.residuals;
         if r.is_empty() || r.len() != le.len() + te.len() {
-            return (fit, le, te);
+            return RobustFit { fit, spans, le, te };
         }
         let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
         let worst = abs.iter().copied().max_by(f64::total_cmp).unwrap_or(0.0);
         let mid = abs.len() / 2;
         let cut = (4.0 * 1.4826 * *abs.select_nth_unstable_by(mid, f64::total_cmp).1).max(0.3);
         if worst <= cut {
-            return (fit, le, te);
+            return RobustFit { fit, spans, le, te };
         }
         let keep = |pts: &[Point2<f64>], res: &[f64]| -> Vec<Point2<f64>> {
             pts.iter()
@@ -77,8 +80,13 @@ impl Measurer {
                 .collect()
         };
         let (le2, te2) = (keep(&le, &r[..le.len()]), keep(&te, &r[le.len()..]));
-        let refit = self.fit(&le2, &te2, fit.params);
-        (refit, le2, te2)
+        let (refit, spans) = self.fit(&le2, &te2, fit.params);
+        RobustFit {
+            fit: refit,
+            spans,
+            le: le2,
+            te: te2,
+        }
     }
 
     /// How much of the fit's residual is structure rather than noise: the residuals' RMS over the
@@ -271,6 +279,15 @@ impl Measurer {
     }
 }
 
+/// [`Measurer::fit_robust`]'s result: the fit, the spans of its model curves' nodes, and the
+/// leading and trailing edge points it used.
+pub(super) struct RobustFit {
+    pub(super) fit: LmResult<Params>,
+    pub(super) spans: [Vec<f64>; 2],
+    pub(super) le: Vec<Point2<f64>>,
+    pub(super) te: Vec<Point2<f64>>,
+}
+
 /// The fit's parameter step: (theta, gradient, curvature, pressure / [`PRESSURE_SCALE`]), the
 /// pressure kept non-negative.
 fn fit_step(p: &Params, d: &Vector4<f64>) -> Params {
@@ -460,7 +477,7 @@ mod tests {
                 "column {j}: relative difference {relative:.2e}"
             );
         }
-        let ours = m.fit(le, te, start);
+        let (ours, _) = m.fit(le, te, start);
         let fd = levenberg_marquardt(start, FIT_PROBE, fit_step, residuals);
         eprintln!(
             "ours {:?} {} {}\nfd {:?} {} {}",

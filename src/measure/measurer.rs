@@ -390,7 +390,7 @@ impl Measurer {
                 return reject(reason, quality);
             }
             // The robust refit may drop points: the same count holds after it.
-            let (fit, le, te) = self.fit_robust(le, te, params);
+            let super::fit::RobustFit { fit, spans, le, te } = self.fit_robust(le, te, params);
             if let Some(reason) = weak(&le, &te) {
                 return reject(reason, quality);
             }
@@ -405,7 +405,7 @@ impl Measurer {
             quality.iterations += fit.iterations;
             let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
-            result = Some((le, te, fit));
+            result = Some((le, te, fit, spans));
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
             // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px
@@ -414,12 +414,12 @@ impl Measurer {
                 break;
             }
         }
-        let Some((le, te, fit)) = result else {
+        let Some((le, te, fit, spans)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
         quality.residual_structure = structure;
         let (scallop_z, missing_depth_m) = self
-            .scallop_z(&le, &te, &fit)
+            .scallop_z(&le, &te, &fit, &spans)
             .unwrap_or((f64::NAN, f64::NAN));
         quality.scallop_z = scallop_z;
         // The checks on a converged fit, in order: no scallop between the rungs that the model

@@ -9,7 +9,7 @@
 use nalgebra::{Point2, Vector4};
 
 use super::lm::LmResult;
-use super::measurer::{Edge, Measurer, Params};
+use super::measurer::{Measurer, Params};
 
 /// The largest |z| accepted by default (`MeasureConfig::max_scallop_z`). Without a scallop the model lacks, z is close to a standard normal
 /// (median |z| 0.65-0.68 over 300-frame samples, N(0, 1)'s is 0.674; largest 3.3 in 900 frames:
@@ -23,7 +23,8 @@ pub(super) const MAX_SCALLOP_Z: f64 = 5.0;
 const DEPTH_PROBE_M: f64 = 1e-3;
 
 impl Measurer {
-    /// The scallop test of a converged fit over the points `le`, `te`: the residuals' projection
+    /// The scallop test of a converged fit over the points `le`, `te` (its model curves' nodes at
+    /// `spans`): the residuals' projection
     /// on the depth pattern g (the change of each residual per unit of depth, at the fit's
     /// parameters and the depth the measurer assumes, less its part along the fit's Jacobian
     /// columns, which the fit absorbs), `z = (g . r) / (s |g|)` with `s` the points' noise
@@ -36,27 +37,26 @@ impl Measurer {
         le: &[Point2<f64>],
         te: &[Point2<f64>],
         fit: &LmResult<Params>,
+        spans: &[Vec<f64>; 2],
     ) -> Option<(f64, f64)> {
-        if self.config.rung_spacing_m <= 0.0 || fit.residuals.len() != le.len() + te.len() {
+        let r0 = &fit.residuals;
+        if self.config.rung_spacing_m <= 0.0 || r0.len() != le.len() + te.len() {
             return None;
         }
-        let spans = [
-            self.curve_spans(Edge::Leading, le, &fit.params)?,
-            self.curve_spans(Edge::Trailing, te, &fit.params)?,
-        ];
+        // The fit's residuals are at its parameters with these spans; one evaluation more with
+        // the edges 1 mm deeper gives the pattern.
         let mut deeper = self.clone();
         deeper.config.edge_scallop_m += DEPTH_PROBE_M;
-        let (r0, c0, _) = self.residuals(le, te, &fit.params, &spans);
-        let (r1, c1, _) = deeper.residuals(le, te, &fit.params, &spans);
-        if !(c0.is_finite() && c1.is_finite()) || r0.len() != r1.len() {
+        let (r1, c1, _) = deeper.residuals(le, te, &fit.params, spans);
+        if !c1.is_finite() || r0.len() != r1.len() {
             return None;
         }
         let mut g: Vec<f64> = r1
             .iter()
-            .zip(&r0)
+            .zip(r0)
             .map(|(a, b)| (a - b) / DEPTH_PROBE_M)
             .collect();
-        let noise = Self::residual_noise(&r0, le.len())?;
+        let noise = Self::residual_noise(r0, le.len())?;
         // The residuals are orthogonal to the fitted parameters' effects (the Jacobian's
         // columns), so only the pattern's part outside them shows: g less its least-squares
         // projection on the columns.
@@ -68,7 +68,7 @@ impl Measurer {
             }
         }
         let norm2 = g.iter().map(|v| v * v).sum::<f64>();
-        let dot: f64 = g.iter().zip(&r0).map(|(a, b)| a * b).sum();
+        let dot: f64 = g.iter().zip(r0).map(|(a, b)| a * b).sum();
         (norm2 > 0.0).then(|| (dot / (noise * norm2.sqrt()), -dot / norm2))
     }
 }
