@@ -22,11 +22,13 @@
 //! assert_eq!((px.x, px.y), (1023.5, 767.5));
 //! ```
 
+mod distortion;
 pub mod mount;
+mod projector;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Point2, Point3, Rotation3, Vector3};
+use nalgebra::{Point2, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::SectionEdges;
@@ -101,63 +103,7 @@ pub const NANOCAM_C1U_TOML: &str = include_str!("../../camera-models/nanocam-c1u
 /// The 70 mm lens option.
 pub const NANOCAM_C1U_70MM_TOML: &str = include_str!("../../camera-models/nanocam-c1u-70mm.toml");
 
-/// OpenCV's radial-tangential lens distortion coefficients (dimensionless). All zero: ideal pinhole.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Distortion {
-    /// Radial, r^2.
-    pub k1: f64,
-    /// Radial, r^4.
-    pub k2: f64,
-    /// Tangential.
-    pub p1: f64,
-    /// Tangential.
-    pub p2: f64,
-    /// Radial, r^6.
-    pub k3: f64,
-}
-
-impl Distortion {
-    /// True when every coefficient is zero.
-    pub fn is_zero(&self) -> bool {
-        *self == Self::default()
-    }
-
-    /// Apply distortion to normalised image coordinates (x/z, y/z).
-    #[inline]
-    pub fn distort(&self, normalised: Point2<f64>) -> Point2<f64> {
-        let (x, y) = (normalised.x, normalised.y);
-        let r2 = x * x + y * y;
-        let radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
-        Point2::new(
-            x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x),
-            y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y,
-        )
-    }
-
-    /// Invert [`Distortion::distort`] by fixed-point iteration (as OpenCV's `undistortPoints`).
-    pub fn undistort(&self, distorted: Point2<f64>) -> Point2<f64> {
-        if self.is_zero() {
-            return distorted;
-        }
-        let (xd, yd) = (distorted.x, distorted.y);
-        let (mut x, mut y) = (xd, yd);
-        for _ in 0..50 {
-            let r2 = x * x + y * y;
-            let radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
-            let dx = 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x);
-            let dy = self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y;
-            let (nx, ny) = ((xd - dx) / radial, (yd - dy) / radial);
-            let done = (nx - x).abs() < 1e-15 && (ny - y).abs() < 1e-15;
-            x = nx;
-            y = ny;
-            if done {
-                break;
-            }
-        }
-        Point2::new(x, y)
-    }
-}
+pub use distortion::Distortion;
 
 /// A camera model file (`camera-models/*.toml`), as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -411,26 +357,7 @@ pub fn max_dn_for_bits(bits: u32) -> u16 {
     ((1u32 << bits.min(16)) - 1) as u16
 }
 
-/// [`MountedCamera::projector`]: blade-frame points to pixels, the mount's rotation precomputed.
-#[derive(Debug, Clone, Copy)]
-pub struct BladeProjector<'a> {
-    model: &'a CameraModel,
-    camera_from_blade: Rotation3<f64>,
-    camera_in_blade: Point3<f64>,
-}
-
-impl BladeProjector<'_> {
-    /// Project a blade-frame point whether or not it lands inside the image.
-    #[inline]
-    pub fn pixel_unbounded(
-        &self,
-        point_in_blade: &Point3<f64>,
-    ) -> Result<Point2<f64>, ProjectionError> {
-        let in_camera =
-            Point3::from(self.camera_from_blade * (point_in_blade - self.camera_in_blade));
-        self.model.project_unbounded(&in_camera)
-    }
-}
+pub use projector::BladeProjector;
 
 /// A camera model on its root mount: projects blade-frame points to pixels.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -491,6 +418,52 @@ impl MountedCamera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The projection's derivative against central differences of the projection: a rolled,
+    /// tilted mount and a distorted lens, points across the frame, three directions of motion;
+    /// agreement to 1e-7 px per metre (the differences' own error at a 1 mm step is ~1e-9 of the
+    /// motion, rounding ~1e-8 px / 1e-3 m).
+    #[test]
+    fn pixel_motions_are_the_projections_derivative() {
+        let camera = MountedCamera {
+            model: distorted(),
+            mount: mount::CameraMount {
+                offset_m: 0.2,
+                tilt_rad: (-2.35f64).to_radians(),
+                roll_rad: 0.01,
+            },
+        };
+        let projector = camera.projector();
+        let motions = [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.3, -0.2, 0.9),
+            Vector3::new(0.0, 1.0, -0.05),
+        ];
+        for point in [
+            Point3::new(0.375, 52.6, -0.6),
+            Point3::new(-2.0, 20.0, 1.5),
+            Point3::new(4.0, 120.0, -6.0),
+        ] {
+            let (px, got) = projector
+                .pixel_with_motions(&point, &motions)
+                .expect("in front");
+            assert_eq!(px, projector.pixel_unbounded(&point).expect("in front"));
+            for (v, g) in motions.iter().zip(got) {
+                let h = 1e-3;
+                let a = projector
+                    .pixel_unbounded(&(point + v * h))
+                    .expect("in front");
+                let b = projector
+                    .pixel_unbounded(&(point - v * h))
+                    .expect("in front");
+                let fd = (a - b) / (2.0 * h);
+                assert!(
+                    (g - fd).norm() < 1e-7 * fd.norm().max(1.0),
+                    "{point:?} {v:?}: {g:?} vs {fd:?}"
+                );
+            }
+        }
+    }
 
     fn distorted() -> CameraModel {
         let mut c = CameraModel::nanocam_c1u();

@@ -72,6 +72,34 @@ impl Coning {
         Point3::new(0.0, r_m, -w) + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
     }
 
+    /// [`Coning::section_point`] and its derivatives: per radian of the section's twist, and per
+    /// pascal of solar pressure (the coning's scale grows linearly with it).
+    #[inline]
+    pub fn section_point_with_derivatives(
+        &self,
+        r_m: f64,
+        s_m: f64,
+        theta_rad: f64,
+    ) -> (Point3<f64>, Vector3<f64>, Vector3<f64>) {
+        let point = self.section_point(r_m, s_m, theta_rad);
+        let slope = self.slope_rad(r_m);
+        let (sin_t, cos_t) = theta_rad.sin_cos();
+        let grow = 1.0 + slope * slope;
+        let normal = Vector3::new(0.0, slope, 1.0) / grow.sqrt();
+        let per_theta = -Vector3::x() * (s_m * sin_t) - normal * (s_m * cos_t);
+        // d scale / d pressure; the deflection is scale x ln((R + r) / R), the slope
+        // scale / (R + r), and the unit normal (0, slope, 1) / sqrt(1 + slope^2) turns by
+        // (0, 1, -slope) / (1 + slope^2)^(3/2) per unit of slope.
+        let scale_per_pa =
+            2.0 / (self.thickness_m * self.density_kg_m3 * self.spin_rate_rad_s.powi(2));
+        let sum = self.span_m + r_m;
+        let normal_per_slope = Vector3::new(0.0, 1.0, -slope) / (grow * grow.sqrt());
+        let per_pa = (Vector3::new(0.0, 0.0, -((sum / self.span_m).ln()))
+            - normal_per_slope * (s_m * sin_t / sum))
+            * scale_per_pa;
+        (point, per_theta, per_pa)
+    }
+
     /// Deflection at the tip (m).
     pub fn tip_deflection_m(&self) -> f64 {
         self.deflection_m(self.span_m)
@@ -282,6 +310,40 @@ fn interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The section point's derivatives against central differences, at the thesis's coning and
+    /// ten times it (where the normal's turn matters more), both edges, twists to 60 deg: to 1e-8
+    /// relative (the differences' own error at the steps used is ~1e-10).
+    #[test]
+    fn section_derivatives_match_differences() {
+        for p in [9.23e-7, 9.23e-6] {
+            let c = thesis_coning(p);
+            for (r, s, theta) in [
+                (52.6, 0.375, 0.2),
+                (10.0, -0.375, -1.05),
+                (150.0, 0.375, 0.7),
+            ] {
+                let (point, per_theta, per_pa) = c.section_point_with_derivatives(r, s, theta);
+                assert_eq!(point, c.section_point(r, s, theta));
+                let h = 1e-6;
+                let fd_theta = (c.section_point(r, s, theta + h)
+                    - c.section_point(r, s, theta - h))
+                    / (2.0 * h);
+                let dp = p * 1e-4;
+                let (up, down) = (thesis_coning(p + dp), thesis_coning(p - dp));
+                let fd_pa =
+                    (up.section_point(r, s, theta) - down.section_point(r, s, theta)) / (2.0 * dp);
+                assert!(
+                    (per_theta - fd_theta).norm() < 1e-8 * fd_theta.norm(),
+                    "{per_theta:?} {fd_theta:?}"
+                );
+                assert!(
+                    (per_pa - fd_pa).norm() < 1e-8 * fd_pa.norm(),
+                    "{per_pa:?} {fd_pa:?}"
+                );
+            }
+        }
+    }
 
     fn thesis_coning(p: f64) -> Coning {
         Coning {

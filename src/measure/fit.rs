@@ -21,8 +21,8 @@ impl Measurer {
         // The Jacobian from the model curves alone: the derivative of a point's distance to the
         // curve is minus the curve's motion at the point's foot along the normal (the foot is
         // where the distance is stationary), the motion interpolated between the two nodes of
-        // the foot's segment. Probing the curve's nodes (4 x ~110 projections) instead of the
-        // whole residual vector skips ~1000 point-to-curve searches per iteration.
+        // the foot's segment, each node's motion computed with the node itself (the section's
+        // and the projection's derivatives), so the Jacobian costs no projections at all.
         let Some(spans) = self
             .curve_spans(Edge::Leading, le, &start)
             .zip(self.curve_spans(Edge::Trailing, te, &start))
@@ -42,7 +42,7 @@ impl Measurer {
             start,
             fit_step,
             |p| self.residuals(le, te, p, &spans),
-            |p, r, curves: &Vec<ModelCurve>| self.curve_jacobian(p, r.len(), curves, &spans),
+            |_, r, curves: &Vec<ModelCurve>| self.curve_jacobian(r.len(), curves, &spans),
         );
         (fit, spans)
     }
@@ -190,54 +190,34 @@ impl Measurer {
         )
     }
 
-    /// The fit's Jacobian (step units) at `p` from the curves of its residual evaluation.
+    /// The fit's Jacobian (step units) from the curves of its residual evaluation: the derivative
+    /// of a point's distance is minus the curve's motion at its foot along the normal, the motion
+    /// interpolated between the foot's segment's two nodes, each node's motion its analytic
+    /// derivative (`ModelCurve::motion`). The twist at node r is theta + g dr + k dr^2 / 2, so a
+    /// node's motion per unit of g and k is its motion per unit of theta times dr and dr^2 / 2.
     fn curve_jacobian(
         &self,
-        p: &Params,
         rows: usize,
         curves: &[ModelCurve],
         spans: &[Vec<f64>; 2],
     ) -> Option<Vec<Vector4<f64>>> {
-        let projector = self.camera.projector();
-        let mut jac = vec![Vector4::zeros(); rows];
-        // Two probes give all four columns: the twist at node r is theta + g dr + k dr^2 / 2, so
-        // the node's motion per unit of g and k is its motion per unit of theta times dr and
-        // dr^2 / 2; the pressure is probed on its own.
-        for (j, e) in [(0, FIT_PROBE[0]), (3, FIT_PROBE[3])] {
-            let mut d = Vector4::zeros();
-            d[j] = e;
-            let q = fit_step(p, &d);
-            let mut out = jac.iter_mut();
-            for (curve, spans) in curves.iter().zip(spans) {
-                let motion: Option<Vec<Vector2<f64>>> = spans
-                    .iter()
-                    .zip(&curve.nodes)
-                    .map(|(&r, a)| {
-                        self.edge_px_with(&projector, curve.edge, r, &q)
-                            .map(|b| (b - a) / e)
-                    })
-                    .collect();
-                let motion = motion?;
-                for foot in &curve.feet {
-                    let (i, t) = (foot.segment, foot.t);
-                    let row = out.next()?;
-                    // The foot's motion: its nodes' motions weighted by position along the
-                    // segment times (for g and k) each node's dr or dr^2 / 2.
-                    let moved =
-                        |wa: f64, wb: f64| -foot.normal.dot(&(motion[i] * wa + motion[i + 1] * wb));
-                    let (wa, wb) = (1.0 - t, t);
-                    if j == 0 {
-                        let (da, db) = (spans[i] - self.station_m, spans[i + 1] - self.station_m);
-                        row[0] = moved(wa, wb);
-                        row[1] = moved(wa * da, wb * db);
-                        row[2] = moved(wa * (0.5 * da * da), wb * (0.5 * db * db));
-                    } else {
-                        row[3] = moved(wa, wb);
-                    }
-                }
+        let mut jac = Vec::with_capacity(rows);
+        for (curve, spans) in curves.iter().zip(spans) {
+            for foot in &curve.feet {
+                let (i, t) = (foot.segment, foot.t);
+                let (a, b) = (curve.motion.get(i)?, curve.motion.get(i + 1)?);
+                let (wa, wb) = (1.0 - t, t);
+                let moved = |k: usize, wa: f64, wb: f64| -foot.normal.dot(&(a[k] * wa + b[k] * wb));
+                let (da, db) = (spans[i] - self.station_m, spans[i + 1] - self.station_m);
+                jac.push(Vector4::new(
+                    moved(0, wa, wb),
+                    moved(0, wa * da, wb * db),
+                    moved(0, wa * (0.5 * da * da), wb * (0.5 * db * db)),
+                    moved(1, wa, wb),
+                ));
             }
         }
-        Some(jac)
+        (jac.len() == rows).then_some(jac)
     }
 
     /// Distances of the points to the model's projected edge curves (polylines through the nodes
@@ -257,13 +237,15 @@ impl Measurer {
             .into_iter()
             .zip(spans)
         {
-            let nodes: Option<Vec<Point2<f64>>> = spans
-                .iter()
-                .map(|&r| self.edge_px_with(&projector, edge, r, p))
-                .collect();
-            let Some(nodes) = nodes else {
-                return (Vec::new(), f64::INFINITY, curves);
-            };
+            let mut nodes = Vec::with_capacity(spans.len());
+            let mut motion = Vec::with_capacity(spans.len());
+            for &r in spans {
+                let Some((node, m)) = self.edge_px_with_motion(&projector, edge, r, p) else {
+                    return (Vec::new(), f64::INFINITY, curves);
+                };
+                nodes.push(node);
+                motion.push(m);
+            }
             let mut feet = Vec::with_capacity(pts.len());
             let mut hint = None;
             for q in pts {
@@ -272,7 +254,7 @@ impl Measurer {
                 out.push(foot.signed);
                 feet.push(foot);
             }
-            curves.push(ModelCurve { edge, nodes, feet });
+            curves.push(ModelCurve { motion, feet });
         }
         let cost = out.iter().map(|r| r * r).sum();
         (out, cost, curves)
@@ -299,15 +281,11 @@ fn fit_step(p: &Params, d: &Vector4<f64>) -> Params {
     }
 }
 
-/// Probe of each parameter for the Jacobian (step units): well above rounding, well below the
-/// curvature of the model over a step.
-const FIT_PROBE: [f64; 4] = [1e-6, 1e-7, 1e-8, 1e-3];
-
-/// One edge's projected model curve in a residual evaluation: its nodes (px) and the foot of each
-/// edge point on it.
+/// One edge's projected model curve in a residual evaluation: each node's motion (px) per unit
+/// step of the twist and of the pressure (the fit's step units), and the foot of each edge point
+/// on the polyline through the nodes.
 pub(super) struct ModelCurve {
-    edge: Edge,
-    nodes: Vec<Point2<f64>>,
+    motion: Vec<[Vector2<f64>; 2]>,
     feet: Vec<Foot>,
 }
 
@@ -412,6 +390,10 @@ mod tests {
     use super::super::lm::levenberg_marquardt;
     use super::*;
 
+    /// Probe of each parameter for finite differences (step units): well above rounding, well
+    /// below the curvature of the model over a step.
+    const FIT_PROBE: [f64; 4] = [1e-6, 1e-7, 1e-8, 1e-3];
+
     /// The Jacobian from the model curves' motion agrees with central differences of the whole
     /// residual vector, on the edge points of a rendered 20 deg collective frame, and the fits with
     /// either Jacobian end at the same twist within 1e-8 rad (1e-4 of the measurement's RMS error;
@@ -456,7 +438,7 @@ mod tests {
         };
         let (r0, _, curves) = m.residuals(le, te, &start, &spans);
         let ours_j = m
-            .curve_jacobian(&start, r0.len(), &curves, &spans)
+            .curve_jacobian(r0.len(), &curves, &spans)
             .expect("jacobian");
         for j in 0..4 {
             let mut d = Vector4::zeros();
@@ -469,9 +451,11 @@ mod tests {
                 num += (row[j] - central).powi(2);
                 den += central * central;
             }
-            // Forward differences of the nodes against central differences of the residuals:
-            // both O(probe) apart (measured 3e-7 for the twist terms, 1e-5 for the pressure).
+            // The analytic node motions against central differences of the residuals, O(probe^2)
+            // off (the forward differences of the nodes used before agreed to 3e-7 for the twist
+            // terms and 1e-5 for the pressure).
             let relative = (num / den).sqrt();
+            eprintln!("column {j}: relative difference {relative:.2e}");
             assert!(
                 relative < 1e-4,
                 "column {j}: relative difference {relative:.2e}"

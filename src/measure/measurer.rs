@@ -205,6 +205,28 @@ impl Measurer {
         projector.pixel_unbounded(&point).ok()
     }
 
+    /// [`Measurer::edge_px_with`] and the point's motion (px) per unit step of the fit's twist and
+    /// of its pressure (`PRESSURE_SCALE` Pa), from the section's and the projection's analytic
+    /// derivatives (the same pixel as `edge_px_with`).
+    pub(super) fn edge_px_with_motion(
+        &self,
+        projector: &BladeProjector<'_>,
+        edge: Edge,
+        r: f64,
+        p: &Params,
+    ) -> Option<(Point2<f64>, [Vector2<f64>; 2])> {
+        let dr = r - self.station_m;
+        let theta = p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr;
+        let half = self.chord_m / 2.0
+            - scallop_inset_m(self.config.rung_spacing_m, self.config.edge_scallop_m, r);
+        let (point, per_theta, per_pa) = self
+            .coning_for(p.pressure)
+            .section_point_with_derivatives(r, edge.sign() * half, theta);
+        projector
+            .pixel_with_motions(&point, &[per_theta, per_pa * PRESSURE_SCALE])
+            .ok()
+    }
+
     /// The span distance (m) that moves the station's edge point `px` pixels along the image edge
     /// (the edge's image speed varies ~1/r^2 along the span), clamped to the blade.
     pub(super) fn span_for_px(&self, edge: Edge, p: &Params, px: f64) -> f64 {
