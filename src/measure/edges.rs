@@ -265,9 +265,33 @@ fn sample_profile(
     taus: &[f64],
     profile: &mut [f64],
 ) {
-    for (v, &tau) in profile.iter_mut().zip(taus) {
-        let p = c + normal * tau;
-        *v = bilinear_inside(raw, width, height, p.x, p.y);
+    // In phases, so the arithmetic ones vectorise: the sample positions, their cells and
+    // fractions (the same operations as `bilinear_inside`'s), then the four pixels of each cell.
+    const MAX: usize = 64;
+    let n = profile.len().min(taus.len());
+    if n > MAX {
+        for (v, &tau) in profile.iter_mut().zip(taus) {
+            let p = c + normal * tau;
+            *v = bilinear_inside(raw, width, height, p.x, p.y);
+        }
+        return;
+    }
+    let (mut cell, mut fx, mut fy) = ([0usize; MAX], [0.0f64; MAX], [0.0f64; MAX]);
+    let (wx, wy) = (width as i32 - 2, height as i32 - 2);
+    for i in 0..n {
+        let (u, v) = (c.x + normal.x * taus[i], c.y + normal.y * taus[i]);
+        let (x, y) = ((u as i32).min(wx), (v as i32).min(wy));
+        fx[i] = u - x as f64;
+        fy[i] = v - y as f64;
+        cell[i] = y as usize * width + x as usize;
+    }
+    for i in 0..n {
+        let k = cell[i];
+        let (top, bottom) = (&raw[k..k + 2], &raw[k + width..k + width + 2]);
+        let (a, b) = (top[0] as f64, top[1] as f64);
+        let (cc, d) = (bottom[0] as f64, bottom[1] as f64);
+        let (x, y) = (fx[i], fy[i]);
+        profile[i] = (1.0 - y) * ((1.0 - x) * a + x * b) + y * ((1.0 - x) * cc + x * d);
     }
 }
 
