@@ -4,8 +4,9 @@
 //! timed too) against a baseline written
 //! with OpenCV calls as a user would write it (the blade's outline filled anti-aliased with
 //! `fill_poly` into an 8-bit frame, `randn` noise, then Canny and `fit_line` in the station's region
-//! of interest). Five rounds alternate the two; prints the median time of each, their ratio and
-//! the ranges. Run: `cargo bench --bench loop`.
+//! of interest). Nine rounds alternate the two; prints the ratio of each side's fastest round (the
+//! machine's interference only ever slows a round), the medians, and every round's ratio.
+//! Run: `cargo bench --bench loop`.
 //!
 //! The baseline's twist estimate (from the fitted edge lines' separation at the station) is a
 //! timing stand-in: it is returned so the work is not optimised away, not scored.
@@ -22,7 +23,7 @@ use opencv::core::{self, Mat, Point, Point2f, Rect, Scalar, Vector};
 use opencv::prelude::*;
 
 const FRAMES: usize = 120;
-const ROUNDS: usize = 5;
+const ROUNDS: usize = 9;
 
 fn main() -> opencv::Result<()> {
     let s = Scenario::default();
@@ -194,8 +195,10 @@ fn main() -> opencv::Result<()> {
         }
         Ok(1e3 * t.elapsed().as_secs_f64() / FRAMES as f64)
     };
-    // Rounds alternate the two, so both see the same state of the machine (its clock and cache
-    // vary between runs by 20 %); each figure is the median over the rounds.
+    // Rounds alternate the two, so both see the same state of the machine. This machine is a
+    // shared virtual one: now and then a round of either side runs 1.5-2 times slower, never
+    // faster, so the fastest round of each side is the estimate of its own cost and their ratio
+    // the figure; the medians and every round's ratio are printed beside it.
     let (mut ours, mut renders, mut wholes, mut baselines, mut ratios) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut needed_whole = 0;
@@ -236,9 +239,13 @@ fn main() -> opencv::Result<()> {
         median(&mut baselines),
         range(&baselines)
     );
+    let fastest = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     let each: Vec<String> = ratios.iter().map(|r| format!("{r:.1}")).collect();
     println!(
-        "ratio baseline / heliotwist: {:.1} ({}; rounds {})",
+        "ratio baseline / heliotwist, fastest rounds: {:.1} ({:.3} ms / {:.3} ms); median of the rounds' ratios {:.1} ({}; rounds {})",
+        fastest(&baselines) / fastest(&ours),
+        fastest(&baselines),
+        fastest(&ours),
         median(&mut ratios),
         range(&ratios),
         each.join(" ")
