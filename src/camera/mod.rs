@@ -415,6 +415,20 @@ impl MountedCamera {
     }
 }
 
+/// The thesis's NanoCam on the default mount (0.2 m out, tilted -2.35 deg, no roll), for the unit
+/// tests of the modules that may not import the scenario.
+#[cfg(test)]
+pub(crate) fn thesis_camera() -> MountedCamera {
+    MountedCamera {
+        model: CameraModel::nanocam_c1u(),
+        mount: mount::CameraMount {
+            offset_m: 0.2,
+            tilt_rad: (-2.35f64).to_radians(),
+            roll_rad: 0.0,
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

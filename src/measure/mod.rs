@@ -98,16 +98,8 @@ pub fn read_frame(path: &std::path::Path) -> Result<crate::render::Frame, FrameR
 /// defaults, which `measure` may not import; the module example above builds the same).
 #[cfg(test)]
 pub(crate) fn thesis_measurer() -> Measurer {
-    use crate::camera::{mount::CameraMount, CameraModel, MountedCamera};
     use crate::geometry::Coning;
-    let camera = MountedCamera {
-        model: CameraModel::nanocam_c1u(),
-        mount: CameraMount {
-            offset_m: 0.2,
-            tilt_rad: (-2.35f64).to_radians(),
-            roll_rad: 0.0,
-        },
-    };
+    let camera = crate::camera::thesis_camera();
     let coning = Coning {
         solar_pressure_pa: 9.23e-7,
         thickness_m: 2.5e-6,

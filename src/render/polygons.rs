@@ -222,7 +222,6 @@ fn near_span_m(camera: &MountedCamera, blade: &DeformedBlade) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::{mount::CameraMount, CameraModel};
     use crate::geometry::{BladeGeometry, Coning, TwistProfile};
 
     /// The reach given to each coarse interval covers the rows its fine samples actually take,
@@ -231,14 +230,7 @@ mod tests {
     /// from their interval's end rows by more than a quarter of its reach.
     #[test]
     fn coarse_reach_covers_the_fine_samples() {
-        let camera = MountedCamera {
-            model: CameraModel::nanocam_c1u(),
-            mount: CameraMount {
-                offset_m: 0.2,
-                tilt_rad: (-2.35f64).to_radians(),
-                roll_rad: 0.0,
-            },
-        };
+        let camera = crate::camera::thesis_camera();
         let mut worst: f64 = 0.0;
         for pressure in [9.23e-7, 4.0 * 9.23e-7] {
             let geometry = BladeGeometry {
