@@ -132,10 +132,11 @@ fn corrupt_and_colour_files_are_clear_errors() {
 /// collective and cyclic, random coning, default noise), the z-scores (estimate - truth) / sigma
 /// have variance near 1. Measured with the counter-based noise: 0.756 over 2000 frames
 /// (`cargo run --release --example measure_accuracy -- 2000`): the fit's covariance over-states
-/// the error by 15 % in sigma (the residuals carry the edge locator's pixel-phase error, which
-/// averages out along the edge). The band is the issue's 20 % above 1 and 30 % below it, where an
+/// the error by 15 % in sigma on this population, and by up to 1.7 times on others (small twist,
+/// where the two edges' locator errors are alike and cancel in the twist: docs/validation.md,
+/// "Honest uncertainty"). The band is the issue's 20 % above 1 and 30 % below it, where an
 /// over-stated sigma errs on the safe side; the sampling error of the variance over 400 frames is
-/// 0.07. (The issue asks for 20 % either way: open, docs/validation.md.)
+/// 0.07. (The issue asks for 20 % either way: open.)
 #[test]
 fn reported_sigma_is_honest() {
     let r = monte_carlo(&Scenario::default(), 400, 1000, PriorMode::NearTruth).expect("scenario");
