@@ -24,14 +24,13 @@ const DEPTH_PROBE_M: f64 = 1e-3;
 
 impl Measurer {
     /// The scallop test of a converged fit over the points `le`, `te` (its model curves' nodes at
-    /// `spans`): the residuals' projection
-    /// on the depth pattern g (the change of each residual per unit of depth, at the fit's
-    /// parameters and the depth the measurer assumes, less its part along the fit's Jacobian
-    /// columns, which the fit absorbs), `z = (g . r) / (s |g|)` with `s` the points' noise
-    /// ([`Measurer::residual_noise`]), and the depth missing from the model that it indicates,
-    /// `-(g . r) / (g . g)` (m). z is close to a standard normal without a scallop the model lacks and grows with
-    /// the depth (~8 per mm at the station; see [`MAX_SCALLOP_Z`]). None
-    /// without a rung spacing or with too few points.
+    /// `spans`): the residuals' projection on the depth pattern g (the change of each residual per
+    /// unit of depth, at the fit's parameters and the depth the measurer assumes, less its part
+    /// along the fit's Jacobian columns, which the fit absorbs), `z = (g . r) / (s |g|)` with `s`
+    /// the points' noise ([`Measurer::residual_noise`]), and the depth missing from the model
+    /// that it indicates, `-(g . r) / (g . g)` (m). z is close to a standard normal without a
+    /// scallop the model lacks and grows with the depth (~8 per mm at the station; see
+    /// [`MAX_SCALLOP_Z`]). None without a rung spacing or with too few points.
     pub(super) fn scallop_z(
         &self,
         le: &[Point2<f64>],
