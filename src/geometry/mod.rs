@@ -64,12 +64,19 @@ impl Coning {
     /// section twisted by `theta_rad` about the coned span axis (Eq. 4.2 applied locally).
     #[inline]
     pub fn section_point(&self, r_m: f64, s_m: f64, theta_rad: f64) -> Point3<f64> {
+        let (centre, normal, _) = self.centre_and_normal(r_m);
+        let (sin_t, cos_t) = theta_rad.sin_cos();
+        centre + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
+    }
+
+    /// The coned centreline's point (0, r, -w) at span `r_m`, the unit normal toward the camera
+    /// side (0, w', 1) / |.| (the tangent is (0, 1, -w')), and the slope w'.
+    #[inline]
+    fn centre_and_normal(&self, r_m: f64) -> (Point3<f64>, Vector3<f64>, f64) {
         let w = self.deflection_m(r_m);
         let slope = self.slope_rad(r_m);
-        // Centreline (0, r, -w); tangent (0, 1, -w'); normal toward the camera side (0, w', 1).
         let normal = Vector3::new(0.0, slope, 1.0).normalize();
-        let (sin_t, cos_t) = theta_rad.sin_cos();
-        Point3::new(0.0, r_m, -w) + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
+        (Point3::new(0.0, r_m, -w), normal, slope)
     }
 
     /// [`Coning::section_point`] and its derivatives: per radian of the section's twist, and per
@@ -81,11 +88,10 @@ impl Coning {
         s_m: f64,
         theta_rad: f64,
     ) -> (Point3<f64>, Vector3<f64>, Vector3<f64>) {
-        let point = self.section_point(r_m, s_m, theta_rad);
-        let slope = self.slope_rad(r_m);
+        let (centre, normal, slope) = self.centre_and_normal(r_m);
         let (sin_t, cos_t) = theta_rad.sin_cos();
+        let point = centre + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t);
         let grow = 1.0 + slope * slope;
-        let normal = Vector3::new(0.0, slope, 1.0) / grow.sqrt();
         let per_theta = -Vector3::x() * (s_m * sin_t) - normal * (s_m * cos_t);
         // d scale / d pressure; the deflection is scale x ln((R + r) / R), the slope
         // scale / (R + r), and the unit normal (0, slope, 1) / sqrt(1 + slope^2) turns by

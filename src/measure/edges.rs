@@ -265,49 +265,47 @@ fn sample_profile(
     taus: &[f64],
     profile: &mut [f64],
 ) {
-    // In phases, so the arithmetic ones vectorise: the sample positions, their cells and
-    // fractions (the same operations as `bilinear_inside`'s), then the four pixels of each cell.
-    const MAX: usize = 64;
-    let n = profile.len().min(taus.len());
-    if n > MAX {
-        for (v, &tau) in profile.iter_mut().zip(taus) {
+    // In phases, so the arithmetic one vectorises: the samples' cells and fractions, then the
+    // four pixels of each cell (the bilinear sample's two halves).
+    const CHUNK: usize = 64;
+    for (taus, profile) in taus.chunks(CHUNK).zip(profile.chunks_mut(CHUNK)) {
+        let mut cells = [(0usize, 0.0f64, 0.0f64); CHUNK];
+        for (cell, &tau) in cells.iter_mut().zip(taus) {
             let p = c + normal * tau;
-            *v = bilinear_inside(raw, width, height, p.x, p.y);
+            *cell = bilinear_cell(width, height, p.x, p.y);
         }
-        return;
-    }
-    let (mut cell, mut fx, mut fy) = ([0usize; MAX], [0.0f64; MAX], [0.0f64; MAX]);
-    let (wx, wy) = (width as i32 - 2, height as i32 - 2);
-    for i in 0..n {
-        let (u, v) = (c.x + normal.x * taus[i], c.y + normal.y * taus[i]);
-        let (x, y) = ((u as i32).min(wx), (v as i32).min(wy));
-        fx[i] = u - x as f64;
-        fy[i] = v - y as f64;
-        cell[i] = y as usize * width + x as usize;
-    }
-    for i in 0..n {
-        let k = cell[i];
-        let (top, bottom) = (&raw[k..k + 2], &raw[k + width..k + width + 2]);
-        let (a, b) = (top[0] as f64, top[1] as f64);
-        let (cc, d) = (bottom[0] as f64, bottom[1] as f64);
-        let (x, y) = (fx[i], fy[i]);
-        profile[i] = (1.0 - y) * ((1.0 - x) * a + x * b) + y * ((1.0 - x) * cc + x * d);
+        for (v, &(k, fx, fy)) in profile.iter_mut().zip(&cells) {
+            *v = bilinear_blend(raw, width, k, fx, fy);
+        }
     }
 }
 
 /// [`bilinear`] at a point known to be inside (see [`inside_frame`]): the same value, without the
-/// checks (truncation is the floor for non-negative coordinates).
-#[inline]
+/// checks (truncation is the floor for non-negative coordinates). What `sample_profile` computes
+/// per sample, kept whole for the test against [`bilinear`].
+#[cfg(test)]
 fn bilinear_inside(values: &[u16], width: usize, height: usize, u: f64, v: f64) -> f64 {
-    // Through i32 (a frame is far narrower than 2^31 px): a cheaper conversion than to usize.
+    let (k, fx, fy) = bilinear_cell(width, height, u, v);
+    bilinear_blend(values, width, k, fx, fy)
+}
+
+/// The cell of a point known to be inside: its top-left pixel's index and the fractions across
+/// it. Through i32 (a frame is far narrower than 2^31 px): a cheaper conversion than to usize.
+#[inline]
+fn bilinear_cell(width: usize, height: usize, u: f64, v: f64) -> (usize, f64, f64) {
     let (x, y) = (
         (u as i32).min(width as i32 - 2),
         (v as i32).min(height as i32 - 2),
     );
-    let (fx, fy) = (u - x as f64, v - y as f64);
-    let i = y as usize * width + x as usize;
-    let (a, b) = (values[i] as f64, values[i + 1] as f64);
-    let (c, d) = (values[i + width] as f64, values[i + width + 1] as f64);
+    (y as usize * width + x as usize, u - x as f64, v - y as f64)
+}
+
+/// The bilinear blend of the cell at index `k` with fractions (fx, fy).
+#[inline]
+fn bilinear_blend(values: &[u16], width: usize, k: usize, fx: f64, fy: f64) -> f64 {
+    let (top, bottom) = (&values[k..k + 2], &values[k + width..k + width + 2]);
+    let (a, b) = (top[0] as f64, top[1] as f64);
+    let (c, d) = (bottom[0] as f64, bottom[1] as f64);
     (1.0 - fy) * ((1.0 - fx) * a + fx * b) + fy * ((1.0 - fx) * c + fx * d)
 }
 

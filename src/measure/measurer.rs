@@ -195,14 +195,21 @@ impl Measurer {
         r: f64,
         p: &Params,
     ) -> Option<Point2<f64>> {
+        let (coning, s, theta) = self.edge_section(edge, r, p);
+        projector
+            .pixel_unbounded(&coning.section_point(r, s, theta))
+            .ok()
+    }
+
+    /// Where the model's edge lies in the section at span r for the parameters: the coning, the
+    /// edge's chordwise coordinate (the half chord less the scallop's inset, signed by the edge)
+    /// and the section's twist theta + g dr + k dr^2 / 2.
+    fn edge_section(&self, edge: Edge, r: f64, p: &Params) -> (Coning, f64, f64) {
         let dr = r - self.station_m;
         let theta = p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr;
         let half = self.chord_m / 2.0
             - scallop_inset_m(self.config.rung_spacing_m, self.config.edge_scallop_m, r);
-        let point = self
-            .coning_for(p.pressure)
-            .section_point(r, edge.sign() * half, theta);
-        projector.pixel_unbounded(&point).ok()
+        (self.coning_for(p.pressure), edge.sign() * half, theta)
     }
 
     /// [`Measurer::edge_px_with`] and the point's motion (px) per unit step of the fit's twist and
@@ -215,13 +222,8 @@ impl Measurer {
         r: f64,
         p: &Params,
     ) -> Option<(Point2<f64>, [Vector2<f64>; 2])> {
-        let dr = r - self.station_m;
-        let theta = p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr;
-        let half = self.chord_m / 2.0
-            - scallop_inset_m(self.config.rung_spacing_m, self.config.edge_scallop_m, r);
-        let (point, per_theta, per_pa) = self
-            .coning_for(p.pressure)
-            .section_point_with_derivatives(r, edge.sign() * half, theta);
+        let (coning, s, theta) = self.edge_section(edge, r, p);
+        let (point, per_theta, per_pa) = coning.section_point_with_derivatives(r, s, theta);
         projector
             .pixel_with_motions(&point, &[per_theta, per_pa * PRESSURE_SCALE])
             .ok()

@@ -28,6 +28,19 @@ const _: () = assert!(EDGE_SAMPLES.is_multiple_of(COARSE));
 /// the rounding of the caller's row range.
 const REACH_PX: f64 = 2.0;
 
+/// A bounding box (xmin, ymin, xmax, ymax, px) holding nothing yet.
+pub(super) const EMPTY_BOUNDS: [f64; 4] = [
+    f64::INFINITY,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::NEG_INFINITY,
+];
+
+/// The bounding box `b` grown to hold `p`.
+pub(super) fn grow_bounds(b: [f64; 4], p: &Point2<f64>) -> [f64; 4] {
+    [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)]
+}
+
 /// Project a chordwise line `s_of_r(r)` along the spans; None if any point is behind the camera.
 ///
 /// With `rows` (the image rows, px, whose pixels the caller needs) the samples of a coarse interval
@@ -59,20 +72,7 @@ fn curve(
         .step_by(COARSE)
         .map(at)
         .collect::<Option<_>>()?;
-    let mut bounds = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
-    for p in &coarse {
-        bounds = [
-            bounds[0].min(p.x),
-            bounds[1].min(p.y),
-            bounds[2].max(p.x),
-            bounds[3].max(p.y),
-        ];
-    }
+    let bounds = coarse.iter().fold(EMPTY_BOUNDS, grow_bounds);
     let Some((top, bottom)) = rows else {
         return Some(((0..span.len()).map(at).collect::<Option<_>>()?, bounds));
     };
@@ -121,12 +121,7 @@ pub(super) fn polygons(
     let samples = spans(near_span_m(camera, blade), span_m, EDGE_SAMPLES);
     // A chordwise line `s_m` from the edge (sign: which edge), following the edge's scallop.
     let inset = |r: f64| scallop_inset_m(scene.rung_spacing_m, scene.edge_scallop_m, r);
-    let mut coarse_bounds = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
+    let mut coarse_bounds = EMPTY_BOUNDS;
     let mut curve_at = |s_m: f64| {
         let (points, b) = if scene.edge_scallop_m == 0.0 {
             curve(camera, blade, &samples, |_| s_m, rows)?

@@ -2,7 +2,7 @@
 
 use super::frame::Frame;
 use super::noise::{counter_bits, normal_from_bits, Rng, SensorNoise};
-use super::polygons::polygons;
+use super::polygons::{grow_bounds, polygons, EMPTY_BOUNDS};
 use super::psf::{blur_sparse, Sparse};
 use super::raster::Coverage;
 use super::scene::{Scene, SignalWindow};
@@ -218,13 +218,7 @@ impl Renderer {
             for dv in -2..=2 {
                 for du in -2..=2 {
                     let (u, v) = (cu + du, cv + dv);
-                    let held = clips.iter().any(|c| {
-                        u >= c.x0 as i64
-                            && v >= c.y0 as i64
-                            && u < (c.x0 + c.width) as i64
-                            && v < (c.y0 + c.height) as i64
-                    });
-                    if !held {
+                    if !clips.iter().any(|c| c.contains(u as f64, v as f64)) {
                         continue;
                     }
                     let d2 = (u as f64 - su).powi(2) + (v as f64 - sv).powi(2);
@@ -391,37 +385,28 @@ impl Renderer {
         let margin = radius as i64 + 1;
         let polys = polygons(camera, blade, scene, station_m, rows)?;
         let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
-        let (mut xmin, mut ymin, mut xmax, mut ymax) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for p in polys.body.iter().chain(polys.tapes.iter().flatten()) {
-            xmin = xmin.min(p.x);
-            xmax = xmax.max(p.x);
-            ymin = ymin.min(p.y);
-            ymax = ymax.max(p.y);
-        }
-        let x0 = ((xmin.floor() as i64) - margin).clamp(0, w);
-        let x1 = ((xmax.ceil() as i64) + margin + 1).clamp(0, w);
-        let y0 = ((ymin.floor() as i64) - margin).clamp(0, h);
-        let y1 = ((ymax.ceil() as i64) + margin + 1).clamp(0, h);
-        if x1 <= x0 || y1 <= y0 {
-            return None;
-        }
+        // The pixels within the PSF's reach of a box (xmin, ymin, xmax, ymax), clamped to the
+        // frame: columns x0..x1, rows y0..y1; None when empty.
+        let pixels = |[xmin, ymin, xmax, ymax]: [f64; 4]| {
+            let (x0, x1) = (
+                ((xmin.floor() as i64) - margin).clamp(0, w),
+                ((xmax.ceil() as i64) + margin + 1).clamp(0, w),
+            );
+            let (y0, y1) = (
+                ((ymin.floor() as i64) - margin).clamp(0, h),
+                ((ymax.ceil() as i64) + margin + 1).clamp(0, h),
+            );
+            (x1 > x0 && y1 > y0).then_some((x0, y0, x1, y1))
+        };
+        let bounds = polys
+            .body
+            .iter()
+            .chain(polys.tapes.iter().flatten())
+            .fold(EMPTY_BOUNDS, grow_bounds);
+        let (x0, y0, x1, y1) = pixels(bounds)?;
         // The stars' exclusion box, from the coarse samples (the same for a window and the whole
         // frame, so a window's stars are the whole frame's).
-        let [cx0, cy0, cx1, cy1] = polys.coarse_bounds;
-        let (bx0, by0) = (
-            ((cx0.floor() as i64) - margin).clamp(0, w),
-            ((cy0.floor() as i64) - margin).clamp(0, h),
-        );
-        let (bx1, by1) = (
-            ((cx1.ceil() as i64) + margin + 1).clamp(0, w),
-            ((cy1.ceil() as i64) + margin + 1).clamp(0, h),
-        );
-        self.blade_box = (bx1 > bx0 && by1 > by0).then_some(Window {
+        self.blade_box = pixels(polys.coarse_bounds).map(|(bx0, by0, bx1, by1)| Window {
             x0: bx0,
             y0: by0,
             width: (bx1 - bx0) as usize,
