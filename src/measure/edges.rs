@@ -104,16 +104,9 @@ impl Measurer {
             if imax < 2 || imax + 2 >= n_prof {
                 continue;
             }
-            let (ga, gb, gc) = (grad[imax - 1], grad[imax], grad[imax + 1]);
-            if ga <= 0.0 || gc <= 0.0 {
+            let Some(offset) = gaussian_peak(&grad, imax, PEAK_HALF_SAMPLES) else {
                 continue;
-            }
-            let (la, lb, lc) = (ga.ln(), gb.ln(), gc.ln());
-            let denom = la - 2.0 * lb + lc;
-            if denom >= 0.0 {
-                continue;
-            }
-            let offset = (0.5 * (la - lc) / denom).clamp(-0.5, 0.5);
+            };
             // The blur: the step's 75 % and 25 % crossings either side of the peak are
             // 1.349 sigma apart for a Gaussian-blurred step (its quartiles).
             point_blur.push(quartile_width(&profile, imax, 0.25).map_or(f64::NAN, |w| w / 1.349));
@@ -189,6 +182,45 @@ impl Measurer {
         );
         kept
     }
+}
+
+/// Gradient samples either side of the peak that [`gaussian_peak`] fits (0.25 px each).
+const PEAK_HALF_SAMPLES: usize = 6;
+
+/// The peak of a sampled Gaussian-like bump near sample `imax`: a parabola fitted to the
+/// logarithms of the `2 h + 1` samples around it, each weighted by its value squared (the
+/// logarithm's noise falls as 1 / g). Exact for a Gaussian; over +/-1.5 px it averages the
+/// staircase that bilinear sampling leaves in a sharp edge's gradient, which the three samples
+/// at the peak alone follow (docs/validation.md, "Where the error comes from"). Where the profile
+/// ends or the gradient is not positive within `h` samples (the other edge or an occluder close
+/// by), the window narrows to the widest that holds, down to the three samples at the peak.
+/// `None` when not even those hold or the fit has no maximum. The offset is in samples, within
+/// +/-1.
+fn gaussian_peak(g: &[f64], imax: usize, h: usize) -> Option<f64> {
+    let h = (1..=h)
+        .take_while(|&k| imax >= k && imax + k < g.len() && g[imax - k] > 0.0 && g[imax + k] > 0.0)
+        .last()?;
+    if g[imax] <= 0.0 {
+        return None;
+    }
+    let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut t0, mut t1, mut t2) = (0.0, 0.0, 0.0);
+    for (i, &v) in g[imax - h..=imax + h].iter().enumerate() {
+        let x = i as f64 - h as f64;
+        let (w, l) = (v * v, v.ln());
+        let (wx, wx2) = (w * x, w * x * x);
+        s0 += w;
+        s1 += wx;
+        s2 += wx2;
+        s3 += wx2 * x;
+        s4 += wx2 * x * x;
+        t0 += w * l;
+        t1 += wx * l;
+        t2 += wx2 * l;
+    }
+    let m = nalgebra::Matrix3::new(s0, s1, s2, s1, s2, s3, s2, s3, s4);
+    let c = m.lu().solve(&nalgebra::Vector3::new(t0, t1, t2))?;
+    (c[2] < 0.0).then(|| (-c[1] / (2.0 * c[2])).clamp(-1.0, 1.0))
 }
 
 /// The distance (px) between where a profile sampled every `h` px, falling or rising from the

@@ -16,6 +16,8 @@ pub struct Prior {
     pub twist_gradient_rad_per_m: f64,
     /// The twist's span curvature at the station (rad/m^2).
     pub twist_curvature_rad_per_m2: f64,
+    /// The twist's third span derivative at the station (rad/m^3).
+    pub twist_third_derivative_rad_per_m3: f64,
 }
 
 impl Prior {
@@ -26,6 +28,7 @@ impl Prior {
             solar_pressure_pa,
             twist_gradient_rad_per_m: 0.0,
             twist_curvature_rad_per_m2: 0.0,
+            twist_third_derivative_rad_per_m3: 0.0,
         }
     }
 }
@@ -162,6 +165,9 @@ pub struct TwistMeasurement {
     pub twist_gradient_rad_per_m: f64,
     /// Twist curvature along the span at the station (rad/m^2).
     pub twist_curvature_rad_per_m2: f64,
+    /// The twist's third span derivative at the station (rad/m^3): the profile's departure from
+    /// a parabola over the edge windows (a cyclic twist A sin(pi r / L) has -A (pi / L)^3 cos).
+    pub twist_third_derivative_rad_per_m3: f64,
     /// Solar pressure of the fitted coning (Pa).
     pub solar_pressure_pa: f64,
     /// Quality figures.
@@ -181,6 +187,7 @@ impl TwistMeasurement {
             solar_pressure_pa: self.solar_pressure_pa,
             twist_gradient_rad_per_m: self.twist_gradient_rad_per_m,
             twist_curvature_rad_per_m2: self.twist_curvature_rad_per_m2,
+            twist_third_derivative_rad_per_m3: self.twist_third_derivative_rad_per_m3,
         }
     }
 

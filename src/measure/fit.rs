@@ -1,13 +1,13 @@
 //! The geometry fit: the residuals that tie the measurer's edge points to the projected model of
 //! the blade near the station, and their Jacobian, for the solver in [`super::lm`].
 
-use nalgebra::{Matrix4, Point2, Vector2, Vector4};
+use nalgebra::{Matrix5, Point2, Vector2, Vector5};
 
 use super::lm::{levenberg_marquardt_with_jacobian, LmResult};
 use super::measurer::{Edge, Measurer, Params, PRESSURE_SCALE};
 
 impl Measurer {
-    /// Levenberg-Marquardt on (theta, gradient, curvature, pressure) over the normal distances of
+    /// Levenberg-Marquardt on (theta, gradient, curvature, third derivative, pressure) over the normal distances of
     /// both edges' points to the projected model curves. The twist's span curvature matters: over
     /// the +/-18 m of span the edge windows cover, a 45 deg collective bends 0.36 deg away from its
     /// tangent. Returns the fit and the spans of its model curves' nodes (empty when it could not
@@ -32,7 +32,7 @@ impl Measurer {
                 rms: f64::INFINITY,
                 iterations: 0,
                 residuals: Vec::new(),
-                normal_matrix: Matrix4::zeros(),
+                normal_matrix: Matrix5::zeros(),
                 jacobian: Vec::new(),
             };
             return (failed, [Vec::new(), Vec::new()]);
@@ -90,10 +90,9 @@ impl Measurer {
     }
 
     /// How much of the fit's residual is structure rather than noise: the residuals' RMS over the
-    /// RMS the noise alone would leave, estimated from differences of residuals 2 px apart along
-    /// each edge (`sqrt(mean((r_i+4 - r_i)^2) / 2)`; a systematic misfit, smooth along the edge,
-    /// cancels in them, while the points' noise, nearly independent at 2 px, does not). Near 1
-    /// when the model fits; an edge the model does not describe (a scallop it was not told, a tape
+    /// RMS of what varies within a few pixels along each edge ([`Measurer::residual_noise`]: the
+    /// points' noise and the locator's pixel-grid pattern; a systematic misfit smooth along the
+    /// edge is not in it). Near 1 when the model fits; an edge the model does not describe (a scallop it was not told, a tape
     /// boundary merged with the edge) raises it. None with too few points.
     pub(super) fn residual_structure(fit: &LmResult<Params>, leading: usize) -> Option<f64> {
         let r = &fit.residuals;
@@ -103,23 +102,32 @@ impl Measurer {
         Some(rms / noise)
     }
 
-    /// The points' noise in residuals `r` whose first `leading` belong to the leading edge:
-    /// `sqrt(mean((r_i+4 - r_i)^2) / 2)` over each edge (see [`Measurer::residual_structure`]).
-    /// None with too few points or none.
+    /// The points' noise in residuals `r` whose first `leading` belong to the leading edge: the
+    /// RMS of each residual less the mean of the 17 around it (8.5 px of edge), over both edges,
+    /// scaled by sqrt(17 / 16) for the mean's own share (see [`Measurer::residual_structure`]).
+    /// What varies within a few pixels (the points' noise, the edge locator's own pattern, which
+    /// repeats with the pixel grid every 1-2 px) stays in it; a misfit smooth over the 8.5 px
+    /// does not. None with too few points or none.
     pub(super) fn residual_noise(r: &[f64], leading: usize) -> Option<f64> {
-        const LAG: usize = 4;
-        if leading <= LAG || r.len() <= leading + LAG {
-            return None;
-        }
-        let (a, b) = r.split_at(leading);
+        const HALF: usize = 8;
+        let (a, b) = r.split_at(leading.min(r.len()));
         let (mut sum, mut count) = (0.0, 0usize);
         for edge in [a, b] {
-            for w in edge.windows(LAG + 1) {
-                sum += (w[LAG] - w[0]).powi(2);
+            if edge.len() <= 2 * HALF {
+                return None;
+            }
+            let mut window: f64 = edge[..=2 * HALF].iter().sum();
+            for i in HALF..edge.len() - HALF {
+                if i > HALF {
+                    window += edge[i + HALF] - edge[i - HALF - 1];
+                }
+                let d = edge[i] - window / (2 * HALF + 1) as f64;
+                sum += d * d;
                 count += 1;
             }
         }
-        let noise = (sum / count as f64 / 2.0).sqrt();
+        let n = (2 * HALF + 1) as f64;
+        let noise = (sum / count as f64 * n / (n - 1.0)).sqrt();
         (noise > 0.0).then_some(noise)
     }
 
@@ -193,14 +201,15 @@ impl Measurer {
     /// The fit's Jacobian (step units) from the curves of its residual evaluation: the derivative
     /// of a point's distance is minus the curve's motion at its foot along the normal, the motion
     /// interpolated between the foot's segment's two nodes, each node's motion its analytic
-    /// derivative (`ModelCurve::motion`). The twist at node r is theta + g dr + k dr^2 / 2, so a
-    /// node's motion per unit of g and k is its motion per unit of theta times dr and dr^2 / 2.
+    /// derivative (`ModelCurve::motion`). The twist at node r is theta + g dr + k dr^2 / 2 +
+    /// t dr^3 / 6, so a node's motion per unit of g, k and t is its motion per unit of theta times
+    /// dr, dr^2 / 2 and dr^3 / 6.
     fn curve_jacobian(
         &self,
         rows: usize,
         curves: &[ModelCurve],
         spans: &[Vec<f64>; 2],
-    ) -> Option<Vec<Vector4<f64>>> {
+    ) -> Option<Vec<Vector5<f64>>> {
         let mut jac = Vec::with_capacity(rows);
         for (curve, spans) in curves.iter().zip(spans) {
             for foot in &curve.feet {
@@ -209,10 +218,11 @@ impl Measurer {
                 let (wa, wb) = (1.0 - t, t);
                 let moved = |k: usize, wa: f64, wb: f64| -foot.normal.dot(&(a[k] * wa + b[k] * wb));
                 let (da, db) = (spans[i] - self.station_m, spans[i + 1] - self.station_m);
-                jac.push(Vector4::new(
+                jac.push(Vector5::new(
                     moved(0, wa, wb),
                     moved(0, wa * da, wb * db),
                     moved(0, wa * (0.5 * da * da), wb * (0.5 * db * db)),
+                    moved(0, wa * (da * da * da / 6.0), wb * (db * db * db / 6.0)),
                     moved(1, wa, wb),
                 ));
             }
@@ -270,14 +280,16 @@ pub(super) struct RobustFit {
     pub(super) te: Vec<Point2<f64>>,
 }
 
-/// The fit's parameter step: (theta, gradient, curvature, pressure / [`PRESSURE_SCALE`]), the
+/// The fit's parameter step: (theta, gradient, curvature, third derivative, pressure /
+/// [`PRESSURE_SCALE`]), the
 /// pressure kept non-negative.
-fn fit_step(p: &Params, d: &Vector4<f64>) -> Params {
+fn fit_step(p: &Params, d: &Vector5<f64>) -> Params {
     Params {
         theta: p.theta + d[0],
         gradient: p.gradient + d[1],
         curvature: p.curvature + d[2],
-        pressure: (p.pressure + d[3] * PRESSURE_SCALE).max(0.0),
+        third: p.third + d[3],
+        pressure: (p.pressure + d[4] * PRESSURE_SCALE).max(0.0),
     }
 }
 
@@ -392,7 +404,7 @@ mod tests {
 
     /// Probe of each parameter for finite differences (step units): well above rounding, well
     /// below the curvature of the model over a step.
-    const FIT_PROBE: [f64; 4] = [1e-6, 1e-7, 1e-8, 1e-3];
+    const FIT_PROBE: [f64; 5] = [1e-6, 1e-7, 1e-8, 1e-9, 1e-3];
 
     /// The Jacobian from the model curves' motion agrees with central differences of the whole
     /// residual vector, on the edge points of a rendered 20 deg collective frame, and the fits with
@@ -426,6 +438,7 @@ mod tests {
             theta: measured.differential_twist_rad + 0.01,
             gradient: measured.twist_gradient_rad_per_m,
             curvature: measured.twist_curvature_rad_per_m2,
+            third: measured.twist_third_derivative_rad_per_m3,
             pressure: measured.solar_pressure_pa * 1.1,
         };
         let spans = [
@@ -440,8 +453,8 @@ mod tests {
         let ours_j = m
             .curve_jacobian(r0.len(), &curves, &spans)
             .expect("jacobian");
-        for j in 0..4 {
-            let mut d = Vector4::zeros();
+        for j in 0..5 {
+            let mut d = Vector5::zeros();
             d[j] = FIT_PROBE[j];
             let (rq, _) = residuals(&fit_step(&start, &d));
             let (rm, _) = residuals(&fit_step(&start, &(-d)));

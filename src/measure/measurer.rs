@@ -129,13 +129,22 @@ impl Edge {
     }
 }
 
-/// Model parameters: twist at the station, its span gradient and curvature, solar pressure.
+/// Model parameters: twist at the station, its span gradient, curvature and third derivative,
+/// solar pressure.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Params {
     pub(super) theta: f64,
     pub(super) gradient: f64,
     pub(super) curvature: f64,
+    pub(super) third: f64,
     pub(super) pressure: f64,
+}
+
+impl Params {
+    /// The twist `dr` metres tipward of the station: theta + g dr + k dr^2 / 2 + t dr^3 / 6.
+    pub(super) fn twist_at(&self, dr: f64) -> f64 {
+        self.theta + dr * (self.gradient + dr * (0.5 * self.curvature + dr * self.third / 6.0))
+    }
 }
 
 /// Scale of the pressure parameter in the fit (so all three are of order one step).
@@ -203,10 +212,9 @@ impl Measurer {
 
     /// Where the model's edge lies in the section at span r for the parameters: the coning, the
     /// edge's chordwise coordinate (the half chord less the scallop's inset, signed by the edge)
-    /// and the section's twist theta + g dr + k dr^2 / 2.
+    /// and the section's twist ([`Params::twist_at`]).
     fn edge_section(&self, edge: Edge, r: f64, p: &Params) -> (Coning, f64, f64) {
-        let dr = r - self.station_m;
-        let theta = p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr;
+        let theta = p.twist_at(r - self.station_m);
         let half = self.chord_m / 2.0
             - scallop_inset_m(self.config.rung_spacing_m, self.config.edge_scallop_m, r);
         (self.coning_for(p.pressure), edge.sign() * half, theta)
@@ -357,6 +365,7 @@ impl Measurer {
             theta: prior.differential_twist_rad,
             gradient: prior.twist_gradient_rad_per_m,
             curvature: prior.twist_curvature_rad_per_m2,
+            third: prior.twist_third_derivative_rad_per_m3,
             pressure: prior.solar_pressure_pa,
         };
         // Two passes: points from the prior's prediction, then again from the first fit (so a
@@ -430,6 +439,11 @@ impl Measurer {
             let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
             result = Some((le, te, fit, spans));
+            // Past the self-occlusion limit the membrane hides the edge the profiles look for, and
+            // a second pass centred on this fit would find too few points to say so.
+            if self.occlusion_ratio(&params) >= super::occlusion::MAX_OCCLUSION_RATIO {
+                break;
+            }
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
             // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px
@@ -491,6 +505,7 @@ impl Measurer {
             sigma_rad: sigma,
             twist_gradient_rad_per_m: params.gradient,
             twist_curvature_rad_per_m2: params.curvature,
+            twist_third_derivative_rad_per_m3: params.third,
             solar_pressure_pa: params.pressure,
             quality,
             leading_edge_points_px: le,

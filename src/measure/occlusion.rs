@@ -61,7 +61,7 @@ impl Measurer {
         let coning = self.coning_for(p.pressure);
         let theta = |r: f64| {
             let dr = r - self.station_m;
-            p.theta + p.gradient * dr + 0.5 * p.curvature * dr * dr
+            p.twist_at(dr)
         };
         let half = self.chord_m / 2.0;
         let target = coning.section_point(self.station_m, edge.sign() * half, p.theta);
@@ -121,6 +121,7 @@ mod tests {
                 theta: 0.0,
                 gradient: g,
                 curvature: 0.0,
+                third: 0.0,
                 pressure: m.coning.solar_pressure_pa,
             };
             let limit = {

@@ -6,7 +6,7 @@
 //! pattern repeats every rung; the twist's gradient and curvature are smooth over the ~30 m the
 //! edge windows see).
 
-use nalgebra::{Point2, Vector4};
+use nalgebra::{Point2, Vector5};
 
 use super::lm::LmResult;
 use super::measurer::{Measurer, Params};
@@ -60,7 +60,7 @@ impl Measurer {
         // columns), so only the pattern's part outside them shows: g less its least-squares
         // projection on the columns.
         if fit.jacobian.len() == g.len() {
-            let jtg: Vector4<f64> = fit.jacobian.iter().zip(&g).map(|(j, gi)| j * *gi).sum();
+            let jtg: Vector5<f64> = fit.jacobian.iter().zip(&g).map(|(j, gi)| j * *gi).sum();
             let coeffs = fit.normal_matrix.try_inverse()? * jtg;
             for (gi, j) in g.iter_mut().zip(&fit.jacobian) {
                 *gi -= j.dot(&coeffs);

@@ -26,6 +26,7 @@ impl Measurer {
             theta: 0.0,
             gradient: 0.0,
             curvature: 0.0,
+            third: 0.0,
             pressure: self.coning.solar_pressure_pa,
         };
         let chord_px = match (
@@ -108,6 +109,7 @@ impl Measurer {
                     theta: th,
                     gradient: 0.0,
                     curvature: 0.0,
+                    third: 0.0,
                     pressure: pr,
                 };
                 for edge in [Edge::Leading, Edge::Trailing] {
@@ -166,6 +168,7 @@ impl Measurer {
                     theta: th,
                     gradient: 0.0,
                     curvature: 0.0,
+                    third: 0.0,
                     pressure: pr,
                 };
                 let mut edge_scores = [0.0; 2];

@@ -34,6 +34,7 @@ impl Measurer {
                     theta: prior.differential_twist_rad + dtheta.to_radians(),
                     gradient: prior.twist_gradient_rad_per_m,
                     curvature: prior.twist_curvature_rad_per_m2,
+                    third: prior.twist_third_derivative_rad_per_m3,
                     pressure: prior.solar_pressure_pa,
                 };
                 let (q0, t) = self.edge_frame(edge, &p)?;

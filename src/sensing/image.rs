@@ -287,6 +287,8 @@ impl PriorTrack {
                     - p0.twist_gradient_rad_per_m,
                 twist_curvature_rad_per_m2: 2.0 * p1.twist_curvature_rad_per_m2
                     - p0.twist_curvature_rad_per_m2,
+                twist_third_derivative_rad_per_m3: 2.0 * p1.twist_third_derivative_rad_per_m3
+                    - p0.twist_third_derivative_rad_per_m3,
             }),
             _ => Some(p1),
         }
