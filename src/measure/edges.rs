@@ -98,9 +98,8 @@ impl Measurer {
             if !flat(&profile[3 * n_prof / 4..], step) {
                 continue;
             }
-            // The gradient's peak, refined by a parabola through the logarithms of the three samples
-            // around it (exact for a Gaussian-blurred step). A wider centroid would be pulled by the
-            // edge tape's inner boundary, which at large twist lies barely a pixel inside the edge.
+            // The gradient's peak, refined by a Gaussian fitted to the samples within +/-1.5 px of
+            // it (exact for a Gaussian-blurred step; `gaussian_peak`).
             if imax < 2 || imax + 2 >= n_prof {
                 continue;
             }

@@ -11,8 +11,9 @@
 //!    most +/-30 px (and at most +/-18 m of span), a profile is sampled across the edge (bilinear,
 //!    0.25 px steps, +/-6 px); the edge point is the peak of the intensity gradient taken along the
 //!    step's sign (so a blade darker than its background, the sunlit Earth behind it, measures as
-//!    well), refined by a parabola through the logarithms of the three samples around it (exact for
-//!    a Gaussian-blurred step). Points whose step is below the contrast threshold, or below 0.7 of
+//!    well), refined by a parabola fitted to the logarithms of the 13 samples (+/-1.5 px) around it,
+//!    weighted by the gradient squared (exact for a Gaussian-blurred step; the three samples at the
+//!    peak alone follow the staircase bilinear sampling leaves in a sharp edge's gradient). Points whose step is below the contrast threshold, or below 0.7 of
 //!    the edge's median step (something else crosses the profile), are dropped, and so are runs of
 //!    points shorter than 4 px (what an occluder or a star leaves between its boundaries). Each
 //!    profile's quartile width gives the blur; a median blur above 1.5 px is a rejection
@@ -20,9 +21,11 @@
 //! 4. **Outliers**: a least-squares line per edge (OpenCV `fitLine`, `DIST_L2`) rejects points more
 //!    than 1.5 px from it, then a second line through the inliers those more than 1 px away.
 //! 5. **Geometry fit** ([`super::fit`]): the blade near the station,
-//!    `theta(r) = theta_s + g (r - r_s) + k (r - r_s)^2 / 2`, and the coning of Eq. 4.1 with unknown
-//!    solar pressure `p_n`, is projected through the camera model; Levenberg-Marquardt adjusts the
-//!    four parameters `(theta_s, g, k, p_n)` so both projected edge curves pass through both edges'
+//!    `theta(r) = theta_s + g (r - r_s) + k (r - r_s)^2 / 2 + t (r - r_s)^3 / 6` (the cubic term
+//!    because a cyclic profile A sin(pi r / L) departs from a parabola over the +/-18 m enough to
+//!    bias the twist by 0.00027 deg per deg of A), and the coning of Eq. 4.1 with unknown solar
+//!    pressure `p_n`, is projected through the camera model; Levenberg-Marquardt adjusts the five
+//!    parameters `(theta_s, g, k, t, p_n)` so both projected edge curves pass through both edges'
 //!    points (normal distances), then once more without points beyond four robust standard
 //!    deviations. Each edge point thus meets its ray's intersection with the modelled blade: no
 //!    small-angle shortcut. Twist moves the two edges in opposite directions in the image and
@@ -420,6 +423,13 @@ impl Measurer {
                 })
             };
             if let Some(reason) = weak(&le, &te) {
+                // A second pass centred on a first fit past the self-occlusion limit finds too
+                // few points where the membrane hides the edge: the occlusion is the reason.
+                let ratio = self.occlusion_ratio(&params);
+                if pass == 1 && ratio >= super::occlusion::MAX_OCCLUSION_RATIO {
+                    let max = super::occlusion::MAX_OCCLUSION_RATIO;
+                    return reject(InvalidReason::SelfOccluded { ratio, max }, quality);
+                }
                 return reject(reason, quality);
             }
             // The robust refit may drop points: the same count holds after it.
@@ -439,11 +449,6 @@ impl Measurer {
             let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
             result = Some((le, te, fit, spans));
-            // Past the self-occlusion limit the membrane hides the edge the profiles look for, and
-            // a second pass centred on this fit would find too few points to say so.
-            if self.occlusion_ratio(&params) >= super::occlusion::MAX_OCCLUSION_RATIO {
-                break;
-            }
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
             // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px
