@@ -451,8 +451,7 @@ impl Measurer {
             result = Some((le, te, fit, spans));
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
-            // 0.1 px anywhere along the sampled windows it changes nothing measurable. (At 0.25 px
-            // the loop's measurement takes 0.54 ms instead of 0.82 but its RMS grows 3 %.)
+            // SECOND_PASS_PX anywhere along the sampled windows it changes nothing measurable.
             if pass == 0 && moved_px < SECOND_PASS_PX {
                 break;
             }
@@ -530,9 +529,13 @@ pub const MAX_RESIDUAL_STRUCTURE: f64 = 1.7;
 /// (measured blur ~1.05 px) and growing past it: 0.06 deg RMS with errors 2x the sigma at 2 px.
 pub const MAX_BLUR_PX: f64 = 1.5;
 
-/// A fit that moves the predicted edges by less than this (px) skips the second sampling pass
-/// (`simulate --sensor image`: RMS 0.00574 deg as with every second pass, measure 0.97 -> 0.82 ms).
-const SECOND_PASS_PX: f64 = 0.1;
+/// A fit that moves the predicted edges by less than this (px) skips the second sampling pass.
+/// With the three-sample peak, 0.1 px (`simulate --sensor image`: RMS 0.00574 deg as with every
+/// second pass, measure 0.97 -> 0.82 ms; 0.25 px grew the RMS 3 %); the +/-1.5 px peak fit
+/// depends less on where the samples fall, and the cubic term moves the windows' ends more from
+/// frame to frame: 0.25 px gives the loop's RMS 0.00404 deg against 0.00405 at 0.1 px, and the
+/// loop bench's frame 0.324 ms against 0.362.
+const SECOND_PASS_PX: f64 = 0.25;
 
 impl Measurer {
     /// The largest displacement (px) of either predicted edge between two parameter sets, at the
