@@ -175,6 +175,8 @@ fn all_stations_along_the_span() {
             .collect();
         assert_eq!(errors.len(), 14);
         let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        let max = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        eprintln!("{profile:?}: RMS {rms:.4} deg, max {max:.4} deg over the 14 rungs");
         assert!(rms <= 0.03, "{profile:?}: RMS {rms} deg over {errors:?}");
         let single = m
             .measure(&frame, None)

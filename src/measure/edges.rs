@@ -217,9 +217,13 @@ fn gaussian_peak(g: &[f64], imax: usize, h: usize) -> Option<f64> {
         t1 += wx * l;
         t2 += wx2 * l;
     }
-    let m = nalgebra::Matrix3::new(s0, s1, s2, s1, s2, s3, s2, s3, s4);
-    let c = m.lu().solve(&nalgebra::Vector3::new(t0, t1, t2))?;
-    (c[2] < 0.0).then(|| (-c[1] / (2.0 * c[2])).clamp(-1.0, 1.0))
+    // The normal equations [s0 s1 s2; s1 s2 s3; s2 s3 s4] (a, b, c) = (t0, t1, t2) by Cramer's
+    // rule: the peak -b / 2c needs only b and c, whose determinants share the denominator.
+    let det = s0 * (s2 * s4 - s3 * s3) - s1 * (s1 * s4 - s2 * s3) + s2 * (s1 * s3 - s2 * s2);
+    let b = s0 * (t1 * s4 - s3 * t2) - t0 * (s1 * s4 - s2 * s3) + s2 * (s1 * t2 - t1 * s2);
+    let c = s0 * (s2 * t2 - t1 * s3) - s1 * (s1 * t2 - t1 * s2) + t0 * (s1 * s3 - s2 * s2);
+    // c / det < 0: a maximum (det > 0 for three or more distinct abscissae).
+    (det > 0.0 && c < 0.0).then(|| (-b / (2.0 * c)).clamp(-1.0, 1.0))
 }
 
 /// The distance (px) between where a profile sampled every `h` px, falling or rising from the
@@ -406,6 +410,35 @@ pub(super) fn median(v: &mut [f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A sampled Gaussian's peak is recovered exactly (the logarithm of a Gaussian is a
+    /// parabola, so the weighted fit has no error to weigh), for widths from the sharp edge's
+    /// to a 2 px blur's and peaks anywhere between samples; where a sample within the window is
+    /// not positive the window narrows and the peak is still exact; an empty side is None.
+    #[test]
+    fn gaussian_peak_is_exact_for_a_gaussian() {
+        for sigma in [2.4, 4.0, 8.0] {
+            for mu in [20.0, 20.37, 20.5, 19.81] {
+                let mut g: Vec<f64> = (0..41)
+                    .map(|i| 300.0 * (-0.5 * ((i as f64 - mu) / sigma).powi(2)).exp())
+                    .collect();
+                let imax = mu.round() as usize;
+                let offset = gaussian_peak(&g, imax, 6).expect("peak");
+                assert!(
+                    (imax as f64 + offset - mu).abs() < 1e-9,
+                    "{sigma} {mu}: {offset}"
+                );
+                g[imax + 4] = -1.0;
+                let narrowed = gaussian_peak(&g, imax, 6).expect("narrowed");
+                assert!(
+                    (imax as f64 + narrowed - mu).abs() < 1e-9,
+                    "{sigma} {mu}: {narrowed}"
+                );
+                g[imax + 1] = 0.0;
+                assert_eq!(gaussian_peak(&g, imax, 6), None);
+            }
+        }
+    }
 
     /// A linear ramp is reproduced exactly at any interior point, and the borders are inclusive.
     #[test]
