@@ -7,8 +7,7 @@
 //! `PSF=<px>` overrides the scenario's PSF. Run:
 //! `cargo run --release --example error_budget -- COUNT AMP_DEG CONING SEEDS` (defaults 200 30 0 4).
 //! docs/validation.md, "Honest uncertainty", has the table.
-use heliotwist::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
-use heliotwist::render::noise::Rng;
+use heliotwist::experiment::accuracy::population_blade;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 use rayon::prelude::*;
@@ -50,21 +49,8 @@ fn main() {
     let blades: Vec<Blade> = (0..count)
         .into_par_iter()
         .map(|k| {
-            let mut rng = Rng::new(0x77E1E ^ k);
             let cyclic = k % 2 == 1;
-            let profile = if cyclic {
-                TwistProfile::Cyclic
-            } else {
-                TwistProfile::Collective
-            };
-            let amplitude = (amplitude_deg * (2.0 * rng.uniform() - 1.0)).to_radians();
-            let g = if coning > 0.0 {
-                geometry
-                    .with_solar_pressure(PHYSICAL_SOLAR_PRESSURE_1AU_PA * coning * rng.uniform())
-            } else {
-                geometry
-            };
-            let blade = DeformedBlade::from_profile(&g, profile, amplitude);
+            let blade = population_blade(&geometry, k, amplitude_deg, coning);
             let truth = blade.twist_at(station);
             let measure = |scene, seed| {
                 let frame = render_frame(&camera, &blade, scene, station, seed);

@@ -4,8 +4,7 @@
 //! from a solar pressure uniform in [0, CONING] x the physical 1 AU pressure, measured without a
 //! prior. Run: `cargo run --release --example sigma_populations -- COUNT AMP_DEG CONING`
 //! (defaults 400 30 0). docs/validation.md, "Honest uncertainty", lists the populations studied.
-use heliotwist::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
-use heliotwist::render::noise::Rng;
+use heliotwist::experiment::accuracy::population_blade;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 use rayon::prelude::*;
@@ -27,20 +26,7 @@ fn main() {
     let outcomes: Vec<Option<(f64, f64)>> = (0..count)
         .into_par_iter()
         .map(|k| {
-            let mut rng = Rng::new(0x77E1E ^ k);
-            let profile = if k % 2 == 0 {
-                TwistProfile::Collective
-            } else {
-                TwistProfile::Cyclic
-            };
-            let amplitude = (amplitude_deg * (2.0 * rng.uniform() - 1.0)).to_radians();
-            let g = if coning > 0.0 {
-                geometry
-                    .with_solar_pressure(PHYSICAL_SOLAR_PRESSURE_1AU_PA * coning * rng.uniform())
-            } else {
-                geometry
-            };
-            let blade = DeformedBlade::from_profile(&g, profile, amplitude);
+            let blade = population_blade(&geometry, k, amplitude_deg, coning);
             let truth = blade.twist_at(station);
             let frame = render_frame(&camera, &blade, &scene, station, 5000 + k);
             let m = measurer.measure(&frame, None).ok()?;

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::geometry::{DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
+use crate::geometry::{BladeGeometry, DeformedBlade, TwistProfile, PHYSICAL_SOLAR_PRESSURE_1AU_PA};
 use crate::measure::Prior;
 use crate::render::noise::Rng;
 use crate::render::{Frame, Renderer};
@@ -65,6 +65,32 @@ pub struct AccuracyReport {
     /// Every trial.
     #[serde(skip)]
     pub trials: Vec<Trial>,
+}
+
+/// Blade `k` of a study population: collective profiles for even `k`, cyclic for odd, the
+/// amplitude uniform in +/-`amplitude_deg`, and the coning either `geometry`'s (`coning` 0) or
+/// one from a solar pressure uniform in [0, `coning`] x the physical 1 AU pressure; the same
+/// blade for the same `k` in every study (`examples/sigma_populations.rs`,
+/// `examples/error_budget.rs`).
+pub fn population_blade(
+    geometry: &BladeGeometry,
+    k: u64,
+    amplitude_deg: f64,
+    coning: f64,
+) -> DeformedBlade {
+    let mut rng = Rng::new(0x77E1E ^ k);
+    let profile = if k % 2 == 0 {
+        TwistProfile::Collective
+    } else {
+        TwistProfile::Cyclic
+    };
+    let amplitude = (amplitude_deg * (2.0 * rng.uniform() - 1.0)).to_radians();
+    let g = if coning > 0.0 {
+        geometry.with_solar_pressure(PHYSICAL_SOLAR_PRESSURE_1AU_PA * coning * rng.uniform())
+    } else {
+        *geometry
+    };
+    DeformedBlade::from_profile(&g, profile, amplitude)
 }
 
 /// Render and measure `count` frames (seeded by `seed + k`), on all cores.
