@@ -49,7 +49,7 @@ fn main() {
     let blades: Vec<Blade> = (0..count)
         .into_par_iter()
         .map(|k| {
-            let cyclic = k % 2 == 1;
+            let cyclic = !k.is_multiple_of(2);
             let blade = population_blade(&geometry, k, amplitude_deg, coning);
             let truth = blade.twist_at(station);
             let measure = |scene, seed| {

@@ -79,7 +79,7 @@ pub fn population_blade(
     coning: f64,
 ) -> DeformedBlade {
     let mut rng = Rng::new(0x77E1E ^ k);
-    let profile = if k % 2 == 0 {
+    let profile = if k.is_multiple_of(2) {
         TwistProfile::Collective
     } else {
         TwistProfile::Cyclic
