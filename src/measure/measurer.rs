@@ -11,12 +11,13 @@
 //!    most +/-30 px (and at most +/-18 m of span), a profile is sampled across the edge (bilinear,
 //!    0.25 px steps, +/-6 px); the edge point is the peak of the intensity gradient taken along the
 //!    step's sign (so a blade darker than its background, the sunlit Earth behind it, measures as
-//!    well), refined by a parabola fitted to the logarithms of the 13 samples (+/-1.5 px) around it,
-//!    weighted by the gradient squared (exact for a Gaussian-blurred step; the three samples at the
-//!    peak alone follow the staircase bilinear sampling leaves in a sharp edge's gradient). Points whose step is below the contrast threshold, or below 0.7 of
-//!    the edge's median step (something else crosses the profile), are dropped, and so are runs of
-//!    points shorter than 4 px (what an occluder or a star leaves between its boundaries). Each
-//!    profile's quartile width gives the blur; a median blur above 1.5 px is a rejection
+//!    well), refined by a parabola fitted to the logarithms of the 13 samples (+/-1.5 px) around
+//!    it, weighted by the gradient squared (exact for a Gaussian-blurred step; the three samples
+//!    at the peak alone follow the staircase bilinear sampling leaves in a sharp edge's gradient).
+//!    Points whose step is below the contrast threshold, or below 0.7 of the edge's median step
+//!    (something else crosses the profile), are dropped, and so are runs of points shorter than
+//!    4 px (what an occluder or a star leaves between its boundaries). Each profile's quartile
+//!    width gives the blur; a median blur above 1.5 px is a rejection
 //!    ([`MAX_BLUR_PX`]).
 //! 4. **Outliers**: a least-squares line per edge (OpenCV `fitLine`, `DIST_L2`) rejects points more
 //!    than 1.5 px from it, then a second line through the inliers those more than 1 px away.
@@ -518,10 +519,11 @@ impl Measurer {
     }
 }
 
-/// The largest [`crate::measure::Quality::residual_structure`] a measurement accepts. The scene
-/// table (docs/validation.md) finds 1.1-1.45 on every scene the model describes and 1.8-1.9 with a
-/// 10 mm edge scallop it was not told (errors to 0.23 deg); a 3 mm one (1.5-1.65, errors to
-/// 0.06 deg) lies too close to the clean frames to separate.
+/// The largest [`crate::measure::Quality::residual_structure`] a measurement accepts. With the
+/// noise from the residuals' local high-pass (2026-12-15), the scene table (docs/validation.md)
+/// finds medians of 0.96-1.09 and at most 1.63 (beside a Sun glint) on every scene the model
+/// describes, and 100 frames of an edge scallop the model is not told give 1.72-1.88 at 3 mm and
+/// 2.24-2.44 at 10 mm with the scallop test lifted: a second line behind `measure::scallop`.
 pub const MAX_RESIDUAL_STRUCTURE: f64 = 1.7;
 
 /// The widest edge blur (Gaussian sigma of the profiles, px) a measurement accepts. The scene
