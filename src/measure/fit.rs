@@ -4,11 +4,11 @@
 use nalgebra::{Matrix5, Point2, Vector2, Vector5};
 
 use super::lm::{levenberg_marquardt_with_jacobian, LmResult};
-use super::measurer::{Edge, Measurer, Params, PRESSURE_SCALE};
+use super::measurer::{twist_basis, Edge, Measurer, Params, PRESSURE_SCALE};
 
 impl Measurer {
-    /// Levenberg-Marquardt on (theta, gradient, curvature, third derivative, pressure) over the normal distances of
-    /// both edges' points to the projected model curves. The twist's span curvature matters: over
+    /// Levenberg-Marquardt on (theta, gradient, curvature, third derivative, pressure) over the
+    /// normal distances of both edges' points to the projected model curves. The twist's span curvature matters: over
     /// the +/-18 m of span the edge windows cover, a 45 deg collective bends 0.36 deg away from its
     /// tangent. Returns the fit and the spans of its model curves' nodes (empty when it could not
     /// start), with which its residuals were computed.
@@ -92,8 +92,9 @@ impl Measurer {
     /// How much of the fit's residual is structure rather than noise: the residuals' RMS over the
     /// RMS of what varies within a few pixels along each edge ([`Measurer::residual_noise`]: the
     /// points' noise and the locator's pixel-grid pattern; a systematic misfit smooth along the
-    /// edge is not in it). Near 1 when the model fits; an edge the model does not describe (a scallop it was not told, a tape
-    /// boundary merged with the edge) raises it. None with too few points.
+    /// edge is not in it). Near 1 when the model fits; an edge the model does not describe (a
+    /// scallop it was not told, a tape boundary merged with the edge) raises it. None with too
+    /// few points.
     pub(super) fn residual_structure(fit: &LmResult<Params>, leading: usize) -> Option<f64> {
         let r = &fit.residuals;
         let noise = Self::residual_noise(r, leading)?;
@@ -217,12 +218,14 @@ impl Measurer {
                 let (a, b) = (curve.motion.get(i)?, curve.motion.get(i + 1)?);
                 let (wa, wb) = (1.0 - t, t);
                 let moved = |k: usize, wa: f64, wb: f64| -foot.normal.dot(&(a[k] * wa + b[k] * wb));
-                let (da, db) = (spans[i] - self.station_m, spans[i + 1] - self.station_m);
+                let ba = twist_basis(spans[i] - self.station_m);
+                let bb = twist_basis(spans[i + 1] - self.station_m);
+                let twist = |c: usize| moved(0, wa * ba[c], wb * bb[c]);
                 jac.push(Vector5::new(
-                    moved(0, wa, wb),
-                    moved(0, wa * da, wb * db),
-                    moved(0, wa * (0.5 * da * da), wb * (0.5 * db * db)),
-                    moved(0, wa * (da * da * da / 6.0), wb * (db * db * db / 6.0)),
+                    twist(0),
+                    twist(1),
+                    twist(2),
+                    twist(3),
                     moved(1, wa, wb),
                 ));
             }

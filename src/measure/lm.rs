@@ -30,6 +30,9 @@ pub struct LmResult<P> {
 /// a third iteration - five more residual evaluations - for steps of 1e-9 rad.)
 pub const RELATIVE_STOP: f64 = 1e-6;
 
+/// The number of parameters the solver fits (the size of its step, `Vector5`).
+const PARAMETERS: usize = 5;
+
 /// Levenberg-Marquardt with a forward-difference Jacobian over five parameters.
 ///
 /// `apply(p, d)` moves the parameters by the step `d` (it may clamp or scale them; `probe[j]` is
@@ -109,7 +112,7 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
         let mut improved = false;
         for _ in 0..8 {
             let mut a = jtj;
-            for d in 0..5 {
+            for d in 0..PARAMETERS {
                 a[(d, d)] = a[(d, d)] * (1.0 + lambda) + 1e-12;
             }
             let Some(step) = a.lu().solve(&(-jtr)) else {
@@ -159,7 +162,7 @@ impl<P> LmResult<P> {
     /// covariance of a least-squares fit. None when the normal matrix is singular.
     pub fn sigma(&self, j: usize, n: usize) -> Option<f64> {
         let n = n as f64;
-        let variance = self.rms * self.rms * n / (n - 5.0).max(1.0);
+        let variance = self.rms * self.rms * n / (n - PARAMETERS as f64).max(1.0);
         let var = self.normal_matrix.try_inverse()?[(j, j)] * variance;
         (var.is_finite() && var >= 0.0).then(|| var.sqrt())
     }

@@ -151,6 +151,12 @@ impl Params {
     }
 }
 
+/// [`Params::twist_at`]'s derivatives with respect to (theta, g, k, t) at `dr` metres from the
+/// station, (1, dr, dr^2 / 2, dr^3 / 6): the fit's Jacobian columns for the twist's shape.
+pub(super) fn twist_basis(dr: f64) -> [f64; 4] {
+    [1.0, dr, 0.5 * dr * dr, dr * dr * dr / 6.0]
+}
+
 /// Scale of the pressure parameter in the fit (so all three are of order one step).
 pub(super) const PRESSURE_SCALE: f64 = 1e-6;
 
@@ -426,12 +432,8 @@ impl Measurer {
             if let Some(reason) = weak(&le, &te) {
                 // A second pass centred on a first fit past the self-occlusion limit finds too
                 // few points where the membrane hides the edge: the occlusion is the reason.
-                let ratio = self.occlusion_ratio(&params);
-                if pass == 1 && ratio >= super::occlusion::MAX_OCCLUSION_RATIO {
-                    let max = super::occlusion::MAX_OCCLUSION_RATIO;
-                    return reject(InvalidReason::SelfOccluded { ratio, max }, quality);
-                }
-                return reject(reason, quality);
+                let occluded = (pass == 1).then(|| self.self_occlusion(&params)).flatten();
+                return reject(occluded.unwrap_or(reason), quality);
             }
             // The robust refit may drop points: the same count holds after it.
             let super::fit::RobustFit { fit, spans, le, te } = self.fit_robust(le, te, params);
@@ -468,7 +470,6 @@ impl Measurer {
         // The checks on a converged fit, in order: no scallop between the rungs that the model
         // lacks, the model describes the edges, the station's edges are in sight, the blur is
         // within what the edge locator is validated for.
-        let occlusion = self.occlusion_ratio(&params);
         let failed = [
             (scallop_z.abs() > self.config.max_scallop_z).then_some(InvalidReason::UntoldScallop {
                 depth_mm: 1e3 * (self.config.edge_scallop_m + missing_depth_m),
@@ -480,12 +481,7 @@ impl Measurer {
                 structure,
                 max: MAX_RESIDUAL_STRUCTURE,
             }),
-            (occlusion >= super::occlusion::MAX_OCCLUSION_RATIO).then_some(
-                InvalidReason::SelfOccluded {
-                    ratio: occlusion,
-                    max: super::occlusion::MAX_OCCLUSION_RATIO,
-                },
-            ),
+            self.self_occlusion(&params),
             (quality.blur_sigma_px > MAX_BLUR_PX).then_some(InvalidReason::TooBlurred {
                 sigma_px: quality.blur_sigma_px,
                 max_px: MAX_BLUR_PX,

@@ -33,6 +33,7 @@
 //! `occlusion::tests::closed_form_limit_matches_ray_marching` checks the formula against rays cast
 //! through the exact section geometry.
 
+use super::estimate::InvalidReason;
 #[cfg(test)]
 use super::measurer::Edge;
 use super::measurer::{Measurer, Params};
@@ -51,6 +52,16 @@ impl Measurer {
             return f64::INFINITY;
         }
         0.5 * self.chord_m * p.gradient.abs() / (alpha * cos)
+    }
+
+    /// The rejection for parameters at or past the self-occlusion limit ([`MAX_OCCLUSION_RATIO`]),
+    /// None while both station edges are in sight.
+    pub(super) fn self_occlusion(&self, p: &Params) -> Option<InvalidReason> {
+        let ratio = self.occlusion_ratio(p);
+        (ratio >= MAX_OCCLUSION_RATIO).then_some(InvalidReason::SelfOccluded {
+            ratio,
+            max: MAX_OCCLUSION_RATIO,
+        })
     }
 
     /// Whether the ray from the camera to the station's edge point passes under the membrane
