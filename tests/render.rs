@@ -170,15 +170,11 @@ fn truth_agrees_with_opencv_projection() {
     let [le_t, te_t] = truth.station.edges.both().expect("in view");
     assert!((px[0] - le_t).norm() < 1e-6);
     assert!((px[1] - te_t).norm() < 1e-6);
-    // And the truth's differential twist is the collective profile 30 (2 xi - xi^2), linear between
-    // the 51-element geometry's rungs 13 and 14 (50.98 m and 54.90 m), which bracket 52.63 m.
-    let f = |r: f64| {
-        let xi = r / 200.0;
-        30.0 * (2.0 * xi - xi * xi)
-    };
-    let (r0, r1) = (13.0 * 200.0 / 51.0, 14.0 * 200.0 / 51.0);
-    let t = (truth.station.span_m - r0) / (r1 - r0);
-    let expected = f(r0) + t * (f(r1) - f(r0));
+    // And the truth's differential twist is the collective profile 30 (2 xi - xi^2) itself at
+    // 52.63 m, between the 51-element geometry's rungs 13 and 14: the smooth interpolation through
+    // the rungs holds a quadratic exactly (a straight line between them would be 0.0028 deg low).
+    let xi = truth.station.span_m / 200.0;
+    let expected = 30.0 * (2.0 * xi - xi * xi);
     assert!((truth.station.true_differential_twist_deg - expected).abs() < 1e-9);
 }
 

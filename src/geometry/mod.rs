@@ -18,8 +18,9 @@
 //! `centre(r) + s cos(theta) x_N - s sin(theta) n(r)`, Eq. 4.2's rotation about the span axis applied
 //! about the *coned* local span axis, `n(r)` being the coned surface normal. (Applying Eq. 4.2 about
 //! the root's y axis after coning, literally, would swing the coned centreline sideways by
-//! `w sin(theta)`, which a twist does not do.) Between rungs the twist is linear in span, as in the
-//! membrane ladder.
+//! `w sin(theta)`, which a twist does not do.) Between the geometry's sections the twist is a smooth
+//! cubic through them ([`DeformedBlade::twist_at`]); the dynamics ladder's rung angles reach the
+//! sections linearly in span ([`DeformedBlade::from_rung_angles`]), as in the membrane ladder.
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -269,9 +270,15 @@ impl DeformedBlade {
         })
     }
 
-    /// Differential twist at span position `r_m` (rad), linear between rungs.
+    /// Differential twist at span position `r_m` (rad): a cubic through the rungs' twists with
+    /// each rung's slope from the parabola through it and its neighbours ([`smooth_interpolate`]),
+    /// so a smooth profile sampled at the rungs comes back smooth (a quadratic exactly) and the
+    /// membrane has no kink in its twist at a section. (Linear between the sections, until
+    /// 2026-12-15, the membrane's twist sagged between them by 1e-4 of a sine's amplitude on the
+    /// default 51 sections, which a smooth model of the twist read as a bias; docs/validation.md,
+    /// "Where the error comes from".)
     pub fn twist_at(&self, r_m: f64) -> f64 {
-        interpolate(&self.rung_span_m, &self.twist_rad, r_m)
+        smooth_interpolate(&self.rung_span_m, &self.twist_rad, r_m)
     }
 
     /// The blade-frame point at span `r_m` and chordwise coordinate `s_m` (+c/2 leading edge).
@@ -297,6 +304,39 @@ pub fn scallop_inset_m(rung_spacing_m: f64, depth_m: f64, r_m: f64) -> f64 {
         return 0.0;
     }
     depth_m * (std::f64::consts::PI * r_m / rung_spacing_m).sin().powi(2)
+}
+
+/// Piecewise-cubic (Hermite) interpolation of `values` at `x` over ascending `xs`, clamped at the
+/// ends: through every value, each node's slope that of the parabola through it and its two
+/// neighbours (at an end, through the end's three nodes), so the curve and its slope are
+/// continuous and a quadratic is reproduced exactly. Two nodes give the straight line.
+pub fn smooth_interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
+    let n = xs.len();
+    if n < 3 {
+        return interpolate(xs, values, x);
+    }
+    if x <= xs[0] {
+        return values[0];
+    }
+    if x >= xs[n - 1] {
+        return values[n - 1];
+    }
+    let secant = |i: usize| (values[i + 1] - values[i]) / (xs[i + 1] - xs[i]);
+    // The parabola through nodes j - 1, j, j + 1: its slope at node i (one of the three).
+    let slope = |i: usize| {
+        let j = i.clamp(1, n - 2);
+        let (left, right) = (secant(j - 1), secant(j));
+        let c = (right - left) / (xs[j + 1] - xs[j - 1]);
+        left + c * (2.0 * xs[i] - xs[j - 1] - xs[j])
+    };
+    let i = xs.partition_point(|&v| v <= x).clamp(1, n - 1) - 1;
+    let h = xs[i + 1] - xs[i];
+    let t = (x - xs[i]) / h;
+    let (t2, t3) = (t * t, t * t * t);
+    (2.0 * t3 - 3.0 * t2 + 1.0) * values[i]
+        + (t3 - 2.0 * t2 + t) * h * slope(i)
+        + (3.0 * t2 - 2.0 * t3) * values[i + 1]
+        + (t3 - t2) * h * slope(i + 1)
 }
 
 /// Piecewise-linear interpolation of `values` at `x` over ascending `xs`, clamped at the ends.
@@ -414,6 +454,50 @@ mod tests {
             let slope = thesis_coning(THESIS_SOLAR_PRESSURE_PA).slope_rad(r);
             assert!((measured - blade.twist_at(r)).abs() < slope.powi(2) + 1e-12);
         }
+    }
+
+    /// The smooth interpolation against closed forms: a quadratic on uneven nodes to 1e-12 (the
+    /// parabola slopes make it exact); a sine on the default 51 even sections over 200 m at its
+    /// leading-order error (below), where the straight chords sag by more than 1e-4 of the
+    /// amplitude; two nodes give the line.
+    #[test]
+    fn smooth_interpolation_holds_quadratics_and_sines() {
+        let xs = [0.0, 1.0, 2.5, 3.0, 4.5, 7.0];
+        let q = |x: f64| 0.3 - 1.7 * x + 0.45 * x * x;
+        let ys: Vec<f64> = xs.iter().map(|&x| q(x)).collect();
+        for k in 0..=700 {
+            let x = k as f64 * 0.01;
+            assert!(
+                (smooth_interpolate(&xs, &ys, x) - q(x)).abs() < 1e-12,
+                "{x}"
+            );
+        }
+        let nodes: Vec<f64> = (0..=51).map(|i| 200.0 * i as f64 / 51.0).collect();
+        let sine = |x: f64| (std::f64::consts::PI * x / 200.0).sin();
+        let ys: Vec<f64> = nodes.iter().map(|&x| sine(x)).collect();
+        let (mut ends, mut inner, mut sag) = (0.0f64, 0.0f64, 0.0f64);
+        for k in 0..=2000 {
+            let x = 0.1 * k as f64;
+            let e = (smooth_interpolate(&nodes, &ys, x) - sine(x)).abs();
+            if (nodes[1]..=nodes[50]).contains(&x) {
+                inner = inner.max(e);
+            } else {
+                ends = ends.max(e);
+            }
+            sag = sag.max((interpolate(&nodes, &ys, x) - sine(x)).abs());
+        }
+        // Inside, each slope errs by h^2 f''' / 6 and the segment carries it as h e t (1 - t)
+        // (1 - 2 t), at most 0.0962 h e: (pi h / 200)^3 0.0962 / 6 = 3.75e-6 of the amplitude. At
+        // the ends the one-sided slopes err twice as much, carried by up to 4/27 h e: 1.2e-5,
+        // plus the next node's share.
+        let bound = (std::f64::consts::PI / 51.0).powi(3) * 0.0962 / 6.0;
+        assert!(
+            inner < 1.01 * bound && inner > 0.9 * bound,
+            "{inner} vs {bound}"
+        );
+        assert!(ends < 2e-5, "{ends}");
+        assert!(sag > 1e-4, "{sag}");
+        assert!((smooth_interpolate(&[0.0, 2.0], &[1.0, 3.0], 0.5) - 1.5).abs() < 1e-15);
     }
 
     #[test]
