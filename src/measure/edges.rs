@@ -22,17 +22,7 @@ impl Measurer {
         limit: Option<&super::window::ReadLimit>,
     ) -> Vec<Point2<f64>> {
         let cfg = &self.config;
-        // Outward normal: away from the other edge.
-        let other = match edge {
-            Edge::Leading => self.edge_px(Edge::Trailing, self.station_m, params),
-            Edge::Trailing => self.edge_px(Edge::Leading, self.station_m, params),
-        };
-        let mut normal = Vector2::new(-tangent.y, tangent.x);
-        if let Some(o) = other {
-            if normal.dot(&(q0 - o)) < 0.0 {
-                normal = -normal;
-            }
-        }
+        let normal = self.outward_normal(edge, q0, tangent, params);
         let window_px = self.window_px(edge, params);
         let steps = (window_px / cfg.spacing_px).round() as i64;
         let n_prof = (2.0 * cfg.profile_half_px / 0.25).round() as usize + 1;
@@ -64,30 +54,8 @@ impl Measurer {
             if profile[0] >= max - 0.5 {
                 saturated.0 += 1;
             }
-            // The step from the blade (tau < 0) to what lies beyond it (tau > 0): positive for a
-            // lit blade on the sky, negative for a blade darker than its background (the sunlit
-            // Earth behind it). A step of S DN blurred over ~1.2 px peaks near
-            // S / (sqrt(2 pi) 0.6) ~ 0.66 S per px.
-            let step = profile[..n_prof / 4].iter().sum::<f64>() / (n_prof / 4) as f64
-                - profile[3 * n_prof / 4..].iter().sum::<f64>() / (n_prof - 3 * n_prof / 4) as f64;
-            // The gradient along the step's sign, g = -sign(step) dI/dtau, so the edge is its
-            // peak whichever side is brighter.
-            let polarity = if step < 0.0 { -1.0 } else { 1.0 };
-            for i in 1..n_prof - 1 {
-                grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / 0.5;
-            }
-            grad[0] = 0.0;
-            grad[n_prof - 1] = 0.0;
-            let (imax, gmax) =
-                grad.iter()
-                    .enumerate()
-                    .fold((0, f64::NEG_INFINITY), |(bi, bv), (i, &g)| {
-                        if g > bv {
-                            (i, g)
-                        } else {
-                            (bi, bv)
-                        }
-                    });
+            // A step of S DN blurred over ~1.2 px peaks near S / (sqrt(2 pi) 0.6) ~ 0.66 S per px.
+            let (step, imax, gmax) = profile_gradient(&profile, &mut grad);
             let step = step.abs();
             if gmax < 0.3 * cfg.min_contrast_dn || step < cfg.min_contrast_dn {
                 continue;
@@ -103,7 +71,7 @@ impl Measurer {
             if imax < 2 || imax + 2 >= n_prof {
                 continue;
             }
-            let Some(offset) = gaussian_peak(&grad, imax, PEAK_HALF_SAMPLES) else {
+            let Some((imax, offset)) = centred_peak(&grad, imax) else {
                 continue;
             };
             // The blur: the step's 75 % and 25 % crossings either side of the peak are
@@ -183,8 +151,90 @@ impl Measurer {
     }
 }
 
+impl Measurer {
+    /// The unit normal to an edge's profile line through `q0` along `tangent`, pointing away from
+    /// the other edge (out of the blade).
+    pub(super) fn outward_normal(
+        &self,
+        edge: Edge,
+        q0: Point2<f64>,
+        tangent: Vector2<f64>,
+        params: &Params,
+    ) -> Vector2<f64> {
+        let other = match edge {
+            Edge::Leading => self.edge_px(Edge::Trailing, self.station_m, params),
+            Edge::Trailing => self.edge_px(Edge::Leading, self.station_m, params),
+        };
+        let normal = Vector2::new(-tangent.y, tangent.x);
+        match other {
+            Some(o) if normal.dot(&(q0 - o)) < 0.0 => -normal,
+            _ => normal,
+        }
+    }
+}
+
+/// A profile's step from the blade (its first quarter, tau < 0) to what lies beyond it (its last
+/// quarter): positive for a lit blade on the sky, negative for a blade darker than its
+/// background (the sunlit Earth behind it); the gradient along the step's sign into `grad`,
+/// g = -sign(step) dI/dtau by central differences (0.25 px samples), so the edge is its peak
+/// whichever side is brighter; and that peak's sample and value.
+pub(super) fn profile_gradient(profile: &[f64], grad: &mut [f64]) -> (f64, usize, f64) {
+    let n = profile.len();
+    let step = profile[..n / 4].iter().sum::<f64>() / (n / 4) as f64
+        - profile[3 * n / 4..].iter().sum::<f64>() / (n - 3 * n / 4) as f64;
+    let polarity = if step < 0.0 { -1.0 } else { 1.0 };
+    for i in 1..n - 1 {
+        grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / 0.5;
+    }
+    grad[0] = 0.0;
+    grad[n - 1] = 0.0;
+    let (imax, gmax) = grad
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(bi, bv), (i, &g)| {
+            if g > bv {
+                (i, g)
+            } else {
+                (bi, bv)
+            }
+        });
+    (step, imax, gmax)
+}
+
 /// Gradient samples either side of the peak that [`gaussian_peak`] fits (0.25 px each).
-const PEAK_HALF_SAMPLES: usize = 6;
+pub(super) const PEAK_HALF_SAMPLES: usize = 6;
+
+/// The gradient's peak by [`gaussian_peak`] on a window centred on the peak itself: from the
+/// largest sample `imax`, the window moves to the sample nearest the fitted peak until that is
+/// its centre (at most twice). Returns the window's centre and the offset from it (samples). At
+/// a wide blur noise moves the largest sample by a sample or two, and where the window sits
+/// changes the fitted peak of a gradient that is not quite Gaussian; the fitted peak moves far
+/// less.
+pub(super) fn centred_peak(g: &[f64], imax: usize) -> Option<(usize, f64)> {
+    let mut centre = imax;
+    let mut offset = gaussian_peak(g, centre, PEAK_HALF_SAMPLES)?;
+    for _ in 0..2 {
+        let next = (centre as f64 + offset).round() as usize;
+        if next == centre || next < 2 || next + 2 >= g.len() {
+            break;
+        }
+        let Some(o) = gaussian_peak(g, next, PEAK_HALF_SAMPLES) else {
+            break;
+        };
+        (centre, offset) = (next, o);
+    }
+    Some((centre, offset))
+}
+
+/// The half-width (samples) [`gaussian_peak`] fits around `imax`: up to `h`, narrowed to the
+/// widest whose samples are all positive and inside. None when not even one sample either side
+/// holds, or the peak itself is not positive.
+pub(super) fn peak_window(g: &[f64], imax: usize, h: usize) -> Option<usize> {
+    let h = (1..=h)
+        .take_while(|&k| imax >= k && imax + k < g.len() && g[imax - k] > 0.0 && g[imax + k] > 0.0)
+        .last()?;
+    (g[imax] > 0.0).then_some(h)
+}
 
 /// The peak of a sampled Gaussian-like bump near sample `imax`: a parabola fitted to the
 /// logarithms of the `2 h + 1` samples around it, each weighted by its value squared (the
@@ -195,13 +245,8 @@ const PEAK_HALF_SAMPLES: usize = 6;
 /// by), the window narrows to the widest that holds, down to the three samples at the peak.
 /// `None` when not even those hold or the fit has no maximum. The offset is in samples, within
 /// +/-1.
-fn gaussian_peak(g: &[f64], imax: usize, h: usize) -> Option<f64> {
-    let h = (1..=h)
-        .take_while(|&k| imax >= k && imax + k < g.len() && g[imax - k] > 0.0 && g[imax + k] > 0.0)
-        .last()?;
-    if g[imax] <= 0.0 {
-        return None;
-    }
+pub(super) fn gaussian_peak(g: &[f64], imax: usize, h: usize) -> Option<f64> {
+    let h = peak_window(g, imax, h)?;
     let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let (mut t0, mut t1, mut t2) = (0.0, 0.0, 0.0);
     for (i, &v) in g[imax - h..=imax + h].iter().enumerate() {
@@ -279,7 +324,7 @@ const MAX_BLUR_RATIO: f64 = 1.8;
 const MIN_STEP_FRACTION: f64 = 0.7;
 
 /// Whether `p` lies in `[0, width - 1] x [0, height - 1]`, where [`bilinear`] samples.
-fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
+pub(super) fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
     width >= 2
         && height >= 2
         && p.x >= 0.0
@@ -291,7 +336,7 @@ fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
 /// The profile's samples at `c + normal * tau` for each `tau`, every point inside the frame. Its
 /// own function, so its tight loop keeps its values in registers.
 #[inline(never)]
-fn sample_profile(
+pub(super) fn sample_profile(
     raw: &[u16],
     width: usize,
     height: usize,
@@ -327,7 +372,7 @@ fn bilinear_inside(values: &[u16], width: usize, height: usize, u: f64, v: f64) 
 /// The cell of a point known to be inside: its top-left pixel's index and the fractions across
 /// it. Through i32 (a frame is far narrower than 2^31 px): a cheaper conversion than to usize.
 #[inline]
-fn bilinear_cell(width: usize, height: usize, u: f64, v: f64) -> (usize, f64, f64) {
+pub(super) fn bilinear_cell(width: usize, height: usize, u: f64, v: f64) -> (usize, f64, f64) {
     let (x, y) = (
         (u as i32).min(width as i32 - 2),
         (v as i32).min(height as i32 - 2),
