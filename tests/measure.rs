@@ -128,27 +128,35 @@ fn corrupt_and_colour_files_are_clear_errors() {
     assert!(e.to_string().contains("single-channel"));
 }
 
-/// Honest uncertainty (issue 13): over 400 frames with a near-truth prior (twist -45..45 deg,
-/// collective and cyclic, random coning, default noise), the z-scores (estimate - truth) / sigma
-/// have variance near 1 or below it. Measured: 0.57 over these 400 frames (sigma over-states the
-/// error by 1.3 times). The textbook covariance counts the edge locator's pixel-grid pattern in
-/// the residuals as if it were noise, but that pattern repeats every 1-2 px along the edge and
-/// averages out of the twist (`cargo run --release --example error_budget`: noiseless frames
-/// report a sigma of 0.0037 deg for an error of 0.0007-0.002 deg; docs/validation.md, "Honest
-/// uncertainty"). The band: at most 20 % above 1 (an optimistic sigma is the failure that
-/// matters), and no more than 1.5 times conservative in sigma; the sampling error of the
-/// variance over 400 frames is 0.07. (The issue asks for 20 % either way: open.)
+/// Honest uncertainty (issue 13): the z-scores (estimate - truth) / sigma have unit variance
+/// within 20 %, over 400 frames with a near-truth prior (twist -45..45 deg, collective and cyclic,
+/// random coning, default noise) and over 200 frames of a 1 px PSF (where the edge points' errors
+/// are most correlated: the textbook covariance was 2.4 times optimistic there). The sigma is
+/// propagated from the sensor's noise model through the edge locator and the fit
+/// (`measure::noise`), so it holds the noise's share; what it leaves out is the deterministic
+/// error (`cargo run --release --example error_budget`: 0.0004-0.0007 deg at the default PSF
+/// against 0.0021 deg of noise, which adds 4-11 % to the variance). The sampling error of the
+/// variance is sqrt(2 / n): 0.07 over 400 frames, 0.10 over 200. Measured: printed.
 #[test]
 fn reported_sigma_is_honest() {
-    let r = monte_carlo(&Scenario::default(), 400, 1000, PriorMode::NearTruth).expect("scenario");
-    assert_eq!(r.valid, 400);
-    assert!(
-        (0.45..=1.2).contains(&r.z_score_variance),
-        "z-score variance {} (mean sigma {} deg, RMS {} deg)",
-        r.z_score_variance,
-        r.mean_sigma_deg,
-        r.measured_rms_deg
-    );
+    let mut wide = Scenario::default();
+    wide.render.psf_sigma_px = 1.0;
+    for (scenario, count) in [(Scenario::default(), 400), (wide, 200)] {
+        let r = monte_carlo(&scenario, count, 1000, PriorMode::NearTruth).expect("scenario");
+        assert_eq!(r.valid, count);
+        eprintln!(
+            "PSF {} px: z-score variance {:.3} (mean sigma {:.4} deg, RMS {:.4} deg)",
+            scenario.render.psf_sigma_px, r.z_score_variance, r.mean_sigma_deg, r.measured_rms_deg
+        );
+        assert!(
+            (0.8..=1.2).contains(&r.z_score_variance),
+            "PSF {} px: z-score variance {} (mean sigma {} deg, RMS {} deg)",
+            scenario.render.psf_sigma_px,
+            r.z_score_variance,
+            r.mean_sigma_deg,
+            r.measured_rms_deg
+        );
+    }
 }
 
 /// The whole span from one frame (issue 13): on a linear and a sine twist profile of 10 deg, every

@@ -47,6 +47,7 @@ use super::estimate::{
 };
 use crate::camera::{BladeProjector, MountedCamera};
 use crate::geometry::{scallop_inset_m, Coning};
+use crate::render::noise::SensorNoise;
 use crate::render::Frame;
 
 /// Tuning of the pipeline (pixels of the frame).
@@ -78,6 +79,10 @@ pub struct MeasureConfig {
     /// Largest |z| of the untold-scallop test accepted ([`Quality::scallop_z`];
     /// `measure::scallop`): 5 by default, infinity to lift the gate for a study.
     pub max_scallop_z: f64,
+    /// The sensor's noise model (its photon-transfer calibration: gain, read noise, dark offset),
+    /// from which the twist's sigma is propagated (`measure::noise`). The scenario's `[render]`
+    /// values; by default the thesis scene's (10 e-/DN, 2 DN, 20 DN).
+    pub sensor: SensorNoise,
 }
 
 impl Default for MeasureConfig {
@@ -94,6 +99,7 @@ impl Default for MeasureConfig {
             edge_scallop_m: 0.0,
             rung_spacing_m: 200.0 / 19.0,
             max_scallop_z: super::scallop::MAX_SCALLOP_Z,
+            sensor: crate::render::Scene::thesis(1023).sensor,
         }
     }
 }
@@ -381,17 +387,18 @@ impl Measurer {
         // Two passes: points from the prior's prediction, then again from the first fit (so a
         // prior a few degrees off still centres the profiles on the edges).
         let mut result = None;
-        let mut sigma = f64::NAN;
         let mut structure = f64::NAN;
         for pass in 0..2 {
             let mut points = Vec::new();
             let mut contrasts = Vec::new();
             let mut blur = Vec::new();
             let mut saturated = (0usize, 0usize);
+            let mut lines = Vec::with_capacity(2);
             for edge in [Edge::Leading, Edge::Trailing] {
                 let Some((q0, t)) = self.edge_frame(edge, &params) else {
                     return reject(InvalidReason::NoEdges, quality);
                 };
+                lines.push((q0, self.outward_normal(edge, q0, t, &params)));
                 let pts = self.edge_points(
                     frame,
                     edge,
@@ -441,17 +448,13 @@ impl Measurer {
                 return reject(reason, quality);
             }
             quality.edge_points = le.len() + te.len();
-            // The twist's standard error from the fit's own normal matrix (no extra residuals); a
-            // dataset study (docs/validation.md, "Honest uncertainty") finds it on the safe side
-            // where the error is noise, by a factor that depends on the population.
-            sigma = fit.sigma(0, le.len() + te.len()).unwrap_or(f64::NAN);
             structure = Self::residual_structure(&fit, le.len()).unwrap_or(f64::NAN);
             let fitted = fit.params;
             quality.fit_residual_px = fit.rms;
             quality.iterations += fit.iterations;
             let moved_px = self.largest_edge_shift_px(&params, &fitted);
             params = fitted;
-            result = Some((le, te, fit, spans));
+            result = Some((le, te, fit, spans, lines));
             // A second pass re-centres the profiles on the fitted edges (the edge locator's bias
             // depends on where the profile's samples fall); when the edges moved by less than
             // SECOND_PASS_PX anywhere along the sampled windows it changes nothing measurable.
@@ -459,7 +462,7 @@ impl Measurer {
                 break;
             }
         }
-        let Some((le, te, fit, spans)) = result else {
+        let Some((le, te, fit, spans, lines)) = result else {
             return reject(InvalidReason::NoEdges, quality);
         };
         quality.residual_structure = structure;
@@ -501,6 +504,22 @@ impl Measurer {
                 quality,
             );
         }
+        // The twist's standard error, propagated from the pixels' noise through the edge
+        // locator and the fit (`measure::noise`); the textbook covariance from the residuals'
+        // scatter where that cannot be formed.
+        let sampled = |points, (origin, normal)| super::noise::SampledEdge {
+            points,
+            origin,
+            normal,
+        };
+        let sigma = self
+            .twist_sigma_from_pixels(
+                frame,
+                [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])],
+                &fit,
+            )
+            .or_else(|| fit.sigma(0, le.len() + te.len()))
+            .unwrap_or(f64::NAN);
         Ok(TwistMeasurement {
             differential_twist_rad: params.theta,
             sigma_rad: sigma,

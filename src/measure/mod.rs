@@ -45,6 +45,7 @@ pub mod estimate;
 pub mod fit;
 pub mod lm;
 pub mod measurer;
+mod noise;
 pub mod occlusion;
 mod scallop;
 pub mod search;

@@ -138,6 +138,7 @@ impl Scenario {
         let mut m = Measurer::new(camera, self.blade.chord_m, self.coning(), self.station_m());
         m.config.edge_scallop_m = self.render.edge_scallop_m;
         m.config.rung_spacing_m = self.blade.span_m / self.blade.elements as f64;
+        m.config.sensor = self.scene(m.max_dn, true).sensor;
         m
     }
 
