@@ -27,7 +27,8 @@ const ROUNDS: usize = 9;
 
 fn main() -> opencv::Result<()> {
     let s = Scenario::default();
-    let measurer = s.measurer().expect("default scenario");
+    // The loop's own measurer (its sigma the textbook one: the loop reads only the twist).
+    let measurer = s.loop_measurer().expect("default scenario");
     let camera = measurer.camera.clone();
     let scene = s.scene(camera.model.max_dn(), true);
     let geometry = s.blade_geometry();

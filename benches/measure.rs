@@ -1,6 +1,7 @@
 //! Measuring one default frame (20 deg collective, default noise): with the last estimate as the
-//! prior (the region-of-interest path a tracking loop takes), and with no prior (the whole-region
-//! search first). Run: `cargo bench --bench measure`.
+//! prior (the region-of-interest path a tracking loop takes; again with the textbook sigma of the
+//! closed loop's measurer), and with no prior (the whole-region search first). Run:
+//! `cargo bench --bench measure`.
 #![allow(missing_docs)] // criterion's macros generate undocumented public functions
 
 use std::hint::black_box;
@@ -23,6 +24,12 @@ fn measure(c: &mut Criterion) {
     let prior = m.measure(&frame, None).expect("valid").as_prior();
     c.bench_function("measure_with_prior_roi", |b| {
         b.iter(|| black_box(m.measure(&frame, Some(prior))))
+    });
+    // The closed loop's measurer: the same, its sigma the textbook one instead of propagated
+    // from the pixels' noise (the difference is what the propagation costs).
+    let textbook = s.loop_measurer().expect("measurer");
+    c.bench_function("measure_with_prior_roi_textbook_sigma", |b| {
+        b.iter(|| black_box(textbook.measure(&frame, Some(prior))))
     });
     c.bench_function("measure_without_prior_search", |b| {
         b.iter(|| black_box(m.measure(&frame, None)))

@@ -211,14 +211,26 @@ pub(super) const PEAK_HALF_SAMPLES: usize = 6;
 /// changes the fitted peak of a gradient that is not quite Gaussian; the fitted peak moves far
 /// less.
 pub(super) fn centred_peak(g: &[f64], imax: usize) -> Option<(usize, f64)> {
+    // The logarithms of the samples the windows can reach (two moves of one sample), each taken
+    // once.
+    const REACH: usize = PEAK_HALF_SAMPLES + 2;
+    let lo = imax.saturating_sub(REACH);
+    let mut logs = [f64::NAN; 2 * REACH + 1];
+    let mut ln = |i: usize| {
+        let l = &mut logs[i - lo];
+        if l.is_nan() {
+            *l = g[i].ln();
+        }
+        *l
+    };
     let mut centre = imax;
-    let mut offset = gaussian_peak(g, centre, PEAK_HALF_SAMPLES)?;
+    let mut offset = gaussian_peak(g, &mut ln, centre, PEAK_HALF_SAMPLES)?;
     for _ in 0..2 {
         let next = (centre as f64 + offset).round() as usize;
         if next == centre || next < 2 || next + 2 >= g.len() {
             break;
         }
-        let Some(o) = gaussian_peak(g, next, PEAK_HALF_SAMPLES) else {
+        let Some(o) = gaussian_peak(g, &mut ln, next, PEAK_HALF_SAMPLES) else {
             break;
         };
         (centre, offset) = (next, o);
@@ -245,13 +257,20 @@ pub(super) fn peak_window(g: &[f64], imax: usize, h: usize) -> Option<usize> {
 /// by), the window narrows to the widest that holds, down to the three samples at the peak.
 /// `None` when not even those hold or the fit has no maximum. The offset is in samples, within
 /// +/-1.
-pub(super) fn gaussian_peak(g: &[f64], imax: usize, h: usize) -> Option<f64> {
+/// `ln(i)` gives sample i's logarithm (a cache's, when the window moves and most of its samples
+/// stay).
+pub(super) fn gaussian_peak(
+    g: &[f64],
+    mut ln: impl FnMut(usize) -> f64,
+    imax: usize,
+    h: usize,
+) -> Option<f64> {
     let h = peak_window(g, imax, h)?;
     let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let (mut t0, mut t1, mut t2) = (0.0, 0.0, 0.0);
     for (i, &v) in g[imax - h..=imax + h].iter().enumerate() {
         let x = i as f64 - h as f64;
-        let (w, l) = (v * v, v.ln());
+        let (w, l) = (v * v, ln(imax - h + i));
         let (wx, wx2) = (w * x, w * x * x);
         s0 += w;
         s1 += wx;
@@ -468,19 +487,19 @@ mod tests {
                     .map(|i| 300.0 * (-0.5 * ((i as f64 - mu) / sigma).powi(2)).exp())
                     .collect();
                 let imax = mu.round() as usize;
-                let offset = gaussian_peak(&g, imax, 6).expect("peak");
+                let offset = gaussian_peak(&g, |i| g[i].ln(), imax, 6).expect("peak");
                 assert!(
                     (imax as f64 + offset - mu).abs() < 1e-9,
                     "{sigma} {mu}: {offset}"
                 );
                 g[imax + 4] = -1.0;
-                let narrowed = gaussian_peak(&g, imax, 6).expect("narrowed");
+                let narrowed = gaussian_peak(&g, |i| g[i].ln(), imax, 6).expect("narrowed");
                 assert!(
                     (imax as f64 + narrowed - mu).abs() < 1e-9,
                     "{sigma} {mu}: {narrowed}"
                 );
                 g[imax + 1] = 0.0;
-                assert_eq!(gaussian_peak(&g, imax, 6), None);
+                assert_eq!(gaussian_peak(&g, |i| g[i].ln(), imax, 6), None);
             }
         }
     }

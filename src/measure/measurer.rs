@@ -45,6 +45,7 @@ use super::edges::{median, reject_outliers};
 use super::estimate::{
     InvalidReason, MeasureResult, Prior, Quality, Rejection, StationReport, TwistMeasurement,
 };
+use super::noise::SigmaMethod;
 use crate::camera::{BladeProjector, MountedCamera};
 use crate::geometry::{scallop_inset_m, Coning};
 use crate::render::noise::SensorNoise;
@@ -83,6 +84,8 @@ pub struct MeasureConfig {
     /// from which the twist's sigma is propagated (`measure::noise`). The scenario's `[render]`
     /// values; by default the thesis scene's (10 e-/DN, 2 DN, 20 DN).
     pub sensor: SensorNoise,
+    /// How the twist's sigma is formed.
+    pub sigma: SigmaMethod,
 }
 
 impl Default for MeasureConfig {
@@ -100,6 +103,7 @@ impl Default for MeasureConfig {
             rung_spacing_m: 200.0 / 19.0,
             max_scallop_z: super::scallop::MAX_SCALLOP_Z,
             sensor: crate::render::Scene::thesis(1023).sensor,
+            sigma: SigmaMethod::FromPixels,
         }
     }
 }
@@ -506,18 +510,21 @@ impl Measurer {
         }
         // The twist's standard error, propagated from the pixels' noise through the edge
         // locator and the fit (`measure::noise`); the textbook covariance from the residuals'
-        // scatter where that cannot be formed.
+        // scatter where that cannot be formed or is asked for.
         let sampled = |points, (origin, normal)| super::noise::SampledEdge {
             points,
             origin,
             normal,
         };
-        let sigma = self
-            .twist_sigma_from_pixels(
-                frame,
-                [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])],
-                &fit,
-            )
+        let sigma = (self.config.sigma == SigmaMethod::FromPixels)
+            .then_some(())
+            .and_then(|_| {
+                self.twist_sigma_from_pixels(
+                    frame,
+                    [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])],
+                    &fit,
+                )
+            })
             .or_else(|| fit.sigma(0, le.len() + te.len()))
             .unwrap_or(f64::NAN);
         Ok(TwistMeasurement {

@@ -45,7 +45,7 @@ pub mod estimate;
 pub mod fit;
 pub mod lm;
 pub mod measurer;
-mod noise;
+pub mod noise;
 pub mod occlusion;
 mod scallop;
 pub mod search;
@@ -56,6 +56,7 @@ pub use estimate::{
     TwistMeasurement,
 };
 pub use measurer::{MeasureConfig, Measurer};
+pub use noise::SigmaMethod;
 
 /// Why a frame file could not be read.
 #[derive(Debug, thiserror::Error)]

@@ -16,13 +16,25 @@
 
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
-use super::edges::{
-    bilinear_cell, centred_peak, inside_frame, peak_window, profile_gradient, sample_profile,
-    PEAK_HALF_SAMPLES,
-};
+use super::edges::{inside_frame, peak_window, sample_profile, PEAK_HALF_SAMPLES};
 use super::lm::LmResult;
 use super::measurer::{Measurer, Params};
 use crate::render::Frame;
+
+/// Where a measurement's `sigma_rad` comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub enum SigmaMethod {
+    /// Propagated from the sensor's noise model through the edge locator and the fit (this
+    /// module): z-scores of unit variance within 10 % on every population studied
+    /// (docs/validation.md, "Honest uncertainty"); about 0.1 ms a frame.
+    #[default]
+    FromPixels,
+    /// The textbook covariance, the residuals' variance times `(J^T J)^-1`: free, but it counts
+    /// the locator's deterministic pattern as noise and ignores the points' correlation, so it
+    /// is 1.5-2 times too large at a sharp edge and 1.6 times too small at a 1.2 px blur. For a
+    /// loop whose controller reads only the twist (the image sensor's).
+    FromResiduals,
+}
 
 /// One edge's points with the origin and outward unit normal of the profile line they were
 /// sampled on.
@@ -46,100 +58,211 @@ impl Measurer {
         if fit.jacobian.len() != edges[0].points.len() + edges[1].points.len() {
             return None;
         }
-        let width = frame.width() as usize;
         let raw = frame.as_raw();
+        let width = frame.width() as usize;
         let sensor = &self.config.sensor;
-        let pixel_variance =
-            |k: usize| sensor.variance_dn2(raw[k] as f64 - sensor.dark_offset_dn) + 1.0 / 12.0;
+        let pixel_variance = |x: usize, y: usize| {
+            sensor.variance_dn2(raw[y * width + x] as f64 - sensor.dark_offset_dn) + 1.0 / 12.0
+        };
+        // A profile's samples reach (PEAK_HALF_SAMPLES + 1) samples of 0.25 px past its peak, and
+        // a bilinear sample the next pixel.
+        let reach = 0.25 * (PEAK_HALF_SAMPLES + 2) as f64 + 1.0;
         let mut rows = fit.jacobian.iter();
-        let (mut variance, mut weights, mut pairs) = (0.0, Vec::new(), Vec::new());
+        let mut scratch = Profile::new(self.config.profile_half_px);
+        let mut variance = 0.0;
         for edge in edges {
-            pairs.clear();
+            let mut sums = PixelSums::around(edge.points, reach)?;
             for p in edge.points {
                 // The twist's change per unit of this point's residual (rad/px). A residual is
                 // the point's distance along the model curve's normal, within a degree of the
                 // profile's, so the point's offset along its profile moves it one for one.
                 let influence = (inverse * rows.next()?)[0];
-                weights.clear();
-                if !self.locator_weights(frame, edge.origin, edge.normal, p, &mut weights) {
+                let mut inside = true;
+                let found = self.locator_weights(
+                    frame,
+                    edge.origin,
+                    edge.normal,
+                    p,
+                    &mut scratch,
+                    |x, y, w| inside &= sums.add(x, y, influence * w),
+                );
+                if !(found && inside) {
                     return None;
                 }
-                pairs.extend(weights.iter().map(|&(k, w)| (k, influence * w)));
             }
-            variance += weighted_variance(&pairs, width, pixel_variance);
+            variance += sums.variance(pixel_variance);
         }
         (variance.is_finite() && variance >= 0.0).then(|| variance.sqrt())
     }
 
     /// The edge point `p`'s offset along its profile (px) as a linear function of the pixels the
-    /// profile samples: `(pixel index, d offset / d value)` pairs pushed onto `out` (a pixel may
-    /// appear more than once). The profile is the one `edge_points` sampled through `p` on the
-    /// line from `origin` with unit normal `normal`. False when it no longer holds a peak there.
+    /// profile samples: `visit(x, y, d offset / d value)` for each pixel a sample touches (a pixel
+    /// may come more than once). The profile is the one `edge_points` sampled through `p` on the
+    /// line from `origin` with unit normal `normal`, of which only the samples the peak's fit
+    /// reads are taken again: the fit's window is centred on the sample nearest the point
+    /// ([`super::edges::centred_peak`]). False when the profile no longer holds a peak there.
     pub(super) fn locator_weights(
         &self,
         frame: &Frame,
         origin: Point2<f64>,
         normal: Vector2<f64>,
         p: &Point2<f64>,
-        out: &mut Vec<(usize, f64)>,
+        scratch: &mut Profile,
+        mut visit: impl FnMut(usize, usize, f64),
     ) -> bool {
+        const H: usize = PEAK_HALF_SAMPLES;
+        let Profile {
+            taus,
+            profile,
+            grad,
+        } = scratch;
         let half = self.config.profile_half_px;
-        let n = (2.0 * half / 0.25).round() as usize + 1;
-        let taus: Vec<f64> = (0..n).map(|i| -half + 0.25 * i as f64).collect();
-        let c = p - normal * (p - origin).dot(&normal);
-        let (width, height) = (frame.width() as usize, frame.height() as usize);
-        let (first, last) = (c + normal * taus[0], c + normal * taus[n - 1]);
-        if n < 5 || !(inside_frame(&first, width, height) && inside_frame(&last, width, height)) {
+        let along = (p - origin).dot(&normal);
+        let c = p - normal * along;
+        // The peak's sample, and the 2 H + 3 samples around it whose differences the fit reads.
+        let centre = ((along + half) / 0.25).round();
+        let n = 2 * H + 3;
+        if !(centre >= (H + 1) as f64 && centre + (H + 1) as f64 <= 8.0 * half) {
             return false;
         }
-        let (mut profile, mut grad) = (vec![0.0; n], vec![0.0; n]);
+        let start = -half + 0.25 * (centre - (H + 1) as f64);
+        for (i, t) in taus[..n].iter_mut().enumerate() {
+            *t = start + 0.25 * i as f64;
+        }
+        let (width, height) = (frame.width() as usize, frame.height() as usize);
+        let (first, last) = (c + normal * taus[0], c + normal * taus[n - 1]);
+        if !(inside_frame(&first, width, height) && inside_frame(&last, width, height)) {
+            return false;
+        }
         sample_profile(
             frame.as_raw(),
             width,
             height,
             c,
             normal,
-            &taus,
-            &mut profile,
+            &taus[..n],
+            &mut profile[..n],
         );
-        let (step, imax, _) = profile_gradient(&profile, &mut grad);
-        let Some((imax, _)) = centred_peak(&grad, imax) else {
+        // The step's sign across these +/-1.75 px (that of the whole profile for any edge point
+        // the locator kept: its peak lies between), and the gradient along it.
+        let polarity = if profile[0] < profile[n - 1] {
+            -1.0
+        } else {
+            1.0
+        };
+        for i in 1..n - 1 {
+            grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / 0.5;
+        }
+        (grad[0], grad[n - 1]) = (0.0, 0.0);
+        let Some((h, d)) = peak_sensitivity(&grad[..n], H + 1, H) else {
             return false;
         };
-        let Some((h, d)) = peak_sensitivity(&grad, imax, PEAK_HALF_SAMPLES) else {
-            return false;
-        };
-        // d[i] is d offset / d grad[imax - h + i] (samples per unit gradient); the window keeps
-        // off the profile's ends (their gradient is zero), so j - 1 and j + 1 stay inside.
+        // d[i] is d offset / d grad[H + 1 - h + i] (samples per unit gradient).
         let at = |i: usize| {
-            i.checked_sub(imax - h)
+            i.checked_sub(H + 1 - h)
                 .and_then(|k| d.get(k))
                 .copied()
                 .unwrap_or(0.0)
         };
         // grad[i] = -polarity (profile[i + 1] - profile[i - 1]) / 0.5, and the offset is in
         // samples of 0.25 px: d tau / d profile[j] = 0.25 (-2 polarity) (d[j - 1] - d[j + 1]).
-        let polarity = if step < 0.0 { -1.0 } else { 1.0 };
-        for (j, tau) in taus
-            .iter()
-            .enumerate()
-            .take(imax + h + 2)
-            .skip(imax - h - 1)
-        {
+        for (j, tau) in taus[..n].iter().enumerate() {
             let w = -0.5 * polarity * (at(j.wrapping_sub(1)) - at(j + 1));
             if w == 0.0 {
                 continue;
             }
             let q = c + normal * *tau;
-            let (k, fx, fy) = bilinear_cell(width, height, q.x, q.y);
-            out.extend([
-                (k, w * (1.0 - fx) * (1.0 - fy)),
-                (k + 1, w * fx * (1.0 - fy)),
-                (k + width, w * (1.0 - fx) * fy),
-                (k + width + 1, w * fx * fy),
-            ]);
+            // The sample's cell (inside the frame, so truncation is the floor) and fractions.
+            let (x, y) = (
+                (q.x as usize).min(width - 2),
+                (q.y as usize).min(height - 2),
+            );
+            let (fx, fy) = (q.x - x as f64, q.y - y as f64);
+            visit(x, y, w * (1.0 - fx) * (1.0 - fy));
+            visit(x + 1, y, w * fx * (1.0 - fy));
+            visit(x, y + 1, w * (1.0 - fx) * fy);
+            visit(x + 1, y + 1, w * fx * fy);
         }
         true
+    }
+}
+
+/// Buffers for a profile's sample positions (px along the normal), values and gradient, reused
+/// from point to point.
+pub(super) struct Profile {
+    taus: Vec<f64>,
+    profile: Vec<f64>,
+    grad: Vec<f64>,
+}
+
+impl Profile {
+    /// The profile of `edge_points`: samples every 0.25 px over +/-`half_px`.
+    pub(super) fn new(half_px: f64) -> Self {
+        let n = (2.0 * half_px / 0.25).round() as usize + 1;
+        Self {
+            taus: (0..n).map(|i| -half_px + 0.25 * i as f64).collect(),
+            profile: vec![0.0; n],
+            grad: vec![0.0; n],
+        }
+    }
+}
+
+/// Sums of weights per pixel over a dense window of the frame.
+struct PixelSums {
+    x0: usize,
+    y0: usize,
+    width: usize,
+    height: usize,
+    sums: Vec<f64>,
+}
+
+impl PixelSums {
+    /// The window holding every pixel within `reach` px of the points; None for no points.
+    fn around(points: &[Point2<f64>], reach: f64) -> Option<Self> {
+        let first = points.first()?;
+        let (mut lo, mut hi) = (*first, *first);
+        for p in points {
+            (lo.x, lo.y, hi.x, hi.y) = (lo.x.min(p.x), lo.y.min(p.y), hi.x.max(p.x), hi.y.max(p.y));
+        }
+        let (x0, y0) = (
+            (lo.x - reach).max(0.0) as usize,
+            (lo.y - reach).max(0.0) as usize,
+        );
+        let (x1, y1) = (
+            (hi.x + reach).max(0.0) as usize,
+            (hi.y + reach).max(0.0) as usize,
+        );
+        let (width, height) = (x1 - x0 + 2, y1 - y0 + 2);
+        Some(Self {
+            x0,
+            y0,
+            width,
+            height,
+            sums: vec![0.0; width * height],
+        })
+    }
+
+    /// Add `v` at pixel (x, y); false (nothing added) outside the window.
+    fn add(&mut self, x: usize, y: usize, v: f64) -> bool {
+        let (i, j) = (x.wrapping_sub(self.x0), y.wrapping_sub(self.y0));
+        if i >= self.width || j >= self.height {
+            return false;
+        }
+        self.sums[j * self.width + i] += v;
+        true
+    }
+
+    /// `sum var(x, y) sum(x, y)^2`: the variance of the weighted sum of independent pixels.
+    fn variance(&self, var: impl Fn(usize, usize) -> f64) -> f64 {
+        let mut total = 0.0;
+        for (j, row) in self.sums.chunks(self.width).enumerate() {
+            for (i, &s) in row.iter().enumerate() {
+                if s != 0.0 {
+                    total += s * s * var(self.x0 + i, self.y0 + j);
+                }
+            }
+        }
+        total
     }
 }
 
@@ -185,34 +308,9 @@ fn peak_sensitivity(g: &[f64], imax: usize, h: usize) -> Option<(usize, Vec<f64>
     Some((h, d))
 }
 
-/// `sum_p var(p) (sum of the weights at p)^2` over `(pixel index, weight)` pairs of a
-/// `width`-wide frame: the variance of the weighted sum of independent pixels, the weights of a
-/// pixel that appears more than once added first (on a dense window around the pixels).
-fn weighted_variance(pairs: &[(usize, f64)], width: usize, var: impl Fn(usize) -> f64) -> f64 {
-    let Some(&(first, _)) = pairs.first() else {
-        return 0.0;
-    };
-    let (mut x0, mut y0) = (first % width, first / width);
-    let (mut x1, mut y1) = (x0, y0);
-    for &(k, _) in pairs {
-        let (x, y) = (k % width, k / width);
-        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-    }
-    let w = x1 - x0 + 1;
-    let mut sums = vec![0.0; w * (y1 - y0 + 1)];
-    for &(k, v) in pairs {
-        sums[(k / width - y0) * w + k % width - x0] += v;
-    }
-    sums.iter()
-        .enumerate()
-        .filter(|(_, s)| **s != 0.0)
-        .map(|(i, s)| s * s * var((i / w + y0) * width + i % w + x0))
-        .sum()
-}
-
 #[cfg(test)]
 mod tests {
-    use super::super::edges::gaussian_peak;
+    use super::super::edges::{centred_peak, gaussian_peak, profile_gradient};
     use super::*;
 
     /// The peak's derivatives against central differences of `gaussian_peak` itself, on a
@@ -245,8 +343,9 @@ mod tests {
                 let (mut up, mut down) = (g.clone(), g.clone());
                 up[k] += eps;
                 down[k] -= eps;
-                let fd = (gaussian_peak(&up, imax, PEAK_HALF_SAMPLES).expect("up")
-                    - gaussian_peak(&down, imax, PEAK_HALF_SAMPLES).expect("down"))
+                let fd = (gaussian_peak(&up, |i| up[i].ln(), imax, PEAK_HALF_SAMPLES).expect("up")
+                    - gaussian_peak(&down, |i| down[i].ln(), imax, PEAK_HALF_SAMPLES)
+                        .expect("down"))
                     / (2.0 * eps);
                 assert!((di - fd).abs() < 1e-6 * largest, "{mu} {k}: {di} vs {fd}");
             }
@@ -292,7 +391,12 @@ mod tests {
         };
         let p = origin + normal * locate(&frame);
         let mut pairs = Vec::new();
-        assert!(m.locator_weights(&frame, origin, normal, &p, &mut pairs));
+        let mut scratch = Profile::new(half);
+        assert!(
+            m.locator_weights(&frame, origin, normal, &p, &mut scratch, |x, y, v| {
+                pairs.push((y * w as usize + x, v))
+            })
+        );
         pairs.sort_by_key(|&(k, _)| k);
         let mut summed: Vec<(usize, f64)> = Vec::new();
         for (k, v) in pairs {
@@ -318,13 +422,19 @@ mod tests {
         }
     }
 
-    /// A weighted sum's variance: repeated pixels add their weights before squaring.
+    /// A weighted sum's variance: repeated pixels add their weights before squaring; a pixel
+    /// outside the window is refused.
     #[test]
-    fn weighted_variance_adds_repeated_pixels_first() {
-        let pairs = [(5, 1.0), (17, 2.0), (5, 0.5), (30, -1.0)];
-        let var = |k: usize| k as f64;
-        let expected = 1.5f64.powi(2) * 5.0 + 4.0 * 17.0 + 30.0;
-        assert!((weighted_variance(&pairs, 12, var) - expected).abs() < 1e-12);
-        assert_eq!(weighted_variance(&[], 12, var), 0.0);
+    fn pixel_sums_add_repeated_pixels_first() {
+        let points = [Point2::new(10.0, 20.0), Point2::new(14.5, 22.0)];
+        let mut sums = PixelSums::around(&points, 2.0).expect("window");
+        for (x, y, v) in [(8, 18, 1.0), (16, 24, 2.0), (8, 18, 0.5), (12, 21, -1.0)] {
+            assert!(sums.add(x, y, v));
+        }
+        assert!(!sums.add(7, 18, 1.0) && !sums.add(8, 30, 1.0));
+        let var = |x: usize, y: usize| (x + 100 * y) as f64;
+        let expected = 1.5f64.powi(2) * 1808.0 + 4.0 * 2416.0 + 2112.0;
+        assert!((sums.variance(var) - expected).abs() < 1e-9);
+        assert!(PixelSums::around(&[], 2.0).is_none());
     }
 }

@@ -17,7 +17,7 @@ use crate::control::law::{OuterLaw, RootLaw};
 use crate::control::lqg::{self, LqgDesign, LqgError};
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
-use crate::measure::Measurer;
+use crate::measure::{Measurer, SigmaMethod};
 use crate::render::noise::SensorNoise;
 use crate::render::Scene;
 use crate::sensing::image::{ImageSensor, ImageSensorConfig};
@@ -147,15 +147,24 @@ impl Scenario {
         Ok(self.measurer_for(self.mounted_camera()?))
     }
 
+    /// The measurement pipeline of the closed loop's image sensor: [`Scenario::measurer`] with the
+    /// textbook sigma ([`SigmaMethod::FromResiduals`]), since the loop's controllers read only the
+    /// twist and the propagated sigma would cost a third of the frame (docs/performance.md).
+    pub fn loop_measurer(&self) -> Result<Measurer, ScenarioError> {
+        let mut m = self.measurer()?;
+        m.config.sigma = SigmaMethod::FromResiduals;
+        Ok(m)
+    }
+
     /// The image sensor: frames of this scenario's blade and scene at `sensing.camera_rate_hz`,
-    /// measured by [`Scenario::measurer`]; frame k uses seed `seed + k`, a frame is lost with
+    /// measured by [`Scenario::loop_measurer`]; frame k uses seed `seed + k`, a frame is lost with
     /// probability `drop_probability`.
     pub fn image_sensor(
         &self,
         seed: u64,
         drop_probability: f64,
     ) -> Result<ImageSensor<'static>, ScenarioError> {
-        let measurer = self.measurer()?;
+        let measurer = self.loop_measurer()?;
         let scene = self.scene(measurer.max_dn, true);
         Ok(ImageSensor::new(
             ImageSensorConfig {
