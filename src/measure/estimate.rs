@@ -302,9 +302,10 @@ impl MeasureReport {
     pub fn to_text(&self, result: &MeasureResult) -> String {
         let mut out = match result {
             Ok(m) => format!(
-                "differential twist at {:.2} m: {:.4} deg ({} edge points, residual {:.3} px, contrast {:.0} DN{})\n",
+                "differential twist at {:.2} m: {:.4} +/- {:.4} deg ({} edge points, residual {:.3} px, contrast {:.0} DN{})\n",
                 self.station_m,
                 m.differential_twist_rad.to_degrees(),
+                m.sigma_rad.to_degrees(),
                 m.quality.edge_points,
                 m.quality.fit_residual_px,
                 m.quality.contrast_dn,
@@ -313,7 +314,11 @@ impl MeasureReport {
             Err(r) => format!("invalid: {}\n", r.reason),
         };
         if let (Some(t), Some(e)) = (self.true_differential_twist_deg, self.error_deg) {
-            out += &format!("truth {t:.4} deg, error {e:+.4} deg\n");
+            let z = result
+                .as_ref()
+                .map(|m| format!(" ({:+.1} sigma)", e / m.sigma_rad.to_degrees()))
+                .unwrap_or_default();
+            out += &format!("truth {t:.4} deg, error {e:+.4} deg{z}\n");
         }
         out
     }

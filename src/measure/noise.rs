@@ -2,8 +2,8 @@
 //!
 //! An edge point is a function of the pixels its profile samples: bilinear samples every 0.25 px
 //! across the edge, central differences, and the weighted log-parabola peak of
-//! [`super::edges::gaussian_peak`]. Linearised, its offset along the profile is a weighted sum of
-//! those pixels' errors ([`Measurer::locator_weights`]); the fit's twist is a weighted sum of the
+//! `edges::gaussian_peak`. Linearised, its offset along the profile is a weighted sum of
+//! those pixels' errors (`Measurer::locator_weights`); the fit's twist is a weighted sum of the
 //! points' offsets (the first row of the least-squares influence `(J^T J)^-1 J^T`); so the twist's
 //! error is a weighted sum of independent pixel errors, whose variances the sensor's noise model
 //! gives at each pixel's own value (shot noise, read noise, and the 1/12 DN^2 of rounding).
@@ -266,7 +266,7 @@ impl PixelSums {
     }
 }
 
-/// The derivatives of [`super::edges::gaussian_peak`]'s offset (samples) with respect to each
+/// The derivatives of `edges::gaussian_peak`'s offset (samples) with respect to each
 /// gradient sample it fits: the half-width `h` used and `2 h + 1` values from `imax - h`. The
 /// fit's parameters are `M^-1 A^T W ln g` with `W = g^2`, so a sample's change moves them by
 /// `M^-1 a_i (g_i + 2 g_i r_i)` per unit (the first term through the logarithm, the second through
