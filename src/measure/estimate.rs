@@ -158,8 +158,11 @@ pub struct Quality {
 pub struct TwistMeasurement {
     /// Differential twist theta_station - theta_1 (rad).
     pub differential_twist_rad: f64,
-    /// Its standard error from the fit's covariance (rad): the sensor noise's share; a bias of
-    /// the model (a few thousandths of a degree, docs/validation.md) is not in it.
+    /// Its standard error (rad): by default the sensor noise's share, propagated from the
+    /// pixels through the edge locator and the fit (`MeasureConfig::sigma`,
+    /// [`crate::measure::SigmaMethod`]). A bias of the model or the scene (a few ten-thousandths of a
+    /// degree on clean frames, more beside a glint or at the far stations: docs/validation.md,
+    /// "Honest uncertainty") is not in it.
     pub sigma_rad: f64,
     /// Twist gradient along the span at the station (rad/m).
     pub twist_gradient_rad_per_m: f64,

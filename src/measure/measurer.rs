@@ -13,7 +13,8 @@
 //!    step's sign (so a blade darker than its background, the sunlit Earth behind it, measures as
 //!    well), refined by a parabola fitted to the logarithms of the 13 samples (+/-1.5 px) around
 //!    it, weighted by the gradient squared (exact for a Gaussian-blurred step; the three samples
-//!    at the peak alone follow the staircase bilinear sampling leaves in a sharp edge's gradient).
+//!    at the peak alone follow the staircase bilinear sampling leaves in a sharp edge's gradient),
+//!    the window moved until it is centred on the fitted peak (`edges::centred_peak`).
 //!    Points whose step is below the contrast threshold, or below 0.7 of the edge's median step
 //!    (something else crosses the profile), are dropped, and so are runs of points shorter than
 //!    4 px (what an occluder or a star leaves between its boundaries). Each profile's quartile
@@ -30,7 +31,8 @@
 //!    points (normal distances), then once more without points beyond four robust standard
 //!    deviations. Each edge point thus meets its ray's intersection with the modelled blade: no
 //!    small-angle shortcut. Twist moves the two edges in opposite directions in the image and
-//!    coning moves them together, so both are determined.
+//!    coning moves them together, so both are determined. The twist's sigma is propagated from the
+//!    sensor's noise model through steps 3 and 5 ([`super::noise`]).
 //! 6. **Fallback** ([`super::search`]): when too few edge points are found where the prior says (the
 //!    blade moved, or no prior), OpenCV's Sobel gradient of the whole region the station can occupy
 //!    is searched over a grid of twist (-85 to 85 deg) and coning (0 to 1.2e-5 Pa), and steps 2-5
