@@ -76,7 +76,7 @@ impl Measurer {
                 // The twist's change per unit of this point's residual (rad/px). A residual is
                 // the point's distance along the model curve's normal, within a degree of the
                 // profile's, so the point's offset along its profile moves it one for one.
-                let influence = (inverse * rows.next()?)[0];
+                let influence = inverse.row(0).dot(&rows.next()?.transpose());
                 let mut inside = true;
                 let found = self.locator_weights(
                     frame,
@@ -266,25 +266,31 @@ impl PixelSums {
     }
 }
 
-/// The derivatives of `edges::gaussian_peak`'s offset (samples) with respect to each
-/// gradient sample it fits: the half-width `h` used and `2 h + 1` values from `imax - h`. The
-/// fit's parameters are `M^-1 A^T W ln g` with `W = g^2`, so a sample's change moves them by
-/// `M^-1 a_i (g_i + 2 g_i r_i)` per unit (the first term through the logarithm, the second through
-/// the weight, `r_i` the sample's log residual), and the peak `-b / 2c` follows. Zero where the
-/// offset is clamped at a sample's distance (it then does not move).
-fn peak_sensitivity(g: &[f64], imax: usize, h: usize) -> Option<(usize, Vec<f64>)> {
-    let h = peak_window(g, imax, h)?;
+/// The derivatives of `edges::gaussian_peak`'s offset (samples) with respect to each gradient
+/// sample it fits: the half-width `h` used and `2 h + 1` values from `imax - h` (the rest of the
+/// array zero). The fit's parameters are `M^-1 A^T W ln g` with `W = g^2`, so a sample's change
+/// moves them by `M^-1 a_i (g_i + 2 g_i r_i)` per unit (the first term through the logarithm, the
+/// second through the weight, `r_i` the sample's log residual), and the peak `-b / 2c` follows.
+/// Zero where the offset is clamped at a sample's distance (it then does not move).
+fn peak_sensitivity(
+    g: &[f64],
+    imax: usize,
+    h: usize,
+) -> Option<(usize, [f64; 2 * PEAK_HALF_SAMPLES + 1])> {
+    let h = peak_window(g, imax, h.min(PEAK_HALF_SAMPLES))?;
     let row = |i: usize| {
         let x = i as f64 - h as f64;
         Vector3::new(1.0, x, x * x)
     };
     let samples = &g[imax - h..=imax + h];
+    let mut logs = [0.0; 2 * PEAK_HALF_SAMPLES + 1];
     let mut m = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for (i, &v) in samples.iter().enumerate() {
         let a = row(i);
+        logs[i] = v.ln();
         m += v * v * a * a.transpose();
-        rhs += v * v * v.ln() * a;
+        rhs += v * v * logs[i] * a;
     }
     let inverse = m.try_inverse()?;
     let theta = inverse * rhs;
@@ -292,19 +298,16 @@ fn peak_sensitivity(g: &[f64], imax: usize, h: usize) -> Option<(usize, Vec<f64>
     if c >= 0.0 || c.is_nan() {
         return None;
     }
+    let mut d = [0.0; 2 * PEAK_HALF_SAMPLES + 1];
     if (b / (2.0 * c)).abs() >= 1.0 {
-        return Some((h, vec![0.0; 2 * h + 1]));
+        return Some((h, d));
     }
-    let per_theta = Vector3::new(0.0, -0.5 / c, 0.5 * b / (c * c));
-    let d = samples
-        .iter()
-        .enumerate()
-        .map(|(i, &v)| {
-            let a = row(i);
-            let r = v.ln() - a.dot(&theta);
-            per_theta.dot(&(inverse * a)) * v * (1.0 + 2.0 * r)
-        })
-        .collect();
+    let per_theta = inverse * Vector3::new(0.0, -0.5 / c, 0.5 * b / (c * c));
+    for (i, &v) in samples.iter().enumerate() {
+        let a = row(i);
+        let r = logs[i] - a.dot(&theta);
+        d[i] = per_theta.dot(&a) * v * (1.0 + 2.0 * r);
+    }
     Some((h, d))
 }
 
