@@ -159,6 +159,30 @@ fn reported_sigma_is_honest() {
     }
 }
 
+/// The closed loop's measurer (`Scenario::loop_measurer`) differs only in its sigma: the same
+/// twist to the last bit on the same frames, its textbook sigma 1.5-2.2 times the propagated one at
+/// this sharp default edge (the locator's pixel-grid pattern counted as noise), and the propagated
+/// one within 25 % of the 0.0021 deg noise part that `error_budget` measures over 1600 frames
+/// (measured: 0.00207-0.00209 propagated, 0.00388-0.00409 textbook).
+#[test]
+fn the_loops_measurer_differs_only_in_sigma() {
+    let s = Scenario::default();
+    let (full, loop_m) = (s.measurer().expect("m"), s.loop_measurer().expect("m"));
+    for (theta, seed) in [(-10.0, 3), (2.0, 4), (12.0, 5)] {
+        let (frame, _) = frame_with(theta, seed, true);
+        let a = full.measure(&frame, None).expect("valid");
+        let b = loop_m.measure(&frame, None).expect("valid");
+        assert_eq!(a.differential_twist_rad, b.differential_twist_rad);
+        let (pix, tb) = (a.sigma_rad.to_degrees(), b.sigma_rad.to_degrees());
+        eprintln!("{theta} deg: propagated {pix:.5}, textbook {tb:.5} deg");
+        assert!((1.5..=2.2).contains(&(tb / pix)), "{theta}: {pix} vs {tb}");
+        assert!(
+            (0.0021 / 1.25..=0.0021 * 1.25).contains(&pix),
+            "{theta}: {pix}"
+        );
+    }
+}
+
 /// The whole span from one frame (issue 13): on a linear and a sine twist profile of 10 deg, every
 /// rung of the dynamics model from 10 to 150 m is measured with an RMS error of at most 0.03 deg,
 /// and the sensing rung reads exactly what the single-station measurement reads.

@@ -518,15 +518,15 @@ impl Measurer {
             origin,
             normal,
         };
-        let sigma = (self.config.sigma == SigmaMethod::FromPixels)
-            .then_some(())
-            .and_then(|_| {
-                self.twist_sigma_from_pixels(
-                    frame,
-                    [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])],
-                    &fit,
-                )
-            })
+        let propagated = match self.config.sigma {
+            SigmaMethod::FromPixels => self.twist_sigma_from_pixels(
+                frame,
+                [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])],
+                &fit,
+            ),
+            SigmaMethod::FromResiduals => None,
+        };
+        let sigma = propagated
             .or_else(|| fit.sigma(0, le.len() + te.len()))
             .unwrap_or(f64::NAN);
         Ok(TwistMeasurement {
