@@ -159,28 +159,76 @@ fn reported_sigma_is_honest() {
     }
 }
 
-/// The closed loop's measurer (`Scenario::loop_measurer`) differs only in its sigma: the same
-/// twist to the last bit on the same frames, its textbook sigma 1.5-2.2 times the propagated one at
-/// this sharp default edge (the locator's pixel-grid pattern counted as noise), and the propagated
-/// one within 25 % of the 0.0021 deg noise part that `error_budget` measures over 1600 frames
-/// (measured: 0.00207-0.00209 propagated, 0.00388-0.00409 textbook).
+/// The closed loop's measurer (`Scenario::loop_measurer`) differs in its sigma and in leaving the
+/// locator's pixel-phase bias in: without the correction the full measurer gives the same twist to
+/// the last bit; the loop's textbook sigma is 1.5-2.2 times the propagated one at this sharp default
+/// edge (the locator's pixel-grid pattern counted as noise); the propagated one is within 25 % of
+/// the 0.0021 deg noise part that `error_budget` measures over 1600 frames; and the correction
+/// moves the twist by less than 0.002 deg at the sensing station, where the two edges' locking
+/// mostly cancels (measured: printed).
 #[test]
-fn the_loops_measurer_differs_only_in_sigma() {
+fn the_loops_measurer_differs_in_sigma_and_the_locking_correction() {
     let s = Scenario::default();
     let (full, loop_m) = (s.measurer().expect("m"), s.loop_measurer().expect("m"));
+    let mut uncorrected = full.clone();
+    uncorrected.config.correct_locking = false;
     for (theta, seed) in [(-10.0, 3), (2.0, 4), (12.0, 5)] {
         let (frame, _) = frame_with(theta, seed, true);
         let a = full.measure(&frame, None).expect("valid");
+        let u = uncorrected.measure(&frame, None).expect("valid");
         let b = loop_m.measure(&frame, None).expect("valid");
-        assert_eq!(a.differential_twist_rad, b.differential_twist_rad);
+        assert_eq!(u.differential_twist_rad, b.differential_twist_rad);
         let (pix, tb) = (a.sigma_rad.to_degrees(), b.sigma_rad.to_degrees());
-        eprintln!("{theta} deg: propagated {pix:.5}, textbook {tb:.5} deg");
+        let moved = (a.differential_twist_rad - b.differential_twist_rad).to_degrees();
+        eprintln!("{theta} deg: propagated {pix:.5}, textbook {tb:.5}, correction {moved:+.5} deg");
         assert!((1.5..=2.2).contains(&(tb / pix)), "{theta}: {pix} vs {tb}");
         assert!(
             (0.0021 / 1.25..=0.0021 * 1.25).contains(&pix),
             "{theta}: {pix}"
         );
+        assert!(moved.abs() < 0.002, "{theta}: {moved}");
     }
+}
+
+/// The locking correction against the truth where the locator's pixel-phase bias matters: at
+/// rung 10 (94.7 m), on noiseless cyclic profiles from -44 to 44 deg, it cuts the RMS error by at
+/// least 30 % (measured over -45..45 deg in 1 deg steps: 0.0135 -> 0.0080 deg; docs/validation.md,
+/// "Honest uncertainty"). A correction of the wrong sign, or one that did not follow the pixels,
+/// would raise it.
+#[test]
+fn the_locking_correction_cuts_the_far_stations_error() {
+    let mut s = Scenario::default();
+    s.sensing.station_rung = 10;
+    let on = s.measurer().expect("m");
+    let mut off = on.clone();
+    off.config.correct_locking = false;
+    let cam = s.mounted_camera().expect("camera");
+    let (mut before, mut after, mut n) = (0.0, 0.0, 0);
+    for k in -11..=11 {
+        let amp = (4.0 * k as f64).to_radians();
+        let blade = DeformedBlade::from_profile(&s.blade_geometry(), TwistProfile::Cyclic, amp);
+        let truth = blade.twist_at(s.station_m());
+        let frame = render_frame(&cam, &blade, &s.scene(1023, false), s.station_m(), 1);
+        let (Ok(a), Ok(b)) = (off.measure(&frame, None), on.measure(&frame, None)) else {
+            continue;
+        };
+        before += (a.differential_twist_rad - truth).powi(2);
+        after += (b.differential_twist_rad - truth).powi(2);
+        n += 1;
+    }
+    let rms = |v: f64| (v / n as f64).sqrt().to_degrees();
+    eprintln!(
+        "rung 10, {n} frames: RMS {:.5} -> {:.5} deg",
+        rms(before),
+        rms(after)
+    );
+    assert!(n >= 20, "{n} valid frames");
+    assert!(
+        rms(after) < 0.7 * rms(before),
+        "{} -> {}",
+        rms(before),
+        rms(after)
+    );
 }
 
 /// The whole span from one frame (issue 13): on a linear and a sine twist profile of 10 deg, every

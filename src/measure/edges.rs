@@ -293,7 +293,7 @@ pub(super) fn gaussian_peak(
 /// The distance (px) between where a profile sampled every `h` px, falling or rising from the
 /// blade's level (its first quarter's mean) to the background's (its last quarter's), passes 75 %
 /// and 25 % of the way, searched outward from the gradient's peak at `peak`.
-fn quartile_width(profile: &[f64], peak: usize, h: f64) -> Option<f64> {
+pub(super) fn quartile_width(profile: &[f64], peak: usize, h: f64) -> Option<f64> {
     let n = profile.len();
     let blade = profile[..n / 4].iter().sum::<f64>() / (n / 4) as f64;
     let beyond = profile[3 * n / 4..].iter().sum::<f64>() / (n - 3 * n / 4) as f64;

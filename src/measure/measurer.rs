@@ -88,6 +88,9 @@ pub struct MeasureConfig {
     pub sensor: SensorNoise,
     /// How the twist's sigma is formed.
     pub sigma: SigmaMethod,
+    /// Take the edge locator's predicted pixel-phase bias out of the twist (`measure::locking`,
+    /// ~0.4 ms a frame): on by default, off for the closed loop's measurer.
+    pub correct_locking: bool,
 }
 
 impl Default for MeasureConfig {
@@ -106,6 +109,7 @@ impl Default for MeasureConfig {
             max_scallop_z: super::scallop::MAX_SCALLOP_Z,
             sensor: crate::render::Scene::thesis(1023).sensor,
             sigma: SigmaMethod::FromPixels,
+            correct_locking: true,
         }
     }
 }
@@ -518,19 +522,24 @@ impl Measurer {
             origin,
             normal,
         };
+        let edges = [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])];
         let propagated = match self.config.sigma {
-            SigmaMethod::FromPixels => self.twist_sigma_from_pixels(
-                frame,
-                [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])],
-                &fit,
-            ),
+            SigmaMethod::FromPixels => self.twist_sigma_from_pixels(frame, &edges, &fit),
             SigmaMethod::FromResiduals => None,
         };
         let sigma = propagated
             .or_else(|| fit.sigma(0, le.len() + te.len()))
             .unwrap_or(f64::NAN);
+        // The locator's pixel-phase bias, predicted for each point and taken out of the twist
+        // (`measure::locking`).
+        let locking = if self.config.correct_locking {
+            self.locking_correction(&edges, &fit, quality.blur_sigma_px)
+                .unwrap_or(0.0)
+        } else {
+            0.0
+        };
         Ok(TwistMeasurement {
-            differential_twist_rad: params.theta,
+            differential_twist_rad: params.theta + locking,
             sigma_rad: sigma,
             twist_gradient_rad_per_m: params.gradient,
             twist_curvature_rad_per_m2: params.curvature,

@@ -44,6 +44,7 @@ pub mod edges;
 pub mod estimate;
 pub mod fit;
 pub mod lm;
+pub mod locking;
 pub mod measurer;
 pub mod noise;
 pub mod occlusion;

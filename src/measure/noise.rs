@@ -52,7 +52,7 @@ impl Measurer {
     pub(super) fn twist_sigma_from_pixels(
         &self,
         frame: &Frame,
-        edges: [SampledEdge<'_>; 2],
+        edges: &[SampledEdge<'_>; 2],
         fit: &LmResult<Params>,
     ) -> Option<f64> {
         let inverse = fit.normal_matrix.try_inverse()?;

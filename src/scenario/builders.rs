@@ -153,6 +153,7 @@ impl Scenario {
     pub fn loop_measurer(&self) -> Result<Measurer, ScenarioError> {
         let mut m = self.measurer()?;
         m.config.sigma = SigmaMethod::FromResiduals;
+        m.config.correct_locking = false;
         Ok(m)
     }
 
