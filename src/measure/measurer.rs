@@ -32,7 +32,8 @@
 //!    deviations. Each edge point thus meets its ray's intersection with the modelled blade: no
 //!    small-angle shortcut. Twist moves the two edges in opposite directions in the image and
 //!    coning moves them together, so both are determined. The twist's sigma is propagated from the
-//!    sensor's noise model through steps 3 and 5 ([`super::noise`]).
+//!    sensor's noise model through steps 3 and 5 ([`super::noise`]), and the locator's
+//!    pixel-phase bias, predicted for each point, is taken out of the twist ([`super::locking`]).
 //! 6. **Fallback** ([`super::search`]): when too few edge points are found where the prior says (the
 //!    blade moved, or no prior), OpenCV's Sobel gradient of the whole region the station can occupy
 //!    is searched over a grid of twist (-85 to 85 deg) and coning (0 to 1.2e-5 Pa), and steps 2-5

@@ -25,9 +25,10 @@ use crate::render::Frame;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum SigmaMethod {
     /// Propagated from the sensor's noise model through the edge locator and the fit (this
-    /// module): z-score mean squares of 0.95-1.18 on every population studied at the sensing
-    /// station, 1.8-2.4 at the far rungs 10-14, where the locator's pixel-phase bias is not
-    /// averaged out (docs/validation.md, "Honest uncertainty"); about 0.1 ms a frame.
+    /// module): with the locking correction, z-score mean squares of 0.95-1.16 on every
+    /// population studied at the sensing station, 1.3-1.5 at the far rungs 10-14, where the rest
+    /// of the locator's pixel-phase bias is not averaged out (docs/validation.md, "Honest
+    /// uncertainty"); about 0.1 ms a frame.
     #[default]
     FromPixels,
     /// The textbook covariance, the residuals' variance times `(J^T J)^-1`: free, but it counts
