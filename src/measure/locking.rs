@@ -125,11 +125,12 @@ impl StepTable {
         Self { values }
     }
 
-    /// The lit fraction at distance `d` (px beyond the step); 1 and 0 beyond the table's reach.
+    /// The lit fraction at distance `d` (px beyond the step); 1 and 0 beyond the table's reach
+    /// (and 1 for a distance that is not a number).
     fn at(&self, d: f64) -> f64 {
         let u = (d + REACH_PX) / TABLE_STEP_PX + 1.0;
         let i = u.floor();
-        if i < 1.0 {
+        if i.is_nan() || i < 1.0 {
             return 1.0;
         }
         let i = i as usize;
@@ -288,6 +289,7 @@ mod tests {
             }
             assert!(worst < 2e-6, "{angle} {sigma}: {worst}");
             assert_eq!((table.at(-10.0), table.at(10.0)), (1.0, 0.0));
+            assert_eq!(table.at(f64::NAN), 1.0);
         }
     }
 
