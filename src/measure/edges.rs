@@ -7,7 +7,8 @@ use super::measurer::{Edge, Measurer, Params};
 use crate::render::Frame;
 
 impl Measurer {
-    /// Sub-pixel edge points along one predicted edge.
+    /// Sub-pixel edge points along one predicted edge: profiles along `normal` (its
+    /// [`Measurer::outward_normal`]) every `spacing_px` along `tangent` from `q0`.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn edge_points(
         &self,
@@ -15,6 +16,7 @@ impl Measurer {
         edge: Edge,
         q0: Point2<f64>,
         tangent: Vector2<f64>,
+        normal: Vector2<f64>,
         params: &Params,
         contrasts: &mut Vec<f64>,
         blur: &mut Vec<f64>,
@@ -22,7 +24,6 @@ impl Measurer {
         limit: Option<&super::window::ReadLimit>,
     ) -> Vec<Point2<f64>> {
         let cfg = &self.config;
-        let normal = self.outward_normal(edge, q0, tangent, params);
         let window_px = self.window_px(edge, params);
         let steps = (window_px / cfg.spacing_px).round() as i64;
         let n_prof = (2.0 * cfg.profile_half_px / 0.25).round() as usize + 1;

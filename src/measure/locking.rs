@@ -13,33 +13,31 @@
 //! blurred by a Gaussian and integrated over each pixel's square (closed form,
 //! [`pixel_fraction`]); the located minus the true position is the point's bias, and the twist
 //! moves by the least-squares influence of those biases. The blur is the lens's that gives the
-//! measured profile width ([`lens_for_blur`]). About 0.2 ms a frame; off for the closed loop's
+//! measured profile width ([`lens_for_blur`]). About 0.35 ms a frame; off for the closed loop's
 //! measurer, whose station is where the two edges' locking cancels.
 
 use nalgebra::{Point2, Vector2};
 
 use super::edges::{gaussian_peak, quartile_width, PEAK_HALF_SAMPLES};
-use super::lm::LmResult;
-use super::measurer::{Measurer, Params};
-use super::noise::SampledEdge;
+use super::measurer::Measurer;
+use super::noise::{PeakSamples, SampledEdge};
 
 impl Measurer {
     /// The twist's change (rad) that removes the locator's pixel-phase bias from the fit of the
-    /// points of `edges` (leading, trailing: the fit's residual order), for profiles of measured
-    /// blur `blur_px`. None when the fit's normal matrix is singular, its Jacobian is not the
-    /// points', or a synthetic profile holds no peak.
+    /// points of `edges` (leading, trailing: the fit's residual order), given their shares of the
+    /// twist, `influence` (`noise::twist_influence`), for profiles of measured blur `blur_px`.
+    /// None when the shares are not the points' or a synthetic profile holds no peak.
     pub(super) fn locking_correction(
         &self,
         edges: &[SampledEdge<'_>; 2],
-        fit: &LmResult<Params>,
+        influence: &[f64],
         blur_px: f64,
     ) -> Option<f64> {
-        let inverse = fit.normal_matrix.try_inverse()?;
-        if fit.jacobian.len() != edges[0].points.len() + edges[1].points.len() {
+        if influence.len() != edges[0].points.len() + edges[1].points.len() {
             return None;
         }
         let lens = lens_for_blur(self.config.profile_half_px, blur_px)?;
-        let mut rows = fit.jacobian.iter();
+        let mut shares = influence.iter();
         let mut correction = 0.0;
         for edge in edges {
             // A residual is the point's distance from the model curve signed toward the curve's
@@ -50,7 +48,7 @@ impl Measurer {
             let side = Vector2::new(-run.y, run.x).dot(&edge.normal).signum();
             let step = StepTable::new(edge.normal, lens);
             for p in edge.points {
-                let influence = inverse.row(0).dot(&rows.next()?.transpose());
+                let influence = *shares.next()?;
                 let bias = self.point_bias(edge.origin, edge.normal, p, &step)?;
                 // The point without its bias moves its residual by -side * bias, and the
                 // least-squares twist by minus its influence times that.
@@ -73,11 +71,12 @@ impl Measurer {
     ) -> Option<f64> {
         const H: usize = PEAK_HALF_SAMPLES;
         const N: usize = 2 * H + 3;
-        let half = self.config.profile_half_px;
-        let along = (p - origin).dot(&normal);
-        let c = p - normal * along;
-        let centre = ((along + half) / 0.25).round();
-        let start = -half + 0.25 * (centre - (H + 1) as f64);
+        let PeakSamples {
+            centre_px: c,
+            along,
+            start,
+            ..
+        } = PeakSamples::new(origin, normal, p, self.config.profile_half_px);
         let pixel = |x: f64, y: f64| step.at((Point2::new(x, y) - p).dot(&normal));
         let mut profile = [0.0; N];
         for (j, v) in profile.iter_mut().enumerate() {

@@ -90,7 +90,7 @@ pub struct MeasureConfig {
     /// How the twist's sigma is formed.
     pub sigma: SigmaMethod,
     /// Take the edge locator's predicted pixel-phase bias out of the twist (`measure::locking`,
-    /// ~0.4 ms a frame): on by default, off for the closed loop's measurer.
+    /// ~0.35 ms a frame): on by default, off for the closed loop's measurer.
     pub correct_locking: bool,
 }
 
@@ -409,12 +409,14 @@ impl Measurer {
                 let Some((q0, t)) = self.edge_frame(edge, &params) else {
                     return reject(InvalidReason::NoEdges, quality);
                 };
-                lines.push((q0, self.outward_normal(edge, q0, t, &params)));
+                let normal = self.outward_normal(edge, q0, t, &params);
+                lines.push((q0, normal));
                 let pts = self.edge_points(
                     frame,
                     edge,
                     q0,
                     t,
+                    normal,
                     &params,
                     &mut contrasts,
                     &mut blur,
@@ -515,30 +517,13 @@ impl Measurer {
                 quality,
             );
         }
-        // The twist's standard error, propagated from the pixels' noise through the edge
-        // locator and the fit (`measure::noise`); the textbook covariance from the residuals'
-        // scatter where that cannot be formed or is asked for.
         let sampled = |points, (origin, normal)| super::noise::SampledEdge {
             points,
             origin,
             normal,
         };
         let edges = [sampled(&le[..], lines[0]), sampled(&te[..], lines[1])];
-        let propagated = match self.config.sigma {
-            SigmaMethod::FromPixels => self.twist_sigma_from_pixels(frame, &edges, &fit),
-            SigmaMethod::FromResiduals => None,
-        };
-        let sigma = propagated
-            .or_else(|| fit.sigma(0, le.len() + te.len()))
-            .unwrap_or(f64::NAN);
-        // The locator's pixel-phase bias, predicted for each point and taken out of the twist
-        // (`measure::locking`).
-        let locking = if self.config.correct_locking {
-            self.locking_correction(&edges, &fit, quality.blur_sigma_px)
-                .unwrap_or(0.0)
-        } else {
-            0.0
-        };
+        let (sigma, locking) = self.sigma_and_locking(frame, &edges, &fit, quality.blur_sigma_px);
         Ok(TwistMeasurement {
             differential_twist_rad: params.theta + locking,
             sigma_rad: sigma,

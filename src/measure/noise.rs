@@ -46,18 +46,94 @@ pub(super) struct SampledEdge<'a> {
     pub(super) normal: Vector2<f64>,
 }
 
+/// Each residual's share of the fit's twist (rad per px of residual): the first row of the
+/// least-squares influence `(J^T J)^-1 J^T`, one value per point in the fit's residual order.
+/// None when the normal matrix is singular.
+pub(super) fn twist_influence(fit: &LmResult<Params>) -> Option<Vec<f64>> {
+    let row = fit.normal_matrix.try_inverse()?.row(0).into_owned();
+    Some(
+        fit.jacobian
+            .iter()
+            .map(|j| row.dot(&j.transpose()))
+            .collect(),
+    )
+}
+
+/// Where the peak fit's 2 H + 3 samples (H = `PEAK_HALF_SAMPLES`) of the profile through edge
+/// point `p` lie, the profile's line running from `origin` with unit normal `normal` and its
+/// samples every 0.25 px from `-half_px`: the profile's centre on the line, the point's offset
+/// along the profile, the sample nearest the point (the peak window's centre, as
+/// `edges::centred_peak` leaves it) and the first of the 2 H + 3 samples' offsets.
+pub(super) struct PeakSamples {
+    pub(super) centre_px: Point2<f64>,
+    pub(super) along: f64,
+    pub(super) peak: f64,
+    pub(super) start: f64,
+}
+
+impl PeakSamples {
+    pub(super) fn new(
+        origin: Point2<f64>,
+        normal: Vector2<f64>,
+        p: &Point2<f64>,
+        half_px: f64,
+    ) -> Self {
+        let along = (p - origin).dot(&normal);
+        let peak = ((along + half_px) / 0.25).round();
+        Self {
+            centre_px: p - normal * along,
+            along,
+            peak,
+            start: -half_px + 0.25 * (peak - (PEAK_HALF_SAMPLES + 1) as f64),
+        }
+    }
+}
+
 impl Measurer {
-    /// The standard error (rad) of the fit's twist from the pixels' noise, for the points of
-    /// `edges` (leading, trailing: the fit's residual order). None when the fit's normal matrix
-    /// is singular, its Jacobian is not the points', or a point's profile no longer holds a peak.
-    pub(super) fn twist_sigma_from_pixels(
+    /// The twist's standard error (rad) and the change (rad) that takes the locator's pixel-phase
+    /// bias out of it, as the config asks: the sigma propagated from the pixels' noise
+    /// ([`SigmaMethod::FromPixels`]) or the textbook covariance from the residuals' scatter (asked
+    /// for, or where the propagation cannot be formed); the correction from `measure::locking`,
+    /// or none. Both from the points' shares of the twist, computed once.
+    pub(super) fn sigma_and_locking(
         &self,
         frame: &Frame,
         edges: &[SampledEdge<'_>; 2],
         fit: &LmResult<Params>,
+        blur_px: f64,
+    ) -> (f64, f64) {
+        let from_pixels = self.config.sigma == SigmaMethod::FromPixels;
+        let correct = self.config.correct_locking;
+        let influence = (from_pixels || correct)
+            .then(|| twist_influence(fit))
+            .flatten();
+        let propagated = influence
+            .as_deref()
+            .filter(|_| from_pixels)
+            .and_then(|u| self.twist_sigma_from_pixels(frame, edges, u));
+        let points = edges[0].points.len() + edges[1].points.len();
+        let sigma = propagated
+            .or_else(|| fit.sigma(0, points))
+            .unwrap_or(f64::NAN);
+        let locking = influence
+            .as_deref()
+            .filter(|_| correct)
+            .and_then(|u| self.locking_correction(edges, u, blur_px))
+            .unwrap_or(0.0);
+        (sigma, locking)
+    }
+
+    /// The standard error (rad) of the fit's twist from the pixels' noise, for the points of
+    /// `edges` (leading, trailing: the fit's residual order) and their shares of the twist,
+    /// `influence` ([`twist_influence`]). None when the shares are not the points', or a point's
+    /// profile no longer holds a peak.
+    pub(super) fn twist_sigma_from_pixels(
+        &self,
+        frame: &Frame,
+        edges: &[SampledEdge<'_>; 2],
+        influence: &[f64],
     ) -> Option<f64> {
-        let inverse = fit.normal_matrix.try_inverse()?;
-        if fit.jacobian.len() != edges[0].points.len() + edges[1].points.len() {
+        if influence.len() != edges[0].points.len() + edges[1].points.len() {
             return None;
         }
         let raw = frame.as_raw();
@@ -69,7 +145,7 @@ impl Measurer {
         // A profile's samples reach (PEAK_HALF_SAMPLES + 1) samples of 0.25 px past its peak, and
         // a bilinear sample the next pixel.
         let reach = 0.25 * (PEAK_HALF_SAMPLES + 2) as f64 + 1.0;
-        let mut rows = fit.jacobian.iter();
+        let mut shares = influence.iter();
         let mut scratch = Profile::new(self.config.profile_half_px);
         let mut variance = 0.0;
         for edge in edges {
@@ -78,7 +154,7 @@ impl Measurer {
                 // The twist's change per unit of this point's residual (rad/px). A residual is
                 // the point's distance along the model curve's normal, within a degree of the
                 // profile's, so the point's offset along its profile moves it one for one.
-                let influence = inverse.row(0).dot(&rows.next()?.transpose());
+                let influence = *shares.next()?;
                 let mut inside = true;
                 let found = self.locator_weights(
                     frame,
@@ -119,15 +195,17 @@ impl Measurer {
             grad,
         } = scratch;
         let half = self.config.profile_half_px;
-        let along = (p - origin).dot(&normal);
-        let c = p - normal * along;
         // The peak's sample, and the 2 H + 3 samples around it whose differences the fit reads.
-        let centre = ((along + half) / 0.25).round();
+        let PeakSamples {
+            centre_px: c,
+            peak: centre,
+            start,
+            ..
+        } = PeakSamples::new(origin, normal, p, half);
         let n = 2 * H + 3;
         if !(centre >= (H + 1) as f64 && centre + (H + 1) as f64 <= 8.0 * half) {
             return false;
         }
-        let start = -half + 0.25 * (centre - (H + 1) as f64);
         for (i, t) in taus[..n].iter_mut().enumerate() {
             *t = start + 0.25 * i as f64;
         }
