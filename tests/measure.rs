@@ -133,7 +133,7 @@ fn corrupt_and_colour_files_are_clear_errors() {
 /// random coning, default noise) and over 200 frames of a 1 px PSF (where the edge points' errors
 /// are most correlated: the textbook covariance was 2.4 times optimistic there). The sigma is
 /// propagated from the sensor's noise model through the edge locator and the fit
-/// (`measure::noise`), so it holds the noise's share; what it leaves out is the deterministic
+/// (`measure::sigma`), so it holds the noise's share; what it leaves out is the deterministic
 /// error (`cargo run --release --example error_budget`: 0.0004-0.0007 deg at the default PSF
 /// against 0.0021 deg of noise, which adds 4-11 % to the variance). The sampling error of the
 /// variance is sqrt(2 / n): 0.07 over 400 frames, 0.10 over 200. Measured: printed.

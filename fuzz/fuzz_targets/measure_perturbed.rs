@@ -1,7 +1,7 @@
 //! The measurement's last stages on real frames: the default scenario's frame of a 10 deg
 //! collective twist, with pixels inside the regions the measurement reads overwritten from the
 //! input and the prior moved by it (up to 1 deg), measured from that prior - so the fits converge
-//! and the sigma's propagation (`measure::noise`) and the locking correction (`measure::locking`)
+//! and the sigma's propagation (`measure::sigma`) and the locking correction (`measure::locking`)
 //! run on what the input makes of the edges. `measure_roi`'s frames are too small to fit. It must
 //! never panic. Run:
 //! `RUSTC_BOOTSTRAP=1 cargo fuzz run measure_perturbed -s none --release -- -max_total_time=600`

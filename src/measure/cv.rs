@@ -132,7 +132,7 @@ pub struct GradientWindow {
 impl GradientWindow {
     /// Bilinear sample at frame coordinates (u, v); 0 outside.
     pub fn sample(&self, u: f64, v: f64) -> f64 {
-        super::edges::bilinear(
+        super::sample::bilinear(
             &self.magnitude,
             self.width,
             self.height,

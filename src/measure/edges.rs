@@ -3,41 +3,108 @@
 use nalgebra::{Point2, Vector2};
 
 use super::cv::fit_line_px;
-use super::measurer::{Edge, Measurer, Params};
+use super::model::Measurer;
+use super::sample::{inside_frame, median, sample_profile, ReadLimit};
+use super::types::{Edge, Params, PROFILE_STEP_PX};
 use crate::render::Frame;
 
+/// The straight line one edge's profiles are laid along: the predicted station point, the unit
+/// image tangent toward increasing span, and the outward unit normal the profiles run along
+/// ([`Measurer::outward_normal`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct EdgeLine {
+    pub(super) origin: Point2<f64>,
+    pub(super) tangent: Vector2<f64>,
+    pub(super) normal: Vector2<f64>,
+}
+
+/// What the edge locator found along one edge: the kept points (in profile order) with their
+/// steps and blurs, and how many profiles were sampled and how many of those were saturated on
+/// the blade's side.
+#[derive(Debug, Clone, Default)]
+pub(super) struct EdgePoints {
+    /// Sub-pixel edge points (px), before the outlier lines.
+    pub(super) points: Vec<Point2<f64>>,
+    /// Each kept point's step across the edge (DN, magnitude).
+    pub(super) steps_dn: Vec<f64>,
+    /// The kept points' blurs (Gaussian sigma, px) where the profile gave one.
+    pub(super) blur_px: Vec<f64>,
+    /// Profiles sampled inside the frame.
+    pub(super) profiles: usize,
+    /// Of those, profiles whose blade side is at the sensor's largest value.
+    pub(super) saturated: usize,
+}
+
+/// One profile's edge point, before the edge-wide filters.
+struct Candidate {
+    point: Point2<f64>,
+    step_dn: f64,
+    blur_px: f64,
+    /// Its profile's index along the edge.
+    index: i64,
+}
+
 impl Measurer {
-    /// Sub-pixel edge points along one predicted edge: profiles along `normal` (its
-    /// [`Measurer::outward_normal`]) every `spacing_px` along `tangent` from `q0`.
-    #[allow(clippy::too_many_arguments)]
+    /// Sub-pixel edge points along one predicted edge: profiles along `line.normal` every
+    /// `spacing_px` along `line.tangent` from `line.origin`, then the edge-wide filters
+    /// ([`keep_consistent`]).
     pub(super) fn edge_points(
         &self,
         frame: &Frame,
         edge: Edge,
-        q0: Point2<f64>,
-        tangent: Vector2<f64>,
-        normal: Vector2<f64>,
+        line: &EdgeLine,
         params: &Params,
-        contrasts: &mut Vec<f64>,
-        blur: &mut Vec<f64>,
-        saturated: &mut (usize, usize),
-        limit: Option<&super::window::ReadLimit>,
-    ) -> Vec<Point2<f64>> {
+        limit: Option<&ReadLimit>,
+    ) -> EdgePoints {
+        let (candidates, profiles, saturated) = self.locate(frame, edge, line, params, limit);
+        let keep = keep_consistent(&candidates, self.config.spacing_px);
+        let kept = || {
+            candidates
+                .iter()
+                .zip(&keep)
+                .filter(|(_, &k)| k)
+                .map(|(c, _)| c)
+        };
+        EdgePoints {
+            points: kept().map(|c| c.point).collect(),
+            steps_dn: kept().map(|c| c.step_dn).collect(),
+            blur_px: kept()
+                .map(|c| c.blur_px)
+                .filter(|b| b.is_finite())
+                .collect(),
+            profiles,
+            saturated,
+        }
+    }
+
+    /// Every profile's edge point along one edge (those with a clear step and a peak), with the
+    /// count of profiles sampled and of those saturated.
+    fn locate(
+        &self,
+        frame: &Frame,
+        edge: Edge,
+        line: &EdgeLine,
+        params: &Params,
+        limit: Option<&ReadLimit>,
+    ) -> (Vec<Candidate>, usize, usize) {
         let cfg = &self.config;
+        let EdgeLine {
+            origin: q0,
+            tangent,
+            normal,
+        } = *line;
         let window_px = self.window_px(edge, params);
         let steps = (window_px / cfg.spacing_px).round() as i64;
-        let n_prof = (2.0 * cfg.profile_half_px / 0.25).round() as usize + 1;
+        let n_prof = (2.0 * cfg.profile_half_px / PROFILE_STEP_PX).round() as usize + 1;
         let mut profile = vec![0.0; n_prof];
         let mut grad = vec![0.0; n_prof];
         let mut out = Vec::with_capacity(2 * steps as usize + 1);
-        let mut step_dn = Vec::with_capacity(2 * steps as usize + 1);
-        let mut profile_index = Vec::with_capacity(2 * steps as usize + 1);
-        let mut point_blur = Vec::with_capacity(2 * steps as usize + 1);
+        let (mut profiles, mut saturated) = (0, 0);
         let max = self.max_dn as f64;
         let (width, height) = (frame.width() as usize, frame.height() as usize);
         let raw = frame.as_raw();
         let taus: Vec<f64> = (0..n_prof)
-            .map(|i| -cfg.profile_half_px + 0.25 * i as f64)
+            .map(|i| -cfg.profile_half_px + PROFILE_STEP_PX * i as f64)
             .collect();
         for k in -steps..=steps {
             let c = q0 + tangent * (k as f64 * cfg.spacing_px);
@@ -51,9 +118,9 @@ impl Measurer {
                 continue;
             }
             sample_profile(raw, width, height, c, normal, &taus, &mut profile);
-            saturated.1 += 1;
+            profiles += 1;
             if profile[0] >= max - 0.5 {
-                saturated.0 += 1;
+                saturated += 1;
             }
             // A step of S DN blurred over ~1.2 px peaks near S / (sqrt(2 pi) 0.6) ~ 0.66 S per px.
             let (step, imax, gmax) = profile_gradient(&profile, &mut grad);
@@ -77,107 +144,74 @@ impl Measurer {
             };
             // The blur: the step's 75 % and 25 % crossings either side of the peak are
             // 1.349 sigma apart for a Gaussian-blurred step (its quartiles).
-            point_blur.push(quartile_width(&profile, imax, 0.25).map_or(f64::NAN, |w| w / 1.349));
-            let tau = -cfg.profile_half_px + 0.25 * (imax as f64 + offset);
-            step_dn.push(step);
-            profile_index.push(k);
-            out.push(c + normal * tau);
+            let blur_px =
+                quartile_width(&profile, imax, PROFILE_STEP_PX).map_or(f64::NAN, |w| w / 1.349);
+            let tau = -cfg.profile_half_px + PROFILE_STEP_PX * (imax as f64 + offset);
+            out.push(Candidate {
+                point: c + normal * tau,
+                step_dn: step,
+                blur_px,
+                index: k,
+            });
         }
-        // A point whose step is well below the edge's median was found where something else
-        // crosses the profile (an occluder's boundary, a limb): its position is pulled. Steps
-        // along a clean edge vary by the noise, ~5 %.
-        let mut sorted = step_dn.clone();
-        let typical = median(&mut sorted);
-        // And a point much blurrier than the edge's own sharpness lies on something softer behind
-        // the edge (a limb, a defocused body): the blade's edge has one blur all along.
-        let mut finite: Vec<f64> = point_blur
-            .iter()
-            .copied()
-            .filter(|b| b.is_finite())
-            .collect();
-        let sharpness = median(&mut finite);
-        let strong: Vec<bool> = step_dn
-            .iter()
-            .zip(&point_blur)
-            .map(|(&step, &b)| {
-                step >= MIN_STEP_FRACTION * typical
-                    && (b.is_nan() || b <= MAX_BLUR_RATIO * sharpness)
-            })
-            .collect();
-        // Runs of consecutive points (gaps of at most 2 px along the edge); a run shorter than
-        // 4 px is what an occluder or a star leaves between its boundaries, found at those
-        // boundaries as often as at the edge, and far from the others it has the leverage to
-        // bend the fit. Along a clean edge the points form one run.
-        let mut keep = strong.clone();
-        let mut start = 0;
-        let cut_gap = (2.0 / cfg.spacing_px).round() as i64;
-        let min_run = (4.0 / cfg.spacing_px).round() as usize;
-        let idx: Vec<(usize, i64)> = profile_index
-            .iter()
-            .enumerate()
-            .filter(|&(i, _)| strong[i])
-            .map(|(i, &k)| (i, k))
-            .collect();
-        for j in 1..=idx.len() {
-            if j == idx.len() || idx[j].1 - idx[j - 1].1 > cut_gap {
-                if j - start < min_run {
-                    for &(i, _) in &idx[start..j] {
-                        keep[i] = false;
-                    }
-                }
-                start = j;
-            }
-        }
-        let kept: Vec<Point2<f64>> = out
-            .into_iter()
-            .zip(&keep)
-            .filter(|(_, &k)| k)
-            .map(|(p, _)| p)
-            .collect();
-        contrasts.extend(
-            step_dn
-                .iter()
-                .zip(&keep)
-                .filter(|(_, &k)| k)
-                .map(|(s, _)| s),
-        );
-        blur.extend(
-            point_blur
-                .iter()
-                .zip(&keep)
-                .filter(|(b, &k)| k && b.is_finite())
-                .map(|(b, _)| b),
-        );
-        kept
+        (out, profiles, saturated)
     }
 }
 
-impl Measurer {
-    /// The unit normal to an edge's profile line through `q0` along `tangent`, pointing away from
-    /// the other edge (out of the blade).
-    pub(super) fn outward_normal(
-        &self,
-        edge: Edge,
-        q0: Point2<f64>,
-        tangent: Vector2<f64>,
-        params: &Params,
-    ) -> Vector2<f64> {
-        let other = match edge {
-            Edge::Leading => self.edge_px(Edge::Trailing, self.station_m, params),
-            Edge::Trailing => self.edge_px(Edge::Leading, self.station_m, params),
-        };
-        let normal = Vector2::new(-tangent.y, tangent.x);
-        match other {
-            Some(o) if normal.dot(&(q0 - o)) < 0.0 => -normal,
-            _ => normal,
+/// Which of an edge's candidate points to keep: not much weaker or blurrier than the edge's
+/// median, and in runs of at least 4 px along the edge (profiles `spacing_px` apart).
+fn keep_consistent(candidates: &[Candidate], spacing_px: f64) -> Vec<bool> {
+    // A point whose step is well below the edge's median was found where something else
+    // crosses the profile (an occluder's boundary, a limb): its position is pulled. Steps
+    // along a clean edge vary by the noise, ~5 %.
+    let mut steps: Vec<f64> = candidates.iter().map(|c| c.step_dn).collect();
+    let typical = median(&mut steps);
+    // And a point much blurrier than the edge's own sharpness lies on something softer behind
+    // the edge (a limb, a defocused body): the blade's edge has one blur all along.
+    let mut finite: Vec<f64> = candidates
+        .iter()
+        .map(|c| c.blur_px)
+        .filter(|b| b.is_finite())
+        .collect();
+    let sharpness = median(&mut finite);
+    let strong: Vec<bool> = candidates
+        .iter()
+        .map(|c| {
+            c.step_dn >= MIN_STEP_FRACTION * typical
+                && (c.blur_px.is_nan() || c.blur_px <= MAX_BLUR_RATIO * sharpness)
+        })
+        .collect();
+    // Runs of consecutive points (gaps of at most 2 px along the edge); a run shorter than
+    // 4 px is what an occluder or a star leaves between its boundaries, found at those
+    // boundaries as often as at the edge, and far from the others it has the leverage to
+    // bend the fit. Along a clean edge the points form one run.
+    let mut keep = strong.clone();
+    let mut start = 0;
+    let cut_gap = (2.0 / spacing_px).round() as i64;
+    let min_run = (4.0 / spacing_px).round() as usize;
+    let idx: Vec<(usize, i64)> = candidates
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| strong[i])
+        .map(|(i, c)| (i, c.index))
+        .collect();
+    for j in 1..=idx.len() {
+        if j == idx.len() || idx[j].1 - idx[j - 1].1 > cut_gap {
+            if j - start < min_run {
+                for &(i, _) in &idx[start..j] {
+                    keep[i] = false;
+                }
+            }
+            start = j;
         }
     }
+    keep
 }
 
 /// A profile's step from the blade (its first quarter, tau < 0) to what lies beyond it (its last
 /// quarter): positive for a lit blade on the sky, negative for a blade darker than its
 /// background (the sunlit Earth behind it); the gradient along the step's sign into `grad`,
-/// g = -sign(step) dI/dtau by central differences (0.25 px samples), so the edge is its peak
+/// g = -sign(step) dI/dtau by central differences ([`PROFILE_STEP_PX`] samples), so the edge is its peak
 /// whichever side is brighter; and that peak's sample and value.
 pub(super) fn profile_gradient(profile: &[f64], grad: &mut [f64]) -> (f64, usize, f64) {
     let n = profile.len();
@@ -185,7 +219,7 @@ pub(super) fn profile_gradient(profile: &[f64], grad: &mut [f64]) -> (f64, usize
         - profile[3 * n / 4..].iter().sum::<f64>() / (n - 3 * n / 4) as f64;
     let polarity = if step < 0.0 { -1.0 } else { 1.0 };
     for i in 1..n - 1 {
-        grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / 0.5;
+        grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / (2.0 * PROFILE_STEP_PX);
     }
     grad[0] = 0.0;
     grad[n - 1] = 0.0;
@@ -202,7 +236,7 @@ pub(super) fn profile_gradient(profile: &[f64], grad: &mut [f64]) -> (f64, usize
     (step, imax, gmax)
 }
 
-/// Gradient samples either side of the peak that [`gaussian_peak`] fits (0.25 px each).
+/// Gradient samples either side of the peak that [`gaussian_peak`] fits ([`PROFILE_STEP_PX`] each).
 pub(super) const PEAK_HALF_SAMPLES: usize = 6;
 
 /// The gradient's peak by [`gaussian_peak`] on a window centred on the peak itself: from the
@@ -343,100 +377,6 @@ const MAX_BLUR_RATIO: f64 = 1.8;
 /// Edge points whose step is below this fraction of their edge's median step are dropped.
 const MIN_STEP_FRACTION: f64 = 0.7;
 
-/// Whether `p` lies in `[0, width - 1] x [0, height - 1]`, where [`bilinear`] samples.
-pub(super) fn inside_frame(p: &Point2<f64>, width: usize, height: usize) -> bool {
-    width >= 2
-        && height >= 2
-        && p.x >= 0.0
-        && p.y >= 0.0
-        && p.x <= (width - 1) as f64
-        && p.y <= (height - 1) as f64
-}
-
-/// The profile's samples at `c + normal * tau` for each `tau`, every point inside the frame. Its
-/// own function, so its tight loop keeps its values in registers.
-#[inline(never)]
-pub(super) fn sample_profile(
-    raw: &[u16],
-    width: usize,
-    height: usize,
-    c: Point2<f64>,
-    normal: Vector2<f64>,
-    taus: &[f64],
-    profile: &mut [f64],
-) {
-    // In phases, so the arithmetic one vectorises: the samples' cells and fractions, then the
-    // four pixels of each cell (the bilinear sample's two halves).
-    const CHUNK: usize = 64;
-    for (taus, profile) in taus.chunks(CHUNK).zip(profile.chunks_mut(CHUNK)) {
-        let mut cells = [(0usize, 0.0f64, 0.0f64); CHUNK];
-        for (cell, &tau) in cells.iter_mut().zip(taus) {
-            let p = c + normal * tau;
-            *cell = bilinear_cell(width, height, p.x, p.y);
-        }
-        for (v, &(k, fx, fy)) in profile.iter_mut().zip(&cells) {
-            *v = bilinear_blend(raw, width, k, fx, fy);
-        }
-    }
-}
-
-/// [`bilinear`] at a point known to be inside (see [`inside_frame`]): the same value, without the
-/// checks (truncation is the floor for non-negative coordinates). What `sample_profile` computes
-/// per sample, kept whole for the test against [`bilinear`].
-#[cfg(test)]
-fn bilinear_inside(values: &[u16], width: usize, height: usize, u: f64, v: f64) -> f64 {
-    let (k, fx, fy) = bilinear_cell(width, height, u, v);
-    bilinear_blend(values, width, k, fx, fy)
-}
-
-/// The cell of a point known to be inside: its top-left pixel's index and the fractions across
-/// it. Through i32 (a frame is far narrower than 2^31 px): a cheaper conversion than to usize.
-#[inline]
-pub(super) fn bilinear_cell(width: usize, height: usize, u: f64, v: f64) -> (usize, f64, f64) {
-    let (x, y) = (
-        (u as i32).min(width as i32 - 2),
-        (v as i32).min(height as i32 - 2),
-    );
-    (y as usize * width + x as usize, u - x as f64, v - y as f64)
-}
-
-/// The bilinear blend of the cell at index `k` with fractions (fx, fy).
-#[inline]
-fn bilinear_blend(values: &[u16], width: usize, k: usize, fx: f64, fy: f64) -> f64 {
-    let (top, bottom) = (&values[k..k + 2], &values[k + width..k + width + 2]);
-    let (a, b) = (top[0] as f64, top[1] as f64);
-    let (c, d) = (bottom[0] as f64, bottom[1] as f64);
-    (1.0 - fy) * ((1.0 - fx) * a + fx * b) + fy * ((1.0 - fx) * c + fx * d)
-}
-
-/// Bilinear sample of a row-major `width` x `height` image at (u, v) in pixel coordinates (pixel
-/// centres at integers); `None` outside `[0, width - 1] x [0, height - 1]`. The one sampler of the
-/// crate's measurement: frames (u16) and gradient windows (f32) alike.
-pub fn bilinear<T: Copy + Into<f64>>(
-    values: &[T],
-    width: usize,
-    height: usize,
-    u: f64,
-    v: f64,
-) -> Option<f64> {
-    if width < 2 || height < 2 || values.len() < width * height {
-        return None;
-    }
-    if !(u >= 0.0 && v >= 0.0 && u <= (width - 1) as f64 && v <= (height - 1) as f64) {
-        return None;
-    }
-    let (x, y) = (
-        (u.floor() as usize).min(width - 2),
-        (v.floor() as usize).min(height - 2),
-    );
-    let (fx, fy) = (u - x as f64, v - y as f64);
-    let at = |c: usize, r: usize| values[r * width + c].into();
-    Some(
-        (1.0 - fy) * ((1.0 - fx) * at(x, y) + fx * at(x + 1, y))
-            + fy * ((1.0 - fx) * at(x, y + 1) + fx * at(x + 1, y + 1)),
-    )
-}
-
 /// Points more than 1.5 px from a robust line through them are dropped (OpenCV fitLine).
 pub(super) fn reject_outliers(points: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     if points.len() < 3 {
@@ -460,16 +400,6 @@ pub(super) fn reject_outliers(points: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
         }
         Err(_) => points,
     }
-}
-
-pub(super) fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    // The element a full sort would put at len / 2, found in linear time (the slice is left
-    // partly ordered).
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 #[cfg(test)]
@@ -503,32 +433,5 @@ mod tests {
                 assert_eq!(gaussian_peak(&g, |i| g[i].ln(), imax, 6), None);
             }
         }
-    }
-
-    /// A linear ramp is reproduced exactly at any interior point, and the borders are inclusive.
-    #[test]
-    fn bilinear_is_exact_on_a_plane() {
-        let (w, h) = (5, 4);
-        let img: Vec<u16> = (0..w * h)
-            .map(|i| (3 * (i % w) + 7 * (i / w)) as u16)
-            .collect();
-        for (u, v) in [(0.0, 0.0), (1.25, 2.5), (4.0, 3.0), (3.999, 0.001)] {
-            let got = bilinear(&img, w, h, u, v).expect("inside");
-            assert!((got - (3.0 * u + 7.0 * v)).abs() < 1e-9, "{u},{v}: {got}");
-        }
-        for (u, v) in [
-            (0.0, 0.0),
-            (1.25, 2.5),
-            (4.0, 3.0),
-            (3.999, 0.001),
-            (2.0, 1.7),
-        ] {
-            let checked = bilinear(&img, w, h, u, v).expect("inside");
-            assert!(inside_frame(&Point2::new(u, v), w, h));
-            assert_eq!(bilinear_inside(&img, w, h, u, v), checked, "{u},{v}");
-        }
-        assert!(!inside_frame(&Point2::new(4.01, 1.0), w, h));
-        assert!(bilinear(&img, w, h, -0.01, 1.0).is_none());
-        assert!(bilinear(&img, w, h, 1.0, 3.01).is_none());
     }
 }

@@ -4,7 +4,8 @@
 use nalgebra::{Matrix5, Point2, Vector2, Vector5};
 
 use super::lm::{levenberg_marquardt_with_jacobian, LmResult};
-use super::measurer::{twist_basis, Edge, Measurer, Params, PRESSURE_SCALE};
+use super::model::Measurer;
+use super::types::{twist_basis, Edge, Params, PRESSURE_SCALE};
 
 impl Measurer {
     /// Levenberg-Marquardt on (theta, gradient, curvature, third derivative, pressure) over the

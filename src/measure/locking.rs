@@ -19,8 +19,9 @@
 use nalgebra::{Point2, Vector2};
 
 use super::edges::{gaussian_peak, quartile_width, PEAK_HALF_SAMPLES};
-use super::measurer::Measurer;
-use super::noise::{PeakSamples, SampledEdge};
+use super::model::Measurer;
+use super::sigma::{PeakSamples, SampledEdge};
+use super::types::PROFILE_STEP_PX;
 
 impl Measurer {
     /// The twist's change (rad) that removes the locator's pixel-phase bias from the fit of the
@@ -80,7 +81,7 @@ impl Measurer {
         let pixel = |x: f64, y: f64| step.at((Point2::new(x, y) - p).dot(&normal));
         let mut profile = [0.0; N];
         for (j, v) in profile.iter_mut().enumerate() {
-            let q = c + normal * (start + 0.25 * j as f64);
+            let q = c + normal * (start + PROFILE_STEP_PX * j as f64);
             let (x, y) = (q.x.floor(), q.y.floor());
             let (fx, fy) = (q.x - x, q.y - y);
             *v = (1.0 - fy) * ((1.0 - fx) * pixel(x, y) + fx * pixel(x + 1.0, y))
@@ -90,10 +91,10 @@ impl Measurer {
         // takes it for a lit blade).
         let mut grad = [0.0; N];
         for i in 1..N - 1 {
-            grad[i] = -(profile[i + 1] - profile[i - 1]) / 0.5;
+            grad[i] = -(profile[i + 1] - profile[i - 1]) / (2.0 * PROFILE_STEP_PX);
         }
         let offset = gaussian_peak(&grad, |i| grad[i].ln(), H + 1, H)?;
-        Some(start + 0.25 * ((H + 1) as f64 + offset) - along)
+        Some(start + PROFILE_STEP_PX * ((H + 1) as f64 + offset) - along)
     }
 }
 
@@ -199,7 +200,7 @@ pub fn lens_for_blur(half_px: f64, blur_px: f64) -> Option<f64> {
     if !blur_px.is_finite() {
         return None;
     }
-    let n = (2.0 * half_px / 0.25).round() as usize + 1;
+    let n = (2.0 * half_px / PROFILE_STEP_PX).round() as usize + 1;
     let edge = 0.25;
     // The pixels the profile reads, from the one left of its first sample.
     let first = (edge - half_px).floor();
@@ -210,13 +211,13 @@ pub fn lens_for_blur(half_px: f64, blur_px: f64) -> Option<f64> {
             .collect();
         let profile: Vec<f64> = (0..n)
             .map(|i| {
-                let x = edge - half_px + 0.25 * i as f64;
+                let x = edge - half_px + PROFILE_STEP_PX * i as f64;
                 let (x0, f) = (x.floor(), x - x.floor());
                 let k = (x0 - first) as usize;
                 (1.0 - f) * values[k] + f * values[k + 1]
             })
             .collect();
-        quartile_width(&profile, n / 2, 0.25).map(|w| w / 1.349)
+        quartile_width(&profile, n / 2, PROFILE_STEP_PX).map(|w| w / 1.349)
     };
     let (mut lo, mut hi) = (0.05f64, 3.0f64);
     if !(width(lo)? <= blur_px && width(hi)? >= blur_px) {

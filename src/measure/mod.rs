@@ -1,10 +1,16 @@
 //! Measurement of the differential twist from camera frames (thesis ch. 4).
 //!
 //! [`Measurer::measure`] takes a frame and returns `Result<`[`TwistMeasurement`]`, `[`Rejection`]`>`.
-//! The method is in [`measurer`]; the stages are [`edges`] (sub-pixel edge points, outliers),
-//! [`fit`] (the blade model's residuals and Jacobian, solved by [`lm`]'s Levenberg-Marquardt) and
-//! [`search`] (the whole-region fallback); [`window`] says which pixels a measurement from a prior
-//! reads and measures reading only those (the closed loop renders just them).
+//! The method is in [`pipeline`], which runs the stages in order; the [`Measurer`] itself, its
+//! tuning and its model of where the edges lie are in [`model`]. The stages read the model and
+//! return values: [`edges`] (sub-pixel edge points, outliers), [`fit`] (the blade model's
+//! residuals and Jacobian, solved by [`lm`]'s Levenberg-Marquardt), [`sigma`] (the twist's
+//! standard error propagated from the sensor's noise model), [`locking`] (the locator's
+//! pixel-phase bias), the scallop and [`occlusion`] tests, and [`search`] (the whole-region
+//! fallback); [`window`] says which pixels a measurement from a prior reads and measures reading
+//! only those (the closed loop renders just them). Below them all are the shared types (`Edge`,
+//! the fitted parameters, the profile step, [`SigmaMethod`]) and [`sample`] (the one bilinear
+//! sampler): no file of `measure/` imports one that imports it back (`tests/architecture.rs`).
 //! OpenCV is reached only through [`cv`], which takes and returns the crate's own types (slices of
 //! [`nalgebra::Point2`], plain structs), never `opencv::core::Mat`.
 //!
@@ -38,26 +44,34 @@
 //! assert!((measured.differential_twist_rad - truth).abs().to_degrees() < 0.05);
 //! ```
 
-pub mod calibrate;
+// The leaves: the shared vocabulary, the sampler, the results, the solver, the OpenCV adapter.
 pub mod cv;
-pub mod edges;
 pub mod estimate;
-pub mod fit;
 pub mod lm;
+pub mod sample;
+mod types;
+// The measurer and its model of the edges.
+pub mod model;
+// The stages, each reading the model.
+pub mod edges;
+pub mod fit;
 pub mod locking;
-pub mod measurer;
-pub mod noise;
 pub mod occlusion;
 mod scallop;
 pub mod search;
+pub mod sigma;
+// The pipeline that runs the stages in order, and the windowed measurement built on it.
+pub mod pipeline;
 pub mod window;
+// Apart from the pipeline: the camera's roll from an untwisted frame.
+pub mod calibrate;
 
 pub use estimate::{
     InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,
     TwistMeasurement,
 };
-pub use measurer::{MeasureConfig, Measurer};
-pub use noise::SigmaMethod;
+pub use model::{MeasureConfig, Measurer};
+pub use types::SigmaMethod;
 
 /// Why a frame file could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -78,6 +92,13 @@ pub enum FrameReadError {
         /// Its colour type.
         color: image::ColorType,
     },
+}
+
+impl FrameReadError {
+    /// A frame file is the user's: every case is theirs to fix.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::UserInput
+    }
 }
 
 /// Read a frame file (a 16-bit grey PNG holding the sensor's values; 8-bit grey is accepted and

@@ -34,9 +34,10 @@
 //! through the exact section geometry.
 
 use super::estimate::InvalidReason;
+use super::model::Measurer;
 #[cfg(test)]
-use super::measurer::Edge;
-use super::measurer::{Measurer, Params};
+use super::types::Edge;
+use super::types::Params;
 
 impl Measurer {
     /// `(c/2) |theta'| / (alpha |cos theta|)` at the station for the parameters: below 1 both edges

@@ -9,14 +9,8 @@
 use nalgebra::{Point2, Vector5};
 
 use super::lm::LmResult;
-use super::measurer::{Measurer, Params};
-
-/// The largest |z| accepted by default (`MeasureConfig::max_scallop_z`). Without a scallop the model lacks, z is close to a standard normal
-/// (median |z| 0.65-0.68 over 300-frame samples, N(0, 1)'s is 0.674; largest 3.3 in 900 frames:
-/// `examples/scallop_test.rs`, docs/validation.md), so 5 is crossed by chance once in ~2 million frames; an untold scallop
-/// crosses it from ~0.6 mm (z ~8 per mm at the station), while its twist error is still within
-/// the reported sigma (at 0.8 mm the errors' RMS is 1.03 sigma; 0.05 deg errors start near 3 mm).
-pub(super) const MAX_SCALLOP_Z: f64 = 5.0;
+use super::model::Measurer;
+use super::types::Params;
 
 /// The depth probe (m): its residual change (~0.2 px per mm at the station) is far above rounding
 /// and the response is linear in the depth (the inset is).
@@ -30,7 +24,7 @@ impl Measurer {
     /// the points' noise ([`Measurer::residual_noise`]), and the depth missing from the model
     /// that it indicates, `-(g . r) / (g . g)` (m). z is close to a standard normal without a
     /// scallop the model lacks and grows with the depth (~8 per mm at the station; see
-    /// [`MAX_SCALLOP_Z`]). None without a rung spacing or with too few points.
+    /// [`super::types::MAX_SCALLOP_Z`]). None without a rung spacing or with too few points.
     pub(super) fn scallop_z(
         &self,
         le: &[Point2<f64>],

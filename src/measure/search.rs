@@ -3,7 +3,8 @@
 
 use super::cv::{sobel_magnitude, sobel_magnitude_decimated, GradientWindow, PixelWindow};
 use super::estimate::Prior;
-use super::measurer::{Edge, Measurer, Params};
+use super::model::Measurer;
+use super::types::{Edge, Params};
 use crate::render::Frame;
 
 impl Measurer {

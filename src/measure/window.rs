@@ -1,10 +1,13 @@
 //! The closed loop's window: which pixels a measurement from a prior reads, and the measurement
 //! that reads only those (so the loop renders only them).
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::Vector2;
 
 use super::estimate::{InvalidReason, MeasureResult, Prior, Rejection};
-use super::measurer::{reject, Edge, Measurer, Params};
+use super::model::Measurer;
+use super::pipeline::reject;
+use super::sample::ReadLimit;
+use super::types::{Edge, Params};
 use crate::render::{Frame, Rect};
 
 impl Measurer {
@@ -22,7 +25,7 @@ impl Measurer {
             width: 0,
             height: 0,
         }; 2];
-        for (slot, edge) in rects.iter_mut().zip([Edge::Leading, Edge::Trailing]) {
+        for (slot, edge) in rects.iter_mut().zip(Edge::BOTH) {
             let (mut x0, mut y0, mut x1, mut y1) = (
                 f64::INFINITY,
                 f64::INFINITY,
@@ -32,10 +35,7 @@ impl Measurer {
             for dtheta in [-2f64, 0.0, 2.0] {
                 let p = Params {
                     theta: prior.differential_twist_rad + dtheta.to_radians(),
-                    gradient: prior.twist_gradient_rad_per_m,
-                    curvature: prior.twist_curvature_rad_per_m2,
-                    third: prior.twist_third_derivative_rad_per_m3,
-                    pressure: prior.solar_pressure_pa,
+                    ..Params::from_prior(&prior)
                 };
                 let (q0, t) = self.edge_frame(edge, &p)?;
                 let along = self.window_px(edge, &p) + self.config.spacing_px;
@@ -107,24 +107,5 @@ impl Measurer {
             }) => Some(reject(InvalidReason::NoEdges, *quality)),
             _ => Some(result),
         }
-    }
-}
-
-/// The pixels a windowed measurement may read, and whether it tried to read others.
-#[derive(Debug)]
-pub(super) struct ReadLimit {
-    pub(super) rects: Vec<Rect>,
-    pub(super) escaped: std::cell::Cell<bool>,
-}
-
-impl ReadLimit {
-    /// Whether the straight profile from `a` to `b` reads only pixels of one rectangle (a
-    /// bilinear sample at p reads floor(p) and its right and lower neighbours).
-    pub(super) fn holds(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        self.rects.iter().any(|r| {
-            [a, b]
-                .iter()
-                .all(|p| r.contains(p.x, p.y) && r.contains(p.x + 1.0, p.y + 1.0))
-        })
     }
 }

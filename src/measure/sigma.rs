@@ -16,27 +16,12 @@
 
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
-use super::edges::{inside_frame, peak_window, sample_profile, PEAK_HALF_SAMPLES};
+use super::edges::{peak_window, PEAK_HALF_SAMPLES};
 use super::lm::LmResult;
-use super::measurer::{Measurer, Params};
+use super::model::Measurer;
+use super::sample::{inside_frame, sample_profile};
+use super::types::{Params, SigmaMethod, PROFILE_STEP_PX};
 use crate::render::Frame;
-
-/// Where a measurement's `sigma_rad` comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub enum SigmaMethod {
-    /// Propagated from the sensor's noise model through the edge locator and the fit (this
-    /// module): with the locking correction, z-score mean squares of 0.95-1.16 on every
-    /// population studied at the sensing station, 1.3-1.5 at the far rungs 10-14, where the rest
-    /// of the locator's pixel-phase bias is not averaged out (docs/validation.md, "Honest
-    /// uncertainty"); about 0.1 ms a frame.
-    #[default]
-    FromPixels,
-    /// The textbook covariance, the residuals' variance times `(J^T J)^-1`: free, but it counts
-    /// the locator's deterministic pattern as noise and ignores the points' correlation, so it
-    /// is 1.5-2 times too large at a sharp edge and 1.6 times too small at a 1.2 px blur. For a
-    /// loop whose controller reads only the twist (the image sensor's).
-    FromResiduals,
-}
 
 /// One edge's points with the origin and outward unit normal of the profile line they were
 /// sampled on.
@@ -79,12 +64,12 @@ impl PeakSamples {
         half_px: f64,
     ) -> Self {
         let along = (p - origin).dot(&normal);
-        let peak = ((along + half_px) / 0.25).round();
+        let peak = ((along + half_px) / PROFILE_STEP_PX).round();
         Self {
             centre_px: p - normal * along,
             along,
             peak,
-            start: -half_px + 0.25 * (peak - (PEAK_HALF_SAMPLES + 1) as f64),
+            start: -half_px + PROFILE_STEP_PX * (peak - (PEAK_HALF_SAMPLES + 1) as f64),
         }
     }
 }
@@ -144,7 +129,7 @@ impl Measurer {
         };
         // A profile's samples reach (PEAK_HALF_SAMPLES + 1) samples of 0.25 px past its peak, and
         // a bilinear sample the next pixel.
-        let reach = 0.25 * (PEAK_HALF_SAMPLES + 2) as f64 + 1.0;
+        let reach = PROFILE_STEP_PX * (PEAK_HALF_SAMPLES + 2) as f64 + 1.0;
         let mut shares = influence.iter();
         let mut scratch = Profile::new(self.config.profile_half_px);
         let mut variance = 0.0;
@@ -203,11 +188,11 @@ impl Measurer {
             ..
         } = PeakSamples::new(origin, normal, p, half);
         let n = 2 * H + 3;
-        if !(centre >= (H + 1) as f64 && centre + (H + 1) as f64 <= 8.0 * half) {
+        if !(centre >= (H + 1) as f64 && centre + (H + 1) as f64 <= 2.0 * half / PROFILE_STEP_PX) {
             return false;
         }
         for (i, t) in taus[..n].iter_mut().enumerate() {
-            *t = start + 0.25 * i as f64;
+            *t = start + PROFILE_STEP_PX * i as f64;
         }
         let (width, height) = (frame.width() as usize, frame.height() as usize);
         let (first, last) = (c + normal * taus[0], c + normal * taus[n - 1]);
@@ -231,7 +216,7 @@ impl Measurer {
             1.0
         };
         for i in 1..n - 1 {
-            grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / 0.5;
+            grad[i] = -polarity * (profile[i + 1] - profile[i - 1]) / (2.0 * PROFILE_STEP_PX);
         }
         (grad[0], grad[n - 1]) = (0.0, 0.0);
         let Some((h, d)) = peak_sensitivity(&grad[..n], H + 1, H) else {
@@ -244,8 +229,9 @@ impl Measurer {
                 .copied()
                 .unwrap_or(0.0)
         };
-        // grad[i] = -polarity (profile[i + 1] - profile[i - 1]) / 0.5, and the offset is in
-        // samples of 0.25 px: d tau / d profile[j] = 0.25 (-2 polarity) (d[j - 1] - d[j + 1]).
+        // grad[i] = -polarity (profile[i + 1] - profile[i - 1]) / (2 s), and the offset is in
+        // samples of s = PROFILE_STEP_PX: d tau / d profile[j] = s (-polarity / (2 s))
+        // (d[j - 1] - d[j + 1]), whatever the step.
         for (j, tau) in taus[..n].iter().enumerate() {
             let w = -0.5 * polarity * (at(j.wrapping_sub(1)) - at(j + 1));
             if w == 0.0 {
@@ -278,9 +264,11 @@ pub(super) struct Profile {
 impl Profile {
     /// The profile of `edge_points`: samples every 0.25 px over +/-`half_px`.
     pub(super) fn new(half_px: f64) -> Self {
-        let n = (2.0 * half_px / 0.25).round() as usize + 1;
+        let n = (2.0 * half_px / PROFILE_STEP_PX).round() as usize + 1;
         Self {
-            taus: (0..n).map(|i| -half_px + 0.25 * i as f64).collect(),
+            taus: (0..n)
+                .map(|i| -half_px + PROFILE_STEP_PX * i as f64)
+                .collect(),
             profile: vec![0.0; n],
             grad: vec![0.0; n],
         }
