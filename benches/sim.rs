@@ -22,17 +22,14 @@ fn sim(c: &mut Criterion) {
         };
         group.bench_function(format!("half_p_{duration}s_ideal"), |b| {
             b.iter(|| {
-                black_box(
-                    run(
-                        &system,
-                        &reference,
-                        &mut IdealSensor::default(),
-                        &opts,
-                        None,
-                        &mut |_| {},
-                    )
-                    .expect("runs"),
-                )
+                black_box(run(
+                    &system,
+                    &reference,
+                    &mut IdealSensor::default(),
+                    &opts,
+                    None,
+                    &mut |_| {},
+                ))
             })
         });
     }

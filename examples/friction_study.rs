@@ -126,8 +126,7 @@ fn main() {
             &opts,
             None,
             &mut |_| {},
-        )
-        .expect("runs");
+        );
         let rec = out.record;
         let y = if kind.is_none() {
             &rec.theta_ref_rad

@@ -102,7 +102,7 @@ fn main() {
         delay_s: 0.0,
     };
     let heliotwist::sim::RunOutput { record, stats, .. } =
-        run(&system, &reference, &mut sensor, &opts, None, &mut |_| {}).expect("stable");
+        run(&system, &reference, &mut sensor, &opts, None, &mut |_| {});
     let rms = sensor.stats().measurement_rms_error_deg;
     println!(
         "60 s closed loop: {} frames, {} invalid, measurement RMS {rms:.4} deg, root at {:.3} deg",

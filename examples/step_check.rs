@@ -28,7 +28,6 @@ fn main() {
                 None,
                 &mut |_| {},
             )
-            .expect("runs")
             .record;
             if let Some(p) = &prev {
                 let worst = p

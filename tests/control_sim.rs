@@ -45,7 +45,6 @@ fn step_halving_converges() {
             None,
             &mut |_| {},
         )
-        .expect("runs")
         .record;
         runs.push(rec);
     }
@@ -84,7 +83,6 @@ fn friction_does_not_chatter() {
         None,
         &mut |_| {},
     )
-    .expect("runs")
     .record;
     let sign_changes = rec
         .friction_nm
@@ -174,7 +172,6 @@ fn root_tracking_matches_first_order_closed_form() {
         None,
         &mut |_| {},
     )
-    .expect("runs")
     .record;
     let sim = summarise(&rec, &reference).root_tracking_error_rad;
     let w = reference.omega_rad_s;

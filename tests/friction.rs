@@ -40,8 +40,7 @@ fn micro_motion_ratio(mut s: Scenario, amplitude_rad: f64) -> (f64, f64) {
         &opts,
         None,
         &mut |_| {},
-    )
-    .expect("runs");
+    );
     let rec = &out.record;
     let start = rec.t_s.len() - (reference.period_s() / opts.step_s) as usize;
     let span = |v: &[f64]| {

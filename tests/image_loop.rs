@@ -183,7 +183,7 @@ fn windowed_frames_give_the_same_loop_as_whole_frames() {
             .image_sensor(3, 0.0)
             .expect("sensor")
             .with_full_frames(full);
-        let out = run(&system, &reference, &mut sensor, &opts, None, &mut |_| {}).expect("runs");
+        let out = run(&system, &reference, &mut sensor, &opts, None, &mut |_| {});
         let est: Vec<Option<f64>> = sensor
             .records
             .iter()

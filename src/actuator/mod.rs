@@ -16,6 +16,11 @@
 //! * `LuGre` (off by default, the thesis's future work): Canudas de Wit et al.'s bristle model,
 //!   `F = sigma_0 z + sigma_1 zdot + N^2 B_m v`, `zdot = v - sigma_0 |v| z / g(v)`,
 //!   `g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)`, which sticks below the breakaway torque F_s.
+//!
+//! The actuator owns the friction step: the simulation calls [`Actuator::begin_friction_step`]
+//! before each linear sub-step and [`Actuator::end_friction_step`] after it, and decides nothing
+//! about sticking itself; the friction compensation's observer runs the same model
+//! ([`Actuator::advance_friction`]) on its own state.
 
 use serde::{Deserialize, Serialize};
 
@@ -177,13 +182,22 @@ pub struct FrictionState {
     pub held_nonlinear_nm: f64,
 }
 
+/// The root's angle (rad) and rate (rad/s), as the friction step takes and returns them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RootMotion {
+    /// Root angle theta_1 (rad).
+    pub angle_rad: f64,
+    /// Root rate theta_1' (rad/s).
+    pub rate_rad_s: f64,
+}
+
 /// The static map's friction for one sub-step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StickSlip {
+struct StickSlip {
     /// The nonlinear friction torque (N m), opposing positive motion when positive.
-    pub nonlinear_nm: f64,
+    nonlinear_nm: f64,
     /// Whether the root sticks.
-    pub stuck: bool,
+    stuck: bool,
 }
 
 impl Actuator {
@@ -272,7 +286,7 @@ impl Actuator {
     /// the root (friction aside): stuck while `|v|` is below the stick velocity and the applied torque
     /// (less the viscous term) is within the breakaway torque, the friction then balancing it; else
     /// sliding (or breaking away) at `g(v)` against the motion (or the applied torque).
-    pub fn stick_slip(&self, p: &StaticMap, v: f64, applied_nm: f64) -> StickSlip {
+    fn stick_slip(&self, p: &StaticMap, v: f64, applied_nm: f64) -> StickSlip {
         let net = applied_nm - self.root_viscous_nm_s_per_rad * v;
         if v.abs() < p.stick_velocity_rad_s {
             if net.abs() <= p.static_nm {
@@ -290,6 +304,63 @@ impl Actuator {
             nonlinear_nm: p.sliding_nm(v) * v.signum(),
             stuck: false,
         }
+    }
+
+    /// The friction state at the start of a run with the root at rate `v`: a static map's root at
+    /// rest starts stuck; the bristles of LuGre start relaxed.
+    pub fn initial_friction(&self, v: f64) -> FrictionState {
+        FrictionState {
+            stuck: matches!(self.friction, FrictionModel::StaticMap(p) if v.abs() < p.stick_velocity_rad_s),
+            ..FrictionState::default()
+        }
+    }
+
+    /// The friction step, before a sub-step: the friction for the sub-step ahead from the root's
+    /// rate `v`, the current the drive delivers and the blade's torque on the root. The static
+    /// map decides here whether the root sticks and which torque holds or opposes it, held over
+    /// the sub-step (Karnopp); the other laws are functions of the rate and their own state, and
+    /// decide nothing ahead.
+    pub fn begin_friction_step(
+        &self,
+        state: &mut FrictionState,
+        v: f64,
+        current_a: f64,
+        blade_load_nm: f64,
+    ) {
+        if let FrictionModel::StaticMap(p) = self.friction {
+            // The torque on the root but friction's: the motor's less the blade's reaction.
+            let applied = self.root_torque_per_amp() * current_a - blade_load_nm;
+            let slip = self.stick_slip(&p, v, applied);
+            state.stuck = slip.stuck;
+            state.held_nonlinear_nm = slip.nonlinear_nm;
+        }
+    }
+
+    /// The friction step, after a sub-step of `dt` that began with the root at `before`: the
+    /// root's motion as the friction lets it be, from the linear step's `after`, and the
+    /// friction's own state advanced. The static map holds a stuck root's angle (Karnopp) and
+    /// stops a rate that crossed zero within the sub-step (the next sub-step decides between
+    /// sticking and breaking away); LuGre's bristles advance at the sub-step's starting rate.
+    pub fn end_friction_step(
+        &self,
+        state: &mut FrictionState,
+        before: RootMotion,
+        after: RootMotion,
+        dt: f64,
+    ) -> RootMotion {
+        let mut motion = after;
+        if let FrictionModel::StaticMap(_) = self.friction {
+            if state.stuck {
+                motion = RootMotion {
+                    angle_rad: before.angle_rad,
+                    rate_rad_s: 0.0,
+                };
+            } else if after.rate_rad_s * before.rate_rad_s < 0.0 {
+                motion.rate_rad_s = 0.0;
+            }
+        }
+        self.advance_friction(state, before.rate_rad_s, dt);
+        motion
     }
 
     /// Advance the friction state over `dt` at constant root rate `v` (exact for the LuGre bristle

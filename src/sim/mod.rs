@@ -4,9 +4,11 @@
 //! # How it integrates
 //!
 //! Everything linear is in one continuous state space `xdot = A x + B w` with state
-//! `x = [theta (N+1), thetadot (N+1), q]` (q the lag compensator's state) and inputs
-//! `w = [theta_ref, y, tau_nl]`: the reference, the held sensor measurement and the friction's
-//! nonlinear part. The root rung carries the reflected armature inertia and the viscous friction
+//! `x = [theta (N+1), thetadot (N+1), xc]` (xc the root law's states: the lag compensator's,
+//! the wave law's integrator and filter, the LQG's estimator) and five inputs
+//! `w = [theta_ref, y, tau_nl, i_extra, theta_ref']`: the reference, the held sensor measurement,
+//! the friction's nonlinear part, the current the compensation adds and the drive's clipping
+//! takes away, and the reference's rate. The root rung carries the reflected armature inertia and the viscous friction
 //! `N^2 B_m`; the inner loop's current `k_i (theta_cmd - theta_1)` becomes a stiffness and an input.
 //! Each step applies the exact zero-order-hold discretisation `x+ = Phi x + Gamma w`
 //! (`Phi = e^{A h}`, from the matrix exponential of the augmented `[[A, B], [0, 0]] h`), so the stiff
@@ -15,7 +17,8 @@
 //! discretisations: with the viscous term while `|N^2 B_m thetadot_1|` is below the kinetic limit,
 //! and without it, plus the constant limit torque, while it is above; the friction is continuous in
 //! the velocity, so the switch cannot chatter. LuGre's bristle force is held over sub-steps short
-//! enough to resolve the bristle spring. The viscous friction is never explicit.
+//! enough to resolve the bristle spring. The viscous friction is never explicit. Sticking is the
+//! actuator's to decide: [`stepper`] calls its friction step before and after each sub-step.
 //!
 //! A sensor is sampled at its own rate ([`Sensor::sample_rate_hz`]; every step when it has none),
 //! its measurement delayed by [`RunOptions::delay_s`] and held; an invalid measurement holds the
@@ -25,20 +28,18 @@ pub mod compensator;
 pub mod damping;
 pub mod identify;
 pub mod record;
+pub mod stepper;
 pub mod summary;
-
-use std::collections::VecDeque;
 
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 
-use crate::actuator::{Actuator, FrictionModel, FrictionState};
+use crate::actuator::Actuator;
 use crate::blade::LadderModel;
 use crate::control::law::{RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_RATE, V_Y};
-use crate::control::{FrictionCompensation, Reference};
-use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
-use compensator::Compensator;
+use crate::control::FrictionCompensation;
 pub use record::{Record, SimulationRecords};
+pub use stepper::{loop_is_linear, run, RunOptions, RunOutput};
 pub use summary::{summarise, RunSummary};
 
 /// Why a simulation cannot run.
@@ -47,12 +48,14 @@ pub enum SimError {
     /// The closed loop has no lightly damped oscillatory mode to excite in a free-decay run.
     #[error("the closed loop has no oscillatory mode to excite")]
     NoOscillatoryMode,
-    /// The state became non-finite (an unstable loop).
-    #[error("the simulation diverged at t = {t_s} s (unstable loop)")]
-    Diverged {
-        /// When.
-        t_s: f64,
-    },
+}
+
+impl SimError {
+    /// The closed loop the user's scenario builds has no mode to excite: the run's, not a value
+    /// out of range.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::Run
+    }
 }
 
 /// Index of each input in `w`.
@@ -63,8 +66,6 @@ const IN_CUR: usize = 3;
 const IN_REF_RATE: usize = 4;
 /// Inputs of the linear model.
 const INPUTS: usize = 5;
-/// A twist beyond this (rad) is no blade the linear model describes: the run has diverged.
-const DIVERGED_RAD: f64 = 100.0;
 
 /// The blade, the actuator and the two loops, with their linear model.
 #[derive(Debug, Clone)]
@@ -277,303 +278,4 @@ pub struct LoopModel {
     /// Input matrix B (columns: reference, held measurement, nonlinear friction torque, extra
     /// current, reference rate).
     pub b: DMatrix<f64>,
-}
-
-/// One run's time histories and its sensor's counters.
-#[derive(Debug, Clone)]
-pub struct RunOutput {
-    /// The time histories (up to the divergence, if the run diverged).
-    pub record: Record,
-    /// Samples taken, invalid samples.
-    pub stats: SensorStats,
-    /// Share of the recorded instants at which the root was stuck (0 to 1).
-    pub stick_fraction: f64,
-    /// When the twist passed 100 rad or became non-finite (s): the loop is unstable.
-    pub diverged_at_s: Option<f64>,
-}
-
-/// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `x+ = Phi x + Gamma w`.
-fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let (n, m) = (a.nrows(), b.ncols());
-    let mut aug = DMatrix::zeros(n + m, n + m);
-    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
-    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let e = aug.exp();
-    (
-        e.view((0, 0), (n, n)).into_owned(),
-        e.view((0, n), (n, m)).into_owned(),
-    )
-}
-
-/// Sub-steps of a step in which the friction enters or leaves saturation.
-const FINE: usize = 16;
-
-/// The exact discretisations for one step length: with the viscous friction, and without it.
-struct Discrete {
-    h: f64,
-    phi: DMatrix<f64>,
-    gamma: DMatrix<f64>,
-    phi_sat: DMatrix<f64>,
-    gamma_sat: DMatrix<f64>,
-}
-
-impl Discrete {
-    fn new(system: &ClosedLoop, h: f64, with_saturated: bool) -> Self {
-        let (a, b) = system.linear_model_with(true);
-        let (phi, gamma) = discretise(&a, &b, h);
-        let (phi_sat, gamma_sat) = if with_saturated {
-            let (a, b) = system.linear_model_with(false);
-            discretise(&a, &b, h)
-        } else {
-            (phi.clone(), gamma.clone())
-        };
-        Self {
-            h,
-            phi,
-            gamma,
-            phi_sat,
-            gamma_sat,
-        }
-    }
-}
-
-/// Options of one run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunOptions {
-    /// Simulated time (s).
-    pub duration_s: f64,
-    /// Integration step (s).
-    pub step_s: f64,
-    /// Measurement delay (s), whatever the sensor.
-    pub delay_s: f64,
-}
-
-/// Run the closed loop from `x0` (None: at rest) following `reference`, sensing with `sensor`.
-/// `progress` is called with the completed fraction now and then.
-pub fn run(
-    system: &ClosedLoop,
-    reference: &Reference,
-    sensor: &mut dyn Sensor,
-    opts: &RunOptions,
-    x0: Option<&DVector<f64>>,
-    progress: &mut dyn FnMut(f64),
-) -> Result<RunOutput, SimError> {
-    let started = std::time::Instant::now();
-    let n = system.rungs();
-    let h = opts.step_s;
-    let mut comp = Compensator::new(system.compensation, &system.actuator);
-    let substep_limit = [
-        system.actuator.max_substep_s(system.root_inertia_kg_m2()),
-        comp.max_substep_s(),
-    ]
-    .into_iter()
-    .flatten()
-    .reduce(f64::min);
-    let substeps = substep_limit.map_or(1, |dt| (h / dt).ceil().max(1.0) as usize);
-    let hs = h / substeps as f64;
-    // Two exact discretisations: with the viscous friction (friction below its limit, or LuGre,
-    // whose viscous term is linear too) and without it (friction saturated: a constant torque).
-    let saturation_limit = match system.actuator.friction {
-        FrictionModel::SaturatedViscous { limit_nm } => Some(limit_nm),
-        FrictionModel::StaticMap(_) | FrictionModel::LuGre(_) => None,
-    };
-    let static_map = match system.actuator.friction {
-        FrictionModel::StaticMap(p) => Some(p),
-        _ => None,
-    };
-    let coarse = Discrete::new(system, hs, saturation_limit.is_some());
-    let fine = Discrete::new(system, hs / FINE as f64, saturation_limit.is_some());
-    let root_viscous = system.actuator.root_viscous_nm_s_per_rad;
-    let law = system.law.linear();
-    let inner_gain = system.law.inner_gain();
-    let mut x = x0
-        .cloned()
-        .unwrap_or_else(|| DVector::zeros(system.states()));
-    let steps = (opts.duration_s / h).round() as usize;
-    let sample_every = match sensor.sample_rate_hz() {
-        Some(rate) if rate > 0.0 => ((1.0 / rate) / h).round().max(1.0) as usize,
-        _ => 1,
-    };
-    let ladder = &system.ladder;
-    let k = ladder.stiffness();
-    let c = ladder.damping();
-    // The blade's torque on the root rung (stiffness and damping to rung 2).
-    let blade_load = |x: &DVector<f64>| {
-        k.diag[0] * x[0] + k.off[0] * x[1] + c.diag[0] * x[n] + c.off[0] * x[n + 1]
-    };
-    let act = &system.actuator;
-    // The law's command and the root error the compensation works on (a position design's
-    // theta_cmd - theta_1; theta_ref - theta_1 for any other law).
-    let command = |x: &DVector<f64>, t: f64, y: f64| {
-        let v = [
-            reference.theta_ref(t),
-            reference.theta_ref_rate(t),
-            y,
-            x[0],
-            x[n],
-        ];
-        let i = law.command(&x.as_slice()[2 * n..], &v);
-        let error = inner_gain.map_or(v[V_REF] - x[0], |ki| i / ki);
-        (i, error)
-    };
-    let mut fstate = FrictionState::default();
-    if let Some(p) = static_map {
-        // A root at rest starts stuck.
-        fstate.stuck = x[n].abs() < p.stick_velocity_rad_s;
-    }
-    let mut pending: VecDeque<(f64, Option<f64>)> = VecDeque::new();
-    let mut stats = SensorStats::default();
-    let mut rec = Record::default();
-    // The held measurement starts at the true value of the initial state.
-    let mut y_hold = x[system.station_index] - x[0];
-    let mut w = DVector::zeros(INPUTS);
-    let mut stuck = 0usize;
-    let mut diverged_at_s = None;
-    let mut tmp = DVector::zeros(x.len());
-    let report_every = (steps / 100).max(1);
-    for step in 0..=steps {
-        let t = step as f64 * h;
-        if step % sample_every == 0 {
-            let snapshot = BladeSnapshot {
-                rung_angle_rad: &x.as_slice()[..n],
-                rung_rate_rad_s: &x.as_slice()[n..2 * n],
-                rung_span_m: &ladder.rung_span_m,
-                station_index: system.station_index,
-            };
-            let m = sensor.measure(t, &snapshot);
-            stats.samples += 1;
-            pending.push_back((t + opts.delay_s, m.differential_twist_rad));
-        }
-        while pending.front().is_some_and(|(due, _)| *due <= t + 1e-9) {
-            if let Some((_, value)) = pending.pop_front() {
-                match value {
-                    Some(v) if v.is_finite() => y_hold = v,
-                    _ => stats.invalid += 1,
-                }
-            }
-        }
-        // Record the state at t.
-        let theta_ref = reference.theta_ref(t);
-        let v = x[n];
-        let current = act.limit_current(command(&x, t, y_hold).0 + comp.current_a(act, t, v), v);
-        stuck += act.is_stuck(v, &fstate) as usize;
-        let friction = act.friction_torque_nm(v, &fstate);
-        let motor = act.root_torque_per_amp() * current;
-        let accel = (motor - friction - blade_load(&x)) / system.root_inertia_kg_m2();
-        let voltage = act.voltage_v(current, v);
-        rec.t_s.push(t);
-        rec.theta_ref_rad.push(theta_ref);
-        rec.theta_1_rad.push(x[0]);
-        rec.theta_station_rad.push(x[system.station_index]);
-        rec.theta_tip_rad.push(x[n - 1]);
-        rec.differential_twist_true_rad
-            .push(x[system.station_index] - x[0]);
-        rec.differential_twist_measured_rad.push(y_hold);
-        rec.current_a.push(current);
-        rec.voltage_v.push(voltage);
-        rec.power_w.push(voltage * current);
-        rec.friction_nm.push(friction);
-        rec.root_torque_nm
-            .push(motor - friction - act.reflected_inertia_kg_m2 * accel);
-        if step == steps {
-            break;
-        }
-        for sub in 0..substeps {
-            let ts = t + sub as f64 * hs;
-            let v = x[n];
-            // The compensation's current and the drive's clipping, held over the sub-step.
-            let (linear, error) = command(&x, ts, y_hold);
-            let wanted = linear + comp.current_a(act, ts, v);
-            let delivered = act.limit_current(wanted, v);
-            w[IN_CUR] = delivered - linear;
-            if let Some(p) = static_map {
-                // The torque on the root but friction's: the motor's less the blade's reaction.
-                let applied = act.root_torque_per_amp() * delivered - blade_load(&x);
-                let slip = act.stick_slip(&p, v, applied);
-                fstate.stuck = slip.stuck;
-                fstate.held_nonlinear_nm = slip.nonlinear_nm;
-            }
-            let regime =
-                |v: f64| saturation_limit.filter(|limit| (root_viscous * v).abs() > *limit);
-            let start_regime = regime(v);
-            let trial = |x: &DVector<f64>,
-                         out: &mut DVector<f64>,
-                         w: &mut DVector<f64>,
-                         d: &Discrete,
-                         t0: f64,
-                         v: f64| {
-                w[IN_REF] = reference.theta_ref(t0 + 0.5 * d.h);
-                w[IN_REF_RATE] = reference.theta_ref_rate(t0 + 0.5 * d.h);
-                w[IN_Y] = y_hold;
-                let (p, g) = match regime(v) {
-                    Some(limit) => {
-                        w[IN_TAU] = -limit * v.signum();
-                        (&d.phi_sat, &d.gamma_sat)
-                    }
-                    None => {
-                        w[IN_TAU] = -act.nonlinear_friction_nm(v, &fstate);
-                        (&d.phi, &d.gamma)
-                    }
-                };
-                p.mul_to(x, out);
-                out.gemv(1.0, g, w, 1.0);
-            };
-            trial(&x, &mut tmp, &mut w, &coarse, ts, v);
-            if saturation_limit.is_some() && regime(tmp[n]) != start_regime {
-                // The friction entered or left saturation during the step: redo it in fine sub-steps,
-                // each in its own regime, so the switch is located to h / FINE.
-                let mut xf = x.clone();
-                let mut tf = DVector::zeros(xf.len());
-                for k in 0..FINE {
-                    let vk = xf[n];
-                    trial(&xf, &mut tf, &mut w, &fine, ts + k as f64 * fine.h, vk);
-                    std::mem::swap(&mut xf, &mut tf);
-                }
-                tmp.copy_from(&xf);
-            }
-            let root_before = x[0];
-            std::mem::swap(&mut x, &mut tmp);
-            if static_map.is_some() {
-                if fstate.stuck {
-                    // Stuck: the root holds its angle (Karnopp), whatever the blade does.
-                    x[0] = root_before;
-                    x[n] = 0.0;
-                } else if x[n] * v < 0.0 {
-                    // The root rate crossed zero within the sub-step: the root stops there, and the
-                    // next sub-step decides between sticking and breaking away.
-                    x[n] = 0.0;
-                }
-            }
-            act.advance_friction(&mut fstate, v, hs);
-            comp.advance(v, error, hs, delivered != wanted);
-        }
-        if !(x[0].abs() < DIVERGED_RAD && x[n - 1].abs() < DIVERGED_RAD) {
-            diverged_at_s = Some(t + h);
-            break;
-        }
-        if step % report_every == 0 {
-            progress(step as f64 / steps as f64);
-        }
-    }
-    progress(1.0);
-    rec.wall_s = started.elapsed().as_secs_f64();
-    Ok(RunOutput {
-        stick_fraction: stuck as f64 / rec.t_s.len().max(1) as f64,
-        record: rec,
-        stats,
-        diverged_at_s,
-    })
-}
-
-/// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it): an
-/// ideal sensor sampled at every step, without delay, and friction that never sticks.
-pub fn loop_is_linear(system: &ClosedLoop, sensor: &dyn Sensor, opts: &RunOptions) -> bool {
-    sensor.kind() == SensorKind::Ideal
-        && sensor.sample_rate_hz().is_none_or(|r| r <= 0.0)
-        && opts.delay_s == 0.0
-        && matches!(
-            system.actuator.friction,
-            FrictionModel::SaturatedViscous { .. }
-        )
-        && system.compensation == FrictionCompensation::None
 }
