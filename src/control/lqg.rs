@@ -9,6 +9,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::law::OuterLaw;
+use super::plant::InnerLoopPlant;
 
 /// Why an LQG design failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -42,6 +43,40 @@ pub struct LqgDesign {
     pub v: f64,
     /// The sensor's delay in the design model (s): T_s / 2 + transport delay; 0 for none.
     pub delay_s: f64,
+}
+
+/// The LQG outer loop's weights, as a scenario gives them (`[controller] lqg_*`, `[sensing]
+/// camera_rate_hz`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LqgWeights {
+    /// Weight on the blade's twist energy, per J (per rad^2 of command).
+    pub energy_weight_per_j: f64,
+    /// A white torque's spectral density on every rung (N^2 m^2 s).
+    pub process_noise_nm2_s: f64,
+    /// The camera's 1-sigma noise per frame (rad).
+    pub sensor_noise_rad: f64,
+    /// The camera's frame rate (Hz).
+    pub sample_rate_hz: f64,
+    /// The sensor's delay in the design model (s; first-order Pade); 0 for none.
+    pub model_delay_s: f64,
+}
+
+/// The LQG outer loop on an inner-loop plant: the blade's energy
+/// ([`InnerLoopPlant::energy_matrix`]) times the energy weight as the state weight, unit weight
+/// on the command, a white torque on every rung as the process noise, and the camera's noise as
+/// the Kalman filter's measurement noise density, `sigma^2 / rate`.
+pub fn design_on_plant(plant: &InnerLoopPlant, weights: &LqgWeights) -> Result<OuterLaw, LqgError> {
+    let sigma = weights.sensor_noise_rad;
+    design(&LqgDesign {
+        a: plant.a.clone(),
+        b: plant.b.clone(),
+        c: plant.c.clone(),
+        q: plant.energy_matrix() * weights.energy_weight_per_j,
+        r: 1.0,
+        w: plant.torque_noise_covariance(weights.process_noise_nm2_s),
+        v: sigma * sigma / weights.sample_rate_hz,
+        delay_s: weights.model_delay_s,
+    })
 }
 
 /// The stabilising solution of `A' P + P A - P G P + Q = 0` (G = B R^-1 B'), by the sign function.

@@ -14,6 +14,7 @@
 pub mod designs;
 pub mod law;
 pub mod lqg;
+pub mod plant;
 
 use serde::{Deserialize, Serialize};
 

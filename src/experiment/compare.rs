@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use super::simulate::{simulate, SensorChoice, SimulationRun};
+use super::simulate::{simulate, simulate_with_law, SensorChoice, SimulationRun};
 use super::ExperimentError;
 use crate::actuator::StictionKind;
 use crate::control::designs::ControllerKind;
@@ -253,7 +253,7 @@ pub fn to_table(rows: &[CompareRow]) -> String {
 pub struct Perturbation {
     /// Table label, e.g. `blade.damping_n_m2_s_per_rad = 2e-7`.
     pub label: String,
-    /// A plant change (the design stays the nominal one: its law is frozen); false for a design
+    /// A plant change (the design stays the nominal one: its law is kept); false for a design
     /// choice (the sensing rung), for which the design is made anew.
     pub plant: bool,
     /// The edit.
@@ -355,11 +355,9 @@ pub fn robustness(
         for p in &changes {
             let mut s = nominal.clone();
             (p.apply)(&mut s);
-            if p.plant {
-                s.frozen_law = Some(law.clone());
-            }
             s.validate().map_err(crate::scenario::ScenarioError::from)?;
-            let run = simulate(&s, choice, None, &mut |_| {})?;
+            // A plant change runs the nominal design's law unchanged.
+            let run = simulate_with_law(&s, p.plant.then_some(&law), choice, None, &mut |_| {})?;
             out.push(RobustnessRow::new(kind, p.label.clone(), &run));
             progress(out.len(), total);
         }

@@ -1,7 +1,10 @@
 //! Runs that need a whole scenario: the simulate report ([`simulate`]), the measured-resolution
-//! Monte Carlo ([`accuracy`]), datasets of frames ([`dataset`]) and the end-to-end demo
-//! ([`demo`]). Above [`crate::scenario`]: each builds its stages from the scenario's builders and
-//! runs them; nothing here rewrites the user's configuration.
+//! Monte Carlo ([`accuracy`]), datasets of frames ([`dataset`]), the render command's frame and
+//! state file ([`frame`]), the end-to-end demo ([`demo`]), every design side by side and the
+//! robustness table ([`compare`]), sweeps over scenario keys ([`sweep`]), and the progress bar
+//! they share ([`progress_bar`]). Above [`crate::scenario`]: each builds its stages from the
+//! scenario's builders and runs them; nothing here rewrites the user's configuration (a
+//! robustness case that keeps the nominal law passes it to [`simulate::simulate_with_law`]).
 
 pub mod accuracy;
 pub mod compare;
@@ -17,7 +20,7 @@ pub enum ExperimentError {
     /// The scenario (or its camera file) cannot be used.
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
-    /// The simulation could not run or diverged.
+    /// The simulation could not run (a diverged run is a result: `stable: false`).
     #[error(transparent)]
     Sim(#[from] crate::sim::SimError),
     /// A recording, plot or output file could not be written.
@@ -34,6 +37,19 @@ pub enum ExperimentError {
         /// What went wrong.
         message: String,
     },
+}
+
+impl ExperimentError {
+    /// Whose fault: the scenario's error says (the user's); the others are the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        match self {
+            Self::Scenario(e) => e.kind(),
+            Self::Sim(e) => e.kind(),
+            Self::Viz(e) => e.kind(),
+            Self::Plot(e) => e.kind(),
+            Self::Write { .. } => crate::validate::ErrorKind::Run,
+        }
+    }
 }
 
 /// A progress bar on stderr (hidden when `visible` is false or stderr is not a terminal), with

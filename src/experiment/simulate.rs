@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::ExperimentError;
+use crate::control::law::RootLaw;
 use crate::scenario::FreeDecayStart;
 use crate::scenario::Scenario;
 use crate::sensing::image::{FrameHook, FrameRecord, ImageSensor};
@@ -11,7 +12,8 @@ use crate::sensing::{Sensor, SensorKind};
 use crate::sim::damping::{envelope_fit, EnvelopeFit};
 use crate::sim::identify::{era_modes, EraOptions, IdentifiedMode};
 use crate::sim::{
-    loop_is_linear, run, summarise, RunSummary, SensorStats, SimError, SimulationRecords,
+    loop_is_linear, run, summarise, ClosedLoop, Record, RunOutput, RunSummary, SensorStats,
+    SimError, SimulationRecords,
 };
 use crate::validate::{check_range, InvalidValue};
 
@@ -111,10 +113,11 @@ pub enum SensorChoice {
 
 impl SensorChoice {
     /// The choice for a sensor kind; `seed` and `drop_probability` (0 to 1) apply to the image
-    /// sensor only, and a frame loss with another sensor is an error naming `--drop-frames`.
+    /// sensor only, and a frame loss with another sensor is an error naming `drop_probability`
+    /// (a program with its own name for it, the CLI's `--drop-frames`, renames the key).
     pub fn new(kind: SensorKind, seed: u64, drop_probability: f64) -> Result<Self, InvalidValue> {
         check_range(
-            "--drop-frames",
+            "drop_probability",
             drop_probability,
             0.0,
             1.0,
@@ -123,9 +126,9 @@ impl SensorChoice {
         match kind {
             SensorKind::Ideal | SensorKind::Quantized if drop_probability > 0.0 => {
                 Err(InvalidValue::new(
-                    "--drop-frames",
+                    "drop_probability",
                     drop_probability,
-                    "0 unless --sensor image (only camera frames can be lost)",
+                    "0 unless the sensor is image (only camera frames can be lost)",
                 ))
             }
             SensorKind::Ideal => Ok(Self::Ideal),
@@ -176,14 +179,34 @@ pub fn simulate(
     hook: Option<(FrameHook<'_>, u64)>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<SimulationRun, ExperimentError> {
+    simulate_with_law(scenario, None, choice, hook, progress)
+}
+
+/// [`simulate`] with `law` in place of the scenario's `[controller]` design when one is given (a
+/// robustness study runs the nominal design's law, unchanged, on a changed plant).
+pub fn simulate_with_law(
+    scenario: &Scenario,
+    law: Option<&RootLaw>,
+    choice: SensorChoice,
+    hook: Option<(FrameHook<'_>, u64)>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimulationRun, ExperimentError> {
+    let system = match law {
+        Some(law) => scenario.closed_loop_with_law(law.clone()),
+        None => scenario.closed_loop(),
+    };
     let (report, records, images) = match choice {
         SensorChoice::Ideal => {
             let (mut a, mut b) = (scenario.ideal_sensor(), scenario.ideal_sensor());
-            return Ok(simulate_with_sensors(scenario, &mut a, &mut b, progress)?);
+            return Ok(simulate_with_sensors(
+                scenario, &system, &mut a, &mut b, progress,
+            )?);
         }
         SensorChoice::Quantized => {
             let (mut a, mut b) = (scenario.quantized_sensor(), scenario.quantized_sensor());
-            return Ok(simulate_with_sensors(scenario, &mut a, &mut b, progress)?);
+            return Ok(simulate_with_sensors(
+                scenario, &system, &mut a, &mut b, progress,
+            )?);
         }
         SensorChoice::Image {
             seed,
@@ -200,7 +223,7 @@ pub fn simulate(
                 report: mut r,
                 records: rec,
                 ..
-            } = simulate_with_sensors(scenario, &mut a, &mut b, progress)?;
+            } = simulate_with_sensors(scenario, &system, &mut a, &mut b, progress)?;
             r.image = Some(image_summary(&a, &b, &rec));
             let images = ImageRecords {
                 maneuver: std::mem::take(&mut a.records),
@@ -240,121 +263,35 @@ fn image_summary(a: &ImageSensor, b: &ImageSensor, rec: &SimulationRecords) -> I
     }
 }
 
-/// Run the scenario's maneuver with `maneuver_sensor`, and a free decay from the first
-/// closed-loop mode with `decay_sensor` (a second sensor of the same kind, so each run starts
-/// fresh). `progress` follows the maneuver run. The result has no image records.
+/// Run the scenario's maneuver on `system` (the scenario's closed loop, or another law's) with
+/// `maneuver_sensor`, and a free decay from the first closed-loop mode with `decay_sensor` (a
+/// second sensor of the same kind, so each run starts fresh). `progress` follows the maneuver
+/// run. The result has no image records.
 pub fn simulate_with_sensors(
     scenario: &Scenario,
+    system: &ClosedLoop,
     maneuver_sensor: &mut dyn Sensor,
     decay_sensor: &mut (dyn Sensor + Send),
     progress: &mut dyn FnMut(f64),
 ) -> Result<SimulationRun, SimError> {
-    let system = scenario.closed_loop();
-    let spin = scenario.blade_params().spin_rate_rad_s;
     let reference = scenario.reference();
     let opts = scenario.run_options();
-    let decay_opts = scenario.free_decay_options();
     let name = maneuver_sensor.kind().name().to_string();
-    let linear = loop_is_linear(&system, maneuver_sensor, &opts);
-    let tip_amplitude = scenario
-        .simulation
-        .free_decay_tip_amplitude_deg
-        .to_radians();
+    let linear = loop_is_linear(system, maneuver_sensor, &opts);
     let start = scenario.simulation.free_decay_start;
-    let x0 = match start {
-        FreeDecayStart::FirstMode => system.first_mode_state(tip_amplitude)?,
-        FreeDecayStart::TipTwist => system.released_tip_state(tip_amplitude),
-    };
-    let hold = reference.hold();
-    // The maneuver and the free decay are independent runs: the decay runs on a second thread
-    // (same numbers as running them in turn; each has its own sensor and seeds).
-    let (maneuver_result, decay_result) = std::thread::scope(|scope| {
-        let decay = scope.spawn(|| {
-            run(
-                &system,
-                &hold,
-                decay_sensor,
-                &decay_opts,
-                Some(&x0),
-                &mut |_| {},
-            )
-        });
-        let maneuver = run(&system, &reference, maneuver_sensor, &opts, None, progress);
-        (maneuver, decay.join())
-    });
-    let maneuver_run = maneuver_result?;
-    let decay_run = match decay_result {
-        Ok(r) => r?,
-        Err(panic) => std::panic::resume_unwind(panic),
-    };
+    let (maneuver_run, decay_run) =
+        run_both(scenario, system, maneuver_sensor, decay_sensor, progress)?;
     let summary = summarise(&maneuver_run.record, &reference);
-    let eigenvalues = system.closed_loop_eigenvalues();
-    let unstable_eigen_modes = eigenvalues.iter().filter(|z| z.re > 0.0).count();
-    let mut warnings = Vec::new();
-    for (name, r) in [("maneuver", &maneuver_run), ("free decay", &decay_run)] {
-        if let Some(t) = r.diverged_at_s {
-            warnings.push(format!(
-                "the {name} diverged: twist beyond 100 rad at t = {t:.1} s"
-            ));
-        }
-    }
-    if decay_grows(&decay_run.record.theta_tip_rad) {
-        warnings.push(
-            "the free decay grows: the tip twist's last quarter peaks above 1.5 times its first"
-                .into(),
-        );
-    }
-    if unstable_eigen_modes > 0 {
-        warnings.push(format!(
-            "the linearised closed loop has {unstable_eigen_modes} eigenvalue(s) with a positive real part"
-        ));
-    }
+    let unstable_eigen_modes = system
+        .closed_loop_eigenvalues()
+        .iter()
+        .filter(|z| z.re > 0.0)
+        .count();
+    let mut warnings = divergence_warnings(&maneuver_run, &decay_run, unstable_eigen_modes);
     let free_decay = decay_run.record;
-    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad);
-    if let Some(f) = fit.filter(|f| f.damping_ratio < 0.0 && start == FreeDecayStart::FirstMode) {
-        warnings.push(format!(
-            "the free decay's envelope grows (fitted damping ratio {:.3e} < 0)",
-            f.damping_ratio
-        ));
-    }
-    let bounded = warnings.is_empty();
-    let identified: Vec<IdentifiedMode> = if bounded {
-        era_modes(
-            &free_decay.t_s,
-            &[
-                &free_decay.theta_1_rad,
-                &free_decay.theta_station_rad,
-                &free_decay.theta_tip_rad,
-            ],
-            &EraOptions::default(),
-        )
-        .unwrap_or_default()
-    } else {
-        Vec::new()
-    };
-    let blade_modes = pick_blade_modes(&identified, &system.ladder);
-    if let Some(m) = identified.iter().find(|m| m.damping_ratio < -1e-4) {
-        warnings.push(format!(
-            "ERA identifies a growing mode in the free decay ({:.3} cycles/rev, damping ratio {:.2e})",
-            m.freq_rad_s / spin,
-            m.damping_ratio
-        ));
-    }
+    let spin = scenario.blade_params().spin_rate_rad_s;
+    let decay = free_decay_figures(&free_decay, start, &system.ladder, spin, &mut warnings);
     let stable = warnings.is_empty();
-    let fit = fit.filter(|_| stable);
-    let identified: Vec<IdentifiedMode> = identified.into_iter().filter(|_| stable).collect();
-    let mode_zeta = |k: usize| {
-        blade_modes
-            .get(k)
-            .copied()
-            .flatten()
-            .filter(|_| stable)
-            .map(|m| m.damping_ratio)
-    };
-    let first = match start {
-        FreeDecayStart::FirstMode => fit.map(|f| f.damping_ratio),
-        FreeDecayStart::TipTwist => mode_zeta(0),
-    };
     let eig = (linear && stable)
         .then(|| system.first_mode_damping_eig())
         .flatten();
@@ -375,23 +312,15 @@ pub fn simulate_with_sensors(
                 FreeDecayStart::FirstMode => "first-mode".into(),
                 FreeDecayStart::TipTwist => "tip-twist".into(),
             },
-            first_mode_damping_ratio: first,
-            second_mode_damping_ratio: mode_zeta(1),
-            third_mode_damping_ratio: mode_zeta(2),
+            first_mode_damping_ratio: decay.first.filter(|_| stable),
+            second_mode_damping_ratio: decay.second.filter(|_| stable),
+            third_mode_damping_ratio: decay.third.filter(|_| stable),
             first_mode_damping_ratio_eig: eig,
-            first_mode_freq_per_rev: match start {
-                FreeDecayStart::FirstMode => fit.map(|f| f.damped_freq_rad_s / spin),
-                FreeDecayStart::TipTwist => blade_modes
-                    .first()
-                    .copied()
-                    .flatten()
-                    .filter(|_| stable)
-                    .map(|m| m.freq_rad_s / spin),
-            },
-            identified_modes: identified,
+            first_mode_freq_per_rev: decay.first_freq_per_rev.filter(|_| stable),
+            identified_modes: decay.identified.into_iter().filter(|_| stable).collect(),
             first_mode_eig_freq_per_rev: system.first_mode().map(|z| z.im / spin),
             unstable_eigen_modes,
-            free_decay: fit,
+            free_decay: decay.fit.filter(|_| stable),
             sensor_stats: stats,
             image: None,
         },
@@ -401,6 +330,143 @@ pub fn simulate_with_sensors(
         },
         images: ImageRecords::default(),
     })
+}
+
+/// The maneuver and the free decay, independent runs: the decay on a second thread (the same
+/// numbers as running them in turn; each has its own sensor and seeds).
+fn run_both(
+    scenario: &Scenario,
+    system: &ClosedLoop,
+    maneuver_sensor: &mut dyn Sensor,
+    decay_sensor: &mut (dyn Sensor + Send),
+    progress: &mut dyn FnMut(f64),
+) -> Result<(RunOutput, RunOutput), SimError> {
+    let reference = scenario.reference();
+    let (opts, decay_opts) = (scenario.run_options(), scenario.free_decay_options());
+    let tip_amplitude = scenario
+        .simulation
+        .free_decay_tip_amplitude_deg
+        .to_radians();
+    let x0 = match scenario.simulation.free_decay_start {
+        FreeDecayStart::FirstMode => system.first_mode_state(tip_amplitude)?,
+        FreeDecayStart::TipTwist => system.released_tip_state(tip_amplitude),
+    };
+    let hold = reference.hold();
+    let (maneuver, decay) = std::thread::scope(|scope| {
+        let decay = scope.spawn(|| {
+            run(
+                system,
+                &hold,
+                decay_sensor,
+                &decay_opts,
+                Some(&x0),
+                &mut |_| {},
+            )
+        });
+        let maneuver = run(system, &reference, maneuver_sensor, &opts, None, progress);
+        (maneuver, decay.join())
+    });
+    match decay {
+        Ok(decay) => Ok((maneuver, decay)),
+        Err(panic) => std::panic::resume_unwind(panic),
+    }
+}
+
+/// Why the runs are not stable so far: a run that diverged, a free decay that grows, an
+/// unstable eigenvalue of the linearised loop.
+fn divergence_warnings(
+    maneuver: &RunOutput,
+    decay: &RunOutput,
+    unstable_eigen_modes: usize,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for (name, r) in [("maneuver", maneuver), ("free decay", decay)] {
+        if let Some(t) = r.diverged_at_s {
+            warnings.push(format!(
+                "the {name} diverged: twist beyond 100 rad at t = {t:.1} s"
+            ));
+        }
+    }
+    if decay_grows(&decay.record.theta_tip_rad) {
+        warnings.push(
+            "the free decay grows: the tip twist's last quarter peaks above 1.5 times its first"
+                .into(),
+        );
+    }
+    if unstable_eigen_modes > 0 {
+        warnings.push(format!(
+            "the linearised closed loop has {unstable_eigen_modes} eigenvalue(s) with a positive real part"
+        ));
+    }
+    warnings
+}
+
+/// The free decay's damping figures, before the stability verdict hides them: the envelope fit,
+/// ERA's modes and the first three blade modes among them.
+struct DecayFigures {
+    fit: Option<EnvelopeFit>,
+    identified: Vec<IdentifiedMode>,
+    first: Option<f64>,
+    second: Option<f64>,
+    third: Option<f64>,
+    first_freq_per_rev: Option<f64>,
+}
+
+/// The free decay's envelope fit and ERA modes, adding to `warnings` a growing envelope (after a
+/// first-mode start) and a growing identified mode. ERA runs only while no warning stands.
+fn free_decay_figures(
+    free_decay: &Record,
+    start: FreeDecayStart,
+    ladder: &crate::blade::LadderModel,
+    spin: f64,
+    warnings: &mut Vec<String>,
+) -> DecayFigures {
+    let fit = envelope_fit(&free_decay.t_s, &free_decay.theta_tip_rad);
+    if let Some(f) = fit.filter(|f| f.damping_ratio < 0.0 && start == FreeDecayStart::FirstMode) {
+        warnings.push(format!(
+            "the free decay's envelope grows (fitted damping ratio {:.3e} < 0)",
+            f.damping_ratio
+        ));
+    }
+    let identified: Vec<IdentifiedMode> = if warnings.is_empty() {
+        era_modes(
+            &free_decay.t_s,
+            &[
+                &free_decay.theta_1_rad,
+                &free_decay.theta_station_rad,
+                &free_decay.theta_tip_rad,
+            ],
+            &EraOptions::default(),
+        )
+        .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let blade_modes = pick_blade_modes(&identified, ladder);
+    if let Some(m) = identified.iter().find(|m| m.damping_ratio < -1e-4) {
+        warnings.push(format!(
+            "ERA identifies a growing mode in the free decay ({:.3} cycles/rev, damping ratio {:.2e})",
+            m.freq_rad_s / spin,
+            m.damping_ratio
+        ));
+    }
+    let mode = |k: usize| blade_modes.get(k).copied().flatten();
+    let zeta = |k: usize| mode(k).map(|m| m.damping_ratio);
+    let (first, first_freq_per_rev) = match start {
+        FreeDecayStart::FirstMode => (
+            fit.map(|f| f.damping_ratio),
+            fit.map(|f| f.damped_freq_rad_s / spin),
+        ),
+        FreeDecayStart::TipTwist => (zeta(0), mode(0).map(|m| m.freq_rad_s / spin)),
+    };
+    DecayFigures {
+        fit,
+        identified,
+        first,
+        second: zeta(1),
+        third: zeta(2),
+        first_freq_per_rev,
+    }
 }
 
 /// The first three blade modes among ERA's: mode k is the strongest identified mode whose frequency

@@ -14,7 +14,8 @@ use crate::control::designs::{
     smith_thesis, BlomquistDual, ControllerKind, GuerrantPdFf, MacNealPassive, WaveAbsorbing,
 };
 use crate::control::law::{OuterLaw, RootLaw};
-use crate::control::lqg::{self, LqgDesign, LqgError};
+use crate::control::lqg::{self, LqgError, LqgWeights};
+use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::{Measurer, SigmaMethod};
@@ -23,7 +24,6 @@ use crate::render::Scene;
 use crate::sensing::image::{ImageSensor, ImageSensorConfig};
 use crate::sensing::{IdealSensor, QuantizedSensor};
 use crate::sim::{ClosedLoop, RunOptions};
-use nalgebra::{DMatrix, DVector};
 
 impl Scenario {
     /// The blade parameters in SI units for [`crate::blade::LadderModel`].
@@ -254,29 +254,24 @@ impl Scenario {
         }
     }
 
-    /// The inner loop's DC gain from theta_cmd to the differential twist y (rad/rad): the static
-    /// twist a held root pitch causes at the sensing station, for inner gain `ki`.
-    pub fn static_twist_per_root_pitch(&self, ki: f64) -> f64 {
-        let inner = self.inner_loop(ki);
+    /// The design plant of an inner loop of gain `ki` alone (no outer loop): the blade and
+    /// actuator from theta_cmd to the differential twist, with the ladder's stiffness and
+    /// inertias ([`InnerLoopPlant`]).
+    pub fn inner_loop_plant(&self, ki: f64) -> InnerLoopPlant {
+        let inner = self.closed_loop_with_law(RootLaw::Position {
+            inner_gain_a_per_rad: ki,
+            outer: OuterLaw::off(),
+        });
         let model = inner.linear_model();
-        let b: DVector<f64> = model.b.column(0).into_owned();
-        match model.a.lu().solve(&b) {
-            Some(x) => -inner.differential_output().dot(&x),
-            None => 0.0,
-        }
-    }
-
-    /// The blade, actuator and a position loop of gain `ki` alone (no outer loop).
-    fn inner_loop(&self, ki: f64) -> ClosedLoop {
-        ClosedLoop {
-            ladder: self.ladder(),
-            actuator: self.actuator(),
-            law: RootLaw::Position {
-                inner_gain_a_per_rad: ki,
-                outer: OuterLaw::off(),
-            },
-            station_index: self.sensing.station_rung - 1,
-            compensation: FrictionCompensation::None,
+        let k = inner.ladder.stiffness();
+        InnerLoopPlant {
+            b: model.b.column(0).into_owned(),
+            a: model.a,
+            c: inner.differential_output(),
+            stiffness_diag_nm_per_rad: k.diag.clone(),
+            stiffness_off_nm_per_rad: k.off.clone(),
+            root_inertia_kg_m2: inner.root_inertia_kg_m2(),
+            rung_inertia_kg_m2: inner.ladder.rung_inertia_kg_m2.clone(),
         }
     }
 
@@ -286,11 +281,8 @@ impl Scenario {
         self.blade_params().root_wave_speed_m_s() / self.station_m()
     }
 
-    /// The root law of `[controller] kind` for this scenario's actuator (or the frozen law).
+    /// The root law of `[controller] kind` for this scenario's actuator.
     pub fn root_law(&self) -> RootLaw {
-        if let Some(law) = &self.frozen_law {
-            return law.clone();
-        }
         let c = &self.controller;
         let torque_per_amp = self.actuator().root_torque_per_amp();
         match c.kind {
@@ -304,7 +296,8 @@ impl Scenario {
                 filter_order: c.wave_filter_order,
                 leak_rad_s: c.wave_leak_rad_s,
                 reference_twist_per_rad: self
-                    .static_twist_per_root_pitch(c.wave_inner_gain_a_per_rad),
+                    .inner_loop_plant(c.wave_inner_gain_a_per_rad)
+                    .static_twist_per_root_pitch(),
             }
             .law(),
             ControllerKind::MacnealPassive => MacNealPassive {
@@ -341,10 +334,18 @@ impl Scenario {
 
     /// Blade, actuator and both loops: the closed loop the simulation integrates.
     pub fn closed_loop(&self) -> ClosedLoop {
+        self.closed_loop_with_law(self.root_law())
+    }
+
+    /// This scenario's blade, actuator, station and friction compensation under another root
+    /// law (a robustness study runs the nominal design's law on a changed plant; a design is
+    /// made on the inner loop alone). The compensation is the scenario's, or none for a law
+    /// without a motor loop.
+    pub fn closed_loop_with_law(&self, law: RootLaw) -> ClosedLoop {
         ClosedLoop {
             ladder: self.ladder(),
             actuator: self.actuator(),
-            law: self.root_law(),
+            law,
             station_index: self.sensing.station_rung - 1,
             compensation: self.friction_compensation(),
         }
@@ -406,52 +407,21 @@ impl Scenario {
 
 impl Scenario {
     /// The LQG outer loop of `[controller] lqg_*` on this scenario's inner loop, designed with the
-    /// camera (`sensing.camera_rate_hz`, `sensing.delay_s`, `lqg_sensor_noise_deg`) in the model.
+    /// camera (`sensing.camera_rate_hz`, `lqg_sensor_noise_deg`, `lqg_model_delay_s`) in the
+    /// model ([`lqg::design_on_plant`]).
     pub fn lqg_design(&self) -> Result<RootLaw, LqgError> {
         let c = &self.controller;
         let ki = c.lqg_inner_gain_a_per_rad;
-        let inner = self.inner_loop(ki);
-        let model = inner.linear_model();
-        let n = inner.rungs();
-        let a = model.a.clone();
-        let b: DVector<f64> = model.b.column(0).into_owned();
-        let cy = inner.differential_output();
-        // State weight: the blade's energy, 1/2 theta' K theta + 1/2 thetadot' J thetadot.
-        let ladder = &inner.ladder;
-        let k = ladder.stiffness();
-        let mut q = DMatrix::zeros(2 * n, 2 * n);
-        for i in 0..n {
-            q[(i, i)] = 0.5 * k.diag[i];
-            if i + 1 < n {
-                q[(i, i + 1)] = 0.5 * k.off[i];
-                q[(i + 1, i)] = 0.5 * k.off[i];
-            }
-            q[(n + i, n + i)] = 0.5 * ladder.rung_inertia_kg_m2[i];
-        }
-        let q = q * c.lqg_energy_weight_per_j;
-        // Process noise: a white torque on every rung's acceleration.
-        let mut w = DMatrix::zeros(2 * n, 2 * n);
-        let j = &ladder.rung_inertia_kg_m2;
-        for i in 0..n {
-            let ji = if i == 0 {
-                inner.root_inertia_kg_m2()
-            } else {
-                j[i]
-            };
-            w[(n + i, n + i)] = c.lqg_process_noise_nm2_s / (ji * ji);
-        }
-        let rate = self.sensing.camera_rate_hz;
-        let sigma = c.lqg_sensor_noise_deg.to_radians();
-        let outer = lqg::design(&LqgDesign {
-            a,
-            b,
-            c: cy,
-            q,
-            r: 1.0,
-            w,
-            v: sigma * sigma / rate,
-            delay_s: c.lqg_model_delay_s,
-        })?;
+        let outer = lqg::design_on_plant(
+            &self.inner_loop_plant(ki),
+            &LqgWeights {
+                energy_weight_per_j: c.lqg_energy_weight_per_j,
+                process_noise_nm2_s: c.lqg_process_noise_nm2_s,
+                sensor_noise_rad: c.lqg_sensor_noise_deg.to_radians(),
+                sample_rate_hz: self.sensing.camera_rate_hz,
+                model_delay_s: c.lqg_model_delay_s,
+            },
+        )?;
         Ok(RootLaw::Position {
             inner_gain_a_per_rad: ki,
             outer,

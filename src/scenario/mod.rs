@@ -31,6 +31,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
+use crate::control::designs::ControllerKind;
 use crate::validate::InvalidValue;
 pub use sections::*;
 
@@ -66,10 +67,6 @@ pub struct Scenario {
     /// directory; the working directory for the built-in default). Not part of the file.
     #[serde(skip)]
     pub base_dir: PathBuf,
-    /// A root law fixed from outside (a robustness study runs the nominal design on a changed
-    /// plant); None builds it from `[controller]`. Not part of the file.
-    #[serde(skip)]
-    pub frozen_law: Option<crate::control::law::RootLaw>,
 }
 
 impl Default for Scenario {
@@ -85,7 +82,6 @@ impl Default for Scenario {
             render: RenderSection::default(),
             simulation: SimulationSection::default(),
             base_dir: PathBuf::from("."),
-            frozen_law: None,
         }
     }
 }
@@ -116,6 +112,13 @@ pub enum ScenarioError {
     /// The camera model file named by `camera.model` cannot be used.
     #[error(transparent)]
     CameraFile(#[from] CameraFileError),
+}
+
+impl ScenarioError {
+    /// A scenario (and the camera file it names) is the user's: every case is theirs to fix.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::UserInput
+    }
 }
 
 impl Scenario {
@@ -161,6 +164,23 @@ impl Scenario {
     /// Span position of the sensing rung (m).
     pub fn station_m(&self) -> f64 {
         (self.sensing.station_rung - 1) as f64 * self.blade.span_m / self.blade.elements as f64
+    }
+
+    /// Switch the design's outer loop off, leaving the inner loop alone: `outer_gain = 0` for
+    /// smith-thesis, `wave_gain_fraction = 0` for wave-absorbing. The other designs have no
+    /// outer loop a key switches off: an error naming `controller.kind`.
+    pub fn switch_outer_loop_off(&mut self) -> Result<(), InvalidValue> {
+        let c = &mut self.controller;
+        match c.kind {
+            ControllerKind::SmithThesis => c.outer_gain = 0.0,
+            ControllerKind::WaveAbsorbing => c.wave_gain_fraction = 0.0,
+            other => return Err(InvalidValue::new(
+                "controller.kind",
+                other.name(),
+                "smith-thesis or wave-absorbing (the designs whose outer loop a key switches off)",
+            )),
+        }
+        Ok(())
     }
 
     /// Change the element count, keeping the sensing station at the rung nearest its current span
