@@ -46,8 +46,6 @@ pub struct ActuatorSection {
     pub torque_constant_nm_per_a: f64,
     /// Gear ratio N (motor turns per root turn).
     pub gear_ratio: f64,
-    /// No-load current I_0 (A).
-    pub no_load_current_a: f64,
     /// Rotor (armature) inertia J_a (kg m^2), motor side.
     pub rotor_inertia_kg_m2: f64,
     /// Viscous friction B_m (N m s/rad), motor side; the root sees N^2 B_m.
@@ -304,7 +302,6 @@ impl Default for ActuatorSection {
             terminal_resistance_ohm: 13.7,
             torque_constant_nm_per_a: 0.05,
             gear_ratio: 531.0,
-            no_load_current_a: 0.0369,
             rotor_inertia_kg_m2: 1.6e-5,
             viscous_friction_motor_nm_s_per_rad: 7.85e-4,
             kinetic_friction_limit_root_nm: 0.9,

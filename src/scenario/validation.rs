@@ -37,7 +37,6 @@ impl Scenario {
             a.torque_constant_nm_per_a,
         )?;
         check_positive("actuator.gear_ratio", a.gear_ratio)?;
-        check_non_negative("actuator.no_load_current_a", a.no_load_current_a)?;
         check_positive("actuator.rotor_inertia_kg_m2", a.rotor_inertia_kg_m2)?;
         check_non_negative(
             "actuator.viscous_friction_motor_nm_s_per_rad",
