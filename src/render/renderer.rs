@@ -141,19 +141,10 @@ impl Renderer {
         if clips.is_empty() {
             return;
         }
-        let sensor = scene.sensor;
         let data: &mut [u16] = frame;
         self.sky_into(scene, seed, &clips, full, data);
         let put = |data: &mut [u16], u: usize, v: usize, signal: f64| {
-            let i = v * w + u;
-            data[i] = if scene.noise {
-                sensor.sample_with(
-                    signal,
-                    normal_from_bits(counter_bits(seed, STREAM_SIGNAL, i as u64)),
-                )
-            } else {
-                sensor.quantise(sensor.dark_offset_dn + signal)
-            };
+            put_signal(scene, seed, w, data, u, v, signal)
         };
         // The blade: one outline (sampled finely over the rows the clips need, with the PSF's
         // reach), then each clip's signal.
@@ -196,7 +187,19 @@ impl Renderer {
                 }
             }
         }
-        // Stars: PSF-shaped points at seeded positions, outside the blade's (whole) window.
+        self.stars_into(scene, seed, &clips, (w, h), data);
+    }
+
+    /// Stars: PSF-shaped points at seeded positions, outside the blade's (whole) window, into
+    /// the pixels of `clips` of a `size` (width, height) frame.
+    fn stars_into(
+        &self,
+        scene: &Scene,
+        seed: u64,
+        clips: &[Rect],
+        (w, h): (usize, usize),
+        data: &mut [u16],
+    ) {
         let sigma = scene.psf_sigma_px.max(0.3);
         let mut rng = Rng::new(counter_bits(seed, STREAM_STARS, 0));
         let blade_box = self.blade_box;
@@ -222,7 +225,10 @@ impl Renderer {
                         continue;
                     }
                     let d2 = (u as f64 - su).powi(2) + (v as f64 - sv).powi(2);
-                    put(
+                    put_signal(
+                        scene,
+                        seed,
+                        w,
                         data,
                         u as usize,
                         v as usize,
@@ -511,4 +517,28 @@ pub fn render_frame(
     let mut frame = Frame::new(camera.model.width_px, camera.model.height_px);
     Renderer::new().render_into(camera, blade, scene, station_m, seed, &mut frame);
     frame
+}
+
+/// Pixel (u, v) of a `w`-wide frame holding `signal` DN above the dark offset: the sensor's noisy
+/// sample keyed by the seed and the pixel (so any window draws what the whole frame does), or the
+/// quantised value without noise.
+fn put_signal(
+    scene: &Scene,
+    seed: u64,
+    w: usize,
+    data: &mut [u16],
+    u: usize,
+    v: usize,
+    signal: f64,
+) {
+    let sensor = scene.sensor;
+    let i = v * w + u;
+    data[i] = if scene.noise {
+        sensor.sample_with(
+            signal,
+            normal_from_bits(counter_bits(seed, STREAM_SIGNAL, i as u64)),
+        )
+    } else {
+        sensor.quantise(sensor.dark_offset_dn + signal)
+    };
 }

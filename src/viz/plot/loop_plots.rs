@@ -108,6 +108,12 @@ pub fn loop_plots(
             &dir.join(format!("{name}-{suffix}")),
         )?;
     }
+    blade_pole_zero_plot(system, dir)
+}
+
+/// The blade plant's poles (free root) and zeros (clamped root), thesis Fig. 3.12, as
+/// `blade-pole-zero` in `dir`.
+fn blade_pole_zero_plot(system: &crate::sim::ClosedLoop, dir: &Path) -> Result<(), PlotError> {
     let pz = crate::analysis::loops::blade_poles_and_zeros(system);
     let (poles, zeros) = (pz.poles, pz.zeros);
     write_chart(

@@ -109,6 +109,15 @@ pub fn time_history_plots(
         },
         &dir.join("torques"),
     )?;
+    differential_and_decay_plots(records, dir)
+}
+
+/// The measured and true differential twist of the maneuver and the free decay's tip twist
+/// (thesis Figs. 3.20, 3.21) into `dir`.
+fn differential_and_decay_plots(records: &SimulationRecords, dir: &Path) -> Result<(), PlotError> {
+    let r = &records.maneuver;
+    let deg = 180.0 / std::f64::consts::PI;
+    let n = 4000;
     write_chart(
         &Chart {
             title: "Differential twist theta_station - theta_1",
