@@ -1,4 +1,5 @@
-//! Range and finiteness checks for user-supplied values, and the one error they return.
+//! Range and finiteness checks for user-supplied values, and the one error they return; the words
+//! a user names a choice by ([`Named`]); and whose fault an error is ([`ErrorKind`]).
 //!
 //! The ground floor of the crate: it imports nothing of it, so every stage (camera files, the
 //! scenario, the CLI's flags) reports a bad value the same way: the key, the value as written, and
@@ -28,7 +29,51 @@ pub struct InvalidValue {
     pub allowed: String,
 }
 
+/// Whose fault an error is, as a program calling the library reports it: the user's input (a
+/// value, a scenario or camera file, a frame: exit status 2 in the CLI), or the run itself (I/O,
+/// a computation that failed). Each of the crate's error types says which of its cases is which
+/// (its `kind()`), so no caller keeps a list of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Something the user gave and can fix.
+    UserInput,
+    /// Anything else.
+    Run,
+}
+
+/// A choice a user names by a word (a command-line flag's value, a report's label): every value
+/// with its word. The words are the ones the scenario's TOML uses where the type is also a key's.
+pub trait Named: Copy + PartialEq + 'static {
+    /// Every value with its word, in the order a listing shows them.
+    const NAMES: &'static [(&'static str, Self)];
+
+    /// The value's word.
+    fn word(self) -> &'static str {
+        Self::NAMES
+            .iter()
+            .find(|(_, v)| *v == self)
+            .map_or("?", |(w, _)| w)
+    }
+
+    /// The value a word names; an error naming `key` and the words allowed otherwise.
+    fn from_word(key: &str, word: &str) -> Result<Self, InvalidValue> {
+        Self::NAMES
+            .iter()
+            .find(|(w, _)| *w == word)
+            .map(|(_, v)| *v)
+            .ok_or_else(|| {
+                let words: Vec<&str> = Self::NAMES.iter().map(|(w, _)| *w).collect();
+                InvalidValue::new(key, word, format!("one of {}", words.join(", ")))
+            })
+    }
+}
+
 impl InvalidValue {
+    /// An invalid value is always the user's to fix.
+    pub fn kind(&self) -> ErrorKind {
+        ErrorKind::UserInput
+    }
+
     /// Build the error for `key` holding `value`.
     pub fn new(key: impl Into<String>, value: impl Display, allowed: impl Into<String>) -> Self {
         Self {

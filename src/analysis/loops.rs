@@ -19,13 +19,18 @@ use crate::control::law::OuterLaw;
 use crate::sim::ClosedLoop;
 
 /// Which loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LoopKind {
     /// The inner position loop.
     Inner,
     /// The outer differential-twist loop (inner loop closed).
     Outer,
+}
+
+impl crate::validate::Named for LoopKind {
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("inner", Self::Inner), ("outer", Self::Outer)];
 }
 
 /// A single-input single-output transfer function `c^T (sI - A)^-1 b` with a scalar multiplier
@@ -353,7 +358,7 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 /// Which matrices to export.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ExportKind {
     /// Blade + actuator: input motor current.
     Plant,
@@ -361,6 +366,14 @@ pub enum ExportKind {
     Inner,
     /// Both loops closed, ideal continuous sensor: input theta_ref.
     Outer,
+}
+
+impl crate::validate::Named for ExportKind {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("plant", Self::Plant),
+        ("inner", Self::Inner),
+        ("outer", Self::Outer),
+    ];
 }
 
 /// Export a system's matrices with named states, inputs and outputs. Outputs are theta_1,

@@ -200,6 +200,16 @@ pub enum BladeError {
     Eigen(#[from] EigenError),
 }
 
+impl BladeError {
+    /// A station off the ladder is the user's to fix; a failed eigen-solver the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        match self {
+            Self::StationOutOfRange { .. } => crate::validate::ErrorKind::UserInput,
+            Self::Eigen(_) => crate::validate::ErrorKind::Run,
+        }
+    }
+}
+
 impl LadderModel {
     /// Assemble the ladder. The parameters must already be validated (finite, positive, N >= 2);
     /// `Scenario::load` does that for user input.

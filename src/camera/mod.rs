@@ -62,6 +62,13 @@ pub enum CameraFileError {
     Invalid(#[from] InvalidValue),
 }
 
+impl CameraFileError {
+    /// A camera file is the user's: every case is theirs to fix.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::UserInput
+    }
+}
+
 /// The full fields of view of a camera (deg), derived from the sensor size and focal length.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FieldOfView {

@@ -31,7 +31,7 @@ use super::law::{
 use super::LagCompensator;
 
 /// Which root controller, as a scenario names it (`[controller] kind`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
     /// Smith (2015): position loop + lag outer loop on the proximal differential twist.

@@ -69,6 +69,17 @@ pub enum DatasetError {
     Scenario(#[from] ScenarioError),
 }
 
+impl DatasetError {
+    /// An output folder that is not empty, or a scenario that cannot be used, is the user's; a
+    /// file that cannot be written the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        match self {
+            Self::Exists(_) | Self::Scenario(_) => crate::validate::ErrorKind::UserInput,
+            Self::Write(_) => crate::validate::ErrorKind::Run,
+        }
+    }
+}
+
 /// What every frame of a dataset shares: the camera (read once), the scene, the blade and station.
 #[derive(Debug, Clone)]
 pub struct DatasetBase {

@@ -115,7 +115,7 @@ impl Coning {
 
 /// Static differential-twist profiles along the span, in the spirit of thesis Fig. 4.4, as functions
 /// of `xi = r / R` with amplitude `A` (the twist at the profile's peak).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TwistProfile {
     /// `A xi`: a constant twist rate, root to tip.
@@ -125,6 +125,14 @@ pub enum TwistProfile {
     Collective,
     /// `A sin(pi xi)`: peaks mid-span and returns at the tip, as in a cyclic maneuver.
     Cyclic,
+}
+
+impl crate::validate::Named for TwistProfile {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("uniform", Self::Uniform),
+        ("collective", Self::Collective),
+        ("cyclic", Self::Cyclic),
+    ];
 }
 
 impl TwistProfile {

@@ -32,6 +32,54 @@ pub struct RollEstimate {
     pub residual_px: f64,
 }
 
+/// The roll of several frames together.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CombinedRoll {
+    /// The inverse-variance mean of the frames' rolls (deg).
+    pub roll_deg: f64,
+    /// Its standard error (deg): the larger of the fits' (`1 / sqrt(sum w)`) and the frames'
+    /// scatter about the mean (the standard error of the mean of their spread), so frames that
+    /// disagree by more than their fits say are not averaged into false precision.
+    pub sigma_deg: f64,
+}
+
+impl CombinedRoll {
+    /// The inverse-variance mean of `estimates` (weights `1 / sigma^2`, a sigma below 1e-9 deg
+    /// taken as 1e-9); None for no estimate.
+    pub fn of(estimates: &[RollEstimate]) -> Option<Self> {
+        if estimates.is_empty() {
+            return None;
+        }
+        let w: Vec<f64> = estimates
+            .iter()
+            .map(|e| 1.0 / e.sigma_deg.max(1e-9).powi(2))
+            .collect();
+        let sum_w: f64 = w.iter().sum();
+        let roll = estimates
+            .iter()
+            .zip(&w)
+            .map(|(e, w)| e.roll_deg * w)
+            .sum::<f64>()
+            / sum_w;
+        let n = estimates.len() as f64;
+        let scatter = if estimates.len() > 1 {
+            (estimates
+                .iter()
+                .map(|e| (e.roll_deg - roll).powi(2))
+                .sum::<f64>()
+                / (n - 1.0)
+                / n)
+                .sqrt()
+        } else {
+            0.0
+        };
+        Some(Self {
+            roll_deg: roll,
+            sigma_deg: (1.0 / sum_w.sqrt()).max(scatter),
+        })
+    }
+}
+
 /// Why a frame gives no roll.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CalibrationError {
@@ -269,4 +317,35 @@ fn u_at_row(curve: &[Point2<f64>], v: f64) -> Option<f64> {
         let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
         (v >= lo && v <= hi && hi > lo).then(|| a.x + (b.x - a.x) * (v - a.y) / (b.y - a.y))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn estimate(roll_deg: f64, sigma_deg: f64) -> RollEstimate {
+        RollEstimate {
+            roll_deg,
+            sigma_deg,
+            solar_pressure_pa: 0.0,
+            rows: 100,
+            residual_px: 0.1,
+        }
+    }
+
+    /// Two frames of sigmas 1 and 2: weights 1 and 1/4, mean (1 * 0 + 0.25 * 1) / 1.25 = 0.2,
+    /// the fits' sigma 1 / sqrt(1.25) = 0.894; their scatter about 0.2,
+    /// sqrt((0.04 + 0.64) / 1 / 2) = 0.583, is smaller, so the fits' sigma stands. Frames that
+    /// disagree by 10 sigma take the scatter instead.
+    #[test]
+    fn the_combined_roll_is_the_inverse_variance_mean() {
+        let c = CombinedRoll::of(&[estimate(0.0, 1.0), estimate(1.0, 2.0)]).expect("two");
+        assert!((c.roll_deg - 0.2).abs() < 1e-12);
+        assert!((c.sigma_deg - 1.25f64.sqrt().recip()).abs() < 1e-12);
+        let c = CombinedRoll::of(&[estimate(0.0, 0.01), estimate(0.2, 0.01)]).expect("two");
+        assert!((c.roll_deg - 0.1).abs() < 1e-12);
+        // Scatter sqrt((0.01 + 0.01) / 1 / 2) = 0.1 against the fits' 0.01 / sqrt(2).
+        assert!((c.sigma_deg - 0.1).abs() < 1e-12);
+        assert_eq!(CombinedRoll::of(&[]), None);
+    }
 }

@@ -14,7 +14,7 @@ use serde::Serialize;
 pub use ideal::{IdealSensor, QuantizedSensor};
 
 /// Which sensor closes the outer loop (the CLI's `--sensor`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SensorKind {
     /// The true differential twist.
@@ -25,14 +25,18 @@ pub enum SensorKind {
     Image,
 }
 
+impl crate::validate::Named for SensorKind {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("ideal", Self::Ideal),
+        ("quantized", Self::Quantized),
+        ("image", Self::Image),
+    ];
+}
+
 impl SensorKind {
     /// Short name for reports (`ideal`, `quantized`, `image`).
     pub fn name(self) -> &'static str {
-        match self {
-            SensorKind::Ideal => "ideal",
-            SensorKind::Quantized => "quantized",
-            SensorKind::Image => "image",
-        }
+        crate::validate::Named::word(self)
     }
 }
 

@@ -72,6 +72,13 @@ pub struct CsvError {
     pub message: String,
 }
 
+impl CsvError {
+    /// A CSV file that cannot be written is the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::Run
+    }
+}
+
 impl Record {
     /// Write the record as CSV, one row every `every_s` seconds (SI units; the header names them).
     pub fn write_csv(&self, every_s: f64, path: &Path) -> Result<(), CsvError> {

@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     analyze, calibrate, compare, config, dataset, demo, export, measure, modes, project, render,
-    resolution, simulate, sweep, Context, UnstableRun, UsageError,
+    resolution, simulate, sweep, Context, Failure,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -84,48 +84,9 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(err) => {
-            eprintln!("error: {err:#}");
-            if err.downcast_ref::<UnstableRun>().is_some() {
-                ExitCode::from(3)
-            } else if is_input_error(&err) {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
+        Err(Failure { exit, error }) => {
+            eprintln!("error: {error:#}");
+            ExitCode::from(exit as u8)
         }
     }
-}
-
-/// Whether the error is in something the user gave (exit status 2).
-fn is_input_error(err: &anyhow::Error) -> bool {
-    use heliotwist::experiment::sweep::SweepError;
-    use heliotwist::experiment::ExperimentError;
-    err.downcast_ref::<UsageError>().is_some()
-        || err
-            .downcast_ref::<heliotwist::scenario::ScenarioError>()
-            .is_some()
-        || err
-            .downcast_ref::<heliotwist::validate::InvalidValue>()
-            .is_some()
-        || err
-            .downcast_ref::<heliotwist::camera::CameraFileError>()
-            .is_some()
-        || err
-            .downcast_ref::<heliotwist::measure::FrameReadError>()
-            .is_some()
-        || matches!(
-            err.downcast_ref::<ExperimentError>(),
-            Some(ExperimentError::Scenario(_))
-        )
-        || matches!(
-            err.downcast_ref::<SweepError>(),
-            Some(
-                SweepError::Plan { .. }
-                    | SweepError::Case { .. }
-                    | SweepError::Shard(_)
-                    | SweepError::Scenario(_)
-                    | SweepError::Conflict { .. }
-            )
-        )
 }

@@ -45,8 +45,8 @@ pub enum SweepError {
     /// The plan's base scenario cannot be used.
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
-    /// `--shard K/N` out of range.
-    #[error("--shard {0}: allowed K/N with 1 <= K <= N")]
+    /// A shard `K/N` out of range (the CLI's `--shard`).
+    #[error("shard {0}: allowed K/N with 1 <= K <= N")]
     Shard(String),
     /// A results folder holds a different sweep, or two folders disagree.
     #[error("{path}: {message}")]
@@ -64,6 +64,21 @@ pub enum SweepError {
         /// What went wrong.
         message: String,
     },
+}
+
+impl SweepError {
+    /// A plan, a case, a shard or a results folder the user named is theirs to fix; a file that
+    /// cannot be read or written is the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        match self {
+            Self::Plan { .. }
+            | Self::Case { .. }
+            | Self::Scenario(_)
+            | Self::Shard(_)
+            | Self::Conflict { .. } => crate::validate::ErrorKind::UserInput,
+            Self::Io { .. } => crate::validate::ErrorKind::Run,
+        }
+    }
 }
 
 /// One finished case, as stored in `DIR/cases/`.

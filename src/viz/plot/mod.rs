@@ -46,6 +46,13 @@ pub enum PlotError {
     },
 }
 
+impl PlotError {
+    /// A plot that cannot be drawn or written is the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::Run
+    }
+}
+
 pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static FONT: OnceLock<bool> = OnceLock::new();
     let ok = *FONT.get_or_init(|| {

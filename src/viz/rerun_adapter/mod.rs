@@ -49,6 +49,13 @@ pub enum VizError {
     },
 }
 
+impl VizError {
+    /// A recording that cannot be written or read is the run's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::Run
+    }
+}
+
 /// A rerun recording in progress.
 pub struct Recorder {
     rec: rerun::RecordingStream,

@@ -10,7 +10,7 @@ use super::{create_dir, Context, JsonFlag, UsageError};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Which loop.
-    #[arg(long = "loop", value_enum, default_value_t = LoopKind::Outer)]
+    #[arg(long = "loop", value_parser = super::named::<LoopKind>(), default_value = "outer")]
     loop_kind: LoopKind,
     #[command(flatten)]
     json: JsonFlag,
@@ -21,7 +21,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let system = scenario.closed_loop();
         if system.law.inner_gain().is_none() {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use heliotwist::measure::calibrate::{RollCalibrator, RollEstimate};
+use heliotwist::measure::calibrate::{CombinedRoll, RollCalibrator, RollEstimate};
 use heliotwist::measure::read_frame;
 
 use super::{Context, JsonFlag, UsageError};
@@ -37,7 +37,7 @@ struct Output {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let s = ctx.scenario()?;
         let calibrator = RollCalibrator::new(s.mounted_camera()?, s.blade.chord_m, s.coning());
         let mut frames = Vec::new();
@@ -51,31 +51,14 @@ impl Args {
                 estimate,
             });
         }
-        // Inverse-variance mean; its sigma is the larger of the fits' and the frames' scatter.
-        let w: Vec<f64> = frames
-            .iter()
-            .map(|f| 1.0 / f.estimate.sigma_deg.max(1e-9).powi(2))
-            .collect();
-        let sum_w: f64 = w.iter().sum();
-        let roll = frames
-            .iter()
-            .zip(&w)
-            .map(|(f, w)| f.estimate.roll_deg * w)
-            .sum::<f64>()
-            / sum_w;
-        let n = frames.len() as f64;
-        let scatter = if frames.len() > 1 {
-            (frames
-                .iter()
-                .map(|f| (f.estimate.roll_deg - roll).powi(2))
-                .sum::<f64>()
-                / (n - 1.0)
-                / n)
-                .sqrt()
-        } else {
-            0.0
+        let estimates: Vec<RollEstimate> = frames.iter().map(|f| f.estimate).collect();
+        let Some(CombinedRoll {
+            roll_deg: roll,
+            sigma_deg: sigma,
+        }) = CombinedRoll::of(&estimates)
+        else {
+            return Err(UsageError("no frame to calibrate from".into()).into());
         };
-        let sigma = (1.0 / sum_w.sqrt()).max(scatter);
         if let Some(path) = &self.out {
             let text = format!(
                 "# Written by `heliotwist calibrate` from {} frame(s): the camera's roll on its mount,\n\

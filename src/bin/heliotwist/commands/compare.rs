@@ -13,7 +13,7 @@ use super::{create_dir, parse_probability, Context, JsonFlag};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The outer loop's differential-twist sensor for every design.
-    #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
+    #[arg(long, value_parser = super::named::<SensorKind>(), default_value = "ideal")]
     sensor: SensorKind,
     /// Simulated maneuver and free-decay time in s (default: the scenario's, 6000 s).
     #[arg(long, value_name = "S")]
@@ -38,13 +38,14 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let mut scenario = ctx.scenario_for(self.duration)?;
         if let Some(d) = self.duration {
             scenario.simulation.free_decay_duration_s = d;
             scenario.validate()?;
         }
-        let choice = SensorChoice::new(self.sensor, self.seed, self.drop_frames)?;
+        let choice = SensorChoice::new(self.sensor, self.seed, self.drop_frames)
+            .map_err(|e| super::flag_error("--drop-frames", e))?;
         let bar = progress_bar(!self.json.json, 1, "runs");
         let mut progress = |done: usize, total: usize| {
             bar.set_length(total as u64);

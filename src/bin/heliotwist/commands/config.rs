@@ -18,7 +18,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         if self.print_default {
             print!("{DEFAULT_SCENARIO_TOML}");
             return Ok(());

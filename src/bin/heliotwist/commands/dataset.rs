@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use heliotwist::experiment::dataset::{generate, DatasetError};
+use heliotwist::experiment::dataset::generate;
 use heliotwist::experiment::progress_bar;
 
-use super::{Context, UsageError};
+use super::Context;
 
 /// `dataset`'s flags.
 #[derive(Debug, clap::Args)]
@@ -23,7 +23,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let bar = progress_bar(true, self.count, "frames");
         let result = generate(
@@ -43,7 +43,6 @@ impl Args {
                 );
                 Ok(())
             }
-            Err(e @ DatasetError::Exists(_)) => Err(UsageError(e.to_string()).into()),
             Err(e) => Err(e.into()),
         }
     }

@@ -19,7 +19,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario_for(self.duration)?;
         let summary = run_demo(&scenario, &self.out, &mut |line| eprintln!("{line}"))?;
         print!("{}", summary.to_table());

@@ -8,7 +8,7 @@ use super::Context;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Which system: plant (blade + actuator, current in), inner (theta_cmd in), outer (theta_ref in).
-    #[arg(long = "loop", value_enum, default_value_t = ExportKind::Plant)]
+    #[arg(long = "loop", value_parser = super::named::<ExportKind>(), default_value = "plant")]
     loop_kind: ExportKind,
     /// JSON output (the only format; accepted for symmetry with the other commands).
     #[arg(long)]
@@ -17,7 +17,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let system = ctx.scenario()?.closed_loop();
         let exported = export_state_space(&system, self.loop_kind);
         println!("{}", serde_json::to_string_pretty(&exported)?);

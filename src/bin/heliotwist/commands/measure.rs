@@ -28,7 +28,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let measurer = scenario.measurer()?;
         let frame = read_frame(&self.frame)?;

@@ -28,7 +28,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let mut scenario = ctx.scenario()?;
         if let Some(n) = self.elements {
             scenario.set_elements(n)?;

@@ -13,7 +13,7 @@ pub struct Args {
     #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = 0.0, value_parser = parse_twist_deg)]
     twist_deg: f64,
     /// Twist profile along the span.
-    #[arg(long, value_enum, default_value_t = TwistProfile::Collective)]
+    #[arg(long, value_parser = super::named::<TwistProfile>(), default_value = "collective")]
     profile: TwistProfile,
     #[command(flatten)]
     camera: CameraFlag,
@@ -26,7 +26,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = self.camera.apply(ctx.scenario()?)?;
         let cam = scenario.mounted_camera()?;
         let blade = DeformedBlade::from_profile(

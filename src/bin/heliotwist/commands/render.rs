@@ -16,7 +16,7 @@ pub struct Args {
     #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = 0.0, value_parser = parse_twist_deg)]
     twist_deg: f64,
     /// Static twist profile.
-    #[arg(long, value_enum, default_value_t = TwistProfile::Collective)]
+    #[arg(long, value_parser = super::named::<TwistProfile>(), default_value = "collective")]
     profile: TwistProfile,
     /// Rung angles of the dynamics model instead of a profile: JSON {"rung_angle_rad": [...]},
     /// one value per rung of blade.elements + 1.
@@ -41,7 +41,7 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let out = &self.out;
         if out

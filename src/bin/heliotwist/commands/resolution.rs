@@ -53,7 +53,7 @@ struct Output<'a> {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = self.camera.apply(ctx.scenario()?)?;
         let cam = scenario.mounted_camera()?;
         let stations = match (self.station, self.stations) {

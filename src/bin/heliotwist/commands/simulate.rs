@@ -12,7 +12,7 @@ use super::{create_dir, parse_probability, Context, JsonFlag, UnstableRun};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The outer loop's differential-twist sensor.
-    #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
+    #[arg(long, value_parser = super::named::<SensorKind>(), default_value = "ideal")]
     sensor: SensorKind,
     /// Simulated maneuver time in s (default: simulation.duration_s, 6000 s).
     #[arg(long, value_name = "S")]
@@ -51,23 +51,15 @@ pub struct Args {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         let mut scenario = ctx.scenario_for(self.duration)?;
         if self.inner_only {
-            use heliotwist::control::designs::ControllerKind;
-            match scenario.controller.kind {
-                ControllerKind::SmithThesis => scenario.controller.outer_gain = 0.0,
-                ControllerKind::WaveAbsorbing => scenario.controller.wave_gain_fraction = 0.0,
-                other => {
-                    return Err(super::UsageError(format!(
-                        "--inner-only applies to smith-thesis and wave-absorbing, not controller.kind = \"{}\"",
-                        other.name()
-                    ))
-                    .into())
-                }
-            }
+            scenario
+                .switch_outer_loop_off()
+                .map_err(|e| super::UsageError(format!("--inner-only: {e}")))?;
         }
-        let choice = SensorChoice::new(self.sensor, self.seed, self.drop_frames)?;
+        let choice = SensorChoice::new(self.sensor, self.seed, self.drop_frames)
+            .map_err(|e| super::flag_error("--drop-frames", e))?;
         let recorder = match (&self.rrd, self.spawn) {
             (Some(path), _) => Some(Recorder::to_file(path)?),
             (None, true) => Some(Recorder::spawn()?),

@@ -52,7 +52,7 @@ enum Action {
 
 impl Args {
     /// Run the command.
-    pub fn run(self, ctx: &Context) -> anyhow::Result<()> {
+    pub fn run(self, ctx: &Context) -> super::CmdResult {
         match self.action {
             Some(Action::Merge { dirs, out }) => {
                 let n = merge(&dirs, &out)?;
@@ -77,7 +77,12 @@ impl Args {
                     .into());
                 };
                 let plan = Plan::load(&plan_path, &ctx.scenario()?)?;
-                let shard = self.shard.as_deref().map(Shard::parse).transpose()?;
+                let shard = self
+                    .shard
+                    .as_deref()
+                    .map(Shard::parse)
+                    .transpose()
+                    .map_err(|e| super::UsageError(format!("--shard: {e}")))?;
                 let bar = progress_bar(true, plan.len() as u64, "cases");
                 let summary = run_sweep(
                     &plan,
