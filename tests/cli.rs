@@ -381,9 +381,16 @@ fn simulate_json_keys_and_csv() {
         "avg_power_w",
         "peak_friction_torque_nm",
         "peak_root_torque_nm",
+        "mode_damping_ratios",
+        "settling_time_revs",
+        "free_decay_settling_time_revs",
+        "root_offset_per_bias",
+        "faults",
     ] {
         assert!(v.get(key).is_some(), "{key} missing");
     }
+    assert_eq!(v["mode_damping_ratios"].as_array().map(Vec::len), Some(6));
+    assert_eq!(v["faults"]["frames_lost"], 0);
     assert_eq!(v["sensor"], "ideal");
     let text = std::fs::read_to_string(&csv).expect("csv");
     assert_eq!(text.lines().count(), 602); // header + 0..=600 s

@@ -7,6 +7,7 @@
 
 use serde::Serialize;
 
+pub use super::settling::{settling_time_s, static_tip_per_root_pitch};
 use super::simulate::{simulate, simulate_with_law, SensorChoice, SimulationRun};
 use super::ExperimentError;
 use crate::actuator::StictionKind;
@@ -92,54 +93,10 @@ pub fn case(base: &Scenario, kind: ControllerKind, friction: StictionKind) -> Sc
 /// Thesis Table 1.3: Guerrant's K_p and K_ff for the collective maneuver (N m/rad).
 pub const GUERRANT_COLLECTIVE_NM_PER_RAD: f64 = 2.62e-5;
 
-/// When the tip twist enters and stays within `fraction` of `target` (s from the start); None if it
-/// is outside at the end of the record.
-pub fn settling_time_s(rec: &Record, target: f64, fraction: f64) -> Option<f64> {
-    let band = fraction * target.abs();
-    let last_out = rec
-        .t_s
-        .iter()
-        .zip(&rec.theta_tip_rad)
-        .rposition(|(_, tip)| (tip - target).abs() > band);
-    match last_out {
-        None => rec.t_s.first().copied(),
-        Some(i) if i + 1 >= rec.t_s.len() => None,
-        Some(i) => Some(rec.t_s[i + 1]),
-    }
-}
-
-/// The tip's static twist per radian of root pitch: `K theta = 0` on rungs 2..N+1 with theta_1 = 1.
-pub fn static_tip_per_root_pitch(ladder: &crate::blade::LadderModel) -> f64 {
-    let k = ladder.stiffness();
-    let m = ladder.rungs() - 1;
-    let kk = ladder.clamped_root_stiffness();
-    // The root's pull on rung 2: -k_off[0] theta_1 on the right-hand side.
-    let mut rhs = nalgebra::DVector::zeros(m);
-    rhs[0] = -k.off[0];
-    kk.lu().solve(&rhs).map_or(0.0, |theta| theta[m - 1])
-}
-
-/// One row from a run of `scenario`.
+/// One row from a run of `scenario` (the collective: its report holds the settling after the
+/// ramp to the held pitch).
 fn row(scenario: &Scenario, run: &SimulationRun) -> CompareRow {
     let r = &run.report;
-    let spin = scenario.blade_params().spin_rate_rad_s;
-    let period = 2.0 * std::f64::consts::PI / spin;
-    // The final value: the tip's mean over the last revolution. A root that never got to the
-    // pitch (the tip's final value below 5 % of the static twist the held pitch gives) does not
-    // settle.
-    let rec = &run.records.maneuver;
-    let t_end = rec.t_s.last().copied().unwrap_or(0.0);
-    let tail: Vec<f64> = rec
-        .t_s
-        .iter()
-        .zip(&rec.theta_tip_rad)
-        .filter(|(t, _)| **t >= t_end - period)
-        .map(|(_, y)| *y)
-        .collect();
-    let final_tip = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
-    let static_tip =
-        scenario.reference().amplitude_rad * static_tip_per_root_pitch(&scenario.ladder());
-    let moved = final_tip.abs() >= 0.05 * static_tip.abs();
     CompareRow {
         controller: scenario.controller.kind.name().to_string(),
         friction: r.friction_model.clone(),
@@ -148,10 +105,7 @@ fn row(scenario: &Scenario, run: &SimulationRun) -> CompareRow {
         first_mode_damping_ratio: r.first_mode_damping_ratio,
         second_mode_damping_ratio: r.second_mode_damping_ratio,
         third_mode_damping_ratio: r.third_mode_damping_ratio,
-        settling_time_revs: (r.stable && moved)
-            .then(|| settling_time_s(rec, final_tip, 0.05))
-            .flatten()
-            .map(|t| t / period),
+        settling_time_revs: r.settling_time_revs,
         root_tracking_error_rad: r.summary.root_tracking_error_rad,
         peak_root_torque_nm: r.summary.peak_root_torque_nm,
         avg_power_drawn_w: r.summary.avg_power_drawn_w,
@@ -382,23 +336,4 @@ pub fn robustness(
         }
     }
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A record that leaves the 5 % band for the last time at t = 3 settles at the next sample; one
-    /// that ends outside does not settle.
-    #[test]
-    fn settling_time_from_the_last_excursion() {
-        let mut rec = Record {
-            t_s: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
-            theta_tip_rad: vec![0.0, 1.2, 0.9, 1.06, 1.01, 0.99],
-            ..Default::default()
-        };
-        assert_eq!(settling_time_s(&rec, 1.0, 0.05), Some(4.0));
-        rec.theta_tip_rad[5] = 1.2;
-        assert_eq!(settling_time_s(&rec, 1.0, 0.05), None);
-    }
 }

@@ -11,6 +11,8 @@ pub mod compare;
 pub mod dataset;
 pub mod demo;
 pub mod frame;
+pub mod report;
+pub mod settling;
 pub mod simulate;
 pub mod sweep;
 

@@ -1,99 +1,25 @@
 //! `heliotwist simulate`: a maneuver run and a free-decay run with the chosen sensor, summarised
 //! with the figures of thesis Section 3.2-3.3.
 
-use serde::Serialize;
-
+pub use super::report::{ImageSummary, SimulationReport};
+use super::settling::{
+    decay_grows, free_decay_settling_s, held_pitch_settling_s, pick_blade_modes,
+    static_tip_per_root_pitch, REPORTED_MODES,
+};
 use super::ExperimentError;
 use crate::control::law::RootLaw;
+use crate::control::ManeuverKind;
 use crate::scenario::FreeDecayStart;
 use crate::scenario::Scenario;
+use crate::sensing::faults::{FaultStats, FaultyLink};
 use crate::sensing::image::{FrameHook, FrameRecord, ImageSensor};
 use crate::sensing::{Sensor, SensorKind};
 use crate::sim::damping::{envelope_fit, EnvelopeFit};
 use crate::sim::identify::{era_modes, EraOptions, IdentifiedMode};
 use crate::sim::{
-    loop_is_linear, run, summarise, ClosedLoop, Record, RunOutput, RunSummary, SensorStats,
-    SimError, SimulationRecords,
+    loop_is_linear, run, summarise, ClosedLoop, Record, RunOutput, SimError, SimulationRecords,
 };
 use crate::validate::{check_range, InvalidValue};
-
-/// Everything `simulate --json` prints.
-#[derive(Debug, Clone, Serialize)]
-pub struct SimulationReport {
-    /// Sensor name.
-    pub sensor: String,
-    /// Simulated maneuver time (s).
-    pub duration_s: f64,
-    /// Integration step (s).
-    pub step_s: f64,
-    /// Whether the outer loop is on (outer gain > 0).
-    pub outer_loop: bool,
-    /// False when a run diverged, the free decay grew, or the linearised loop has an unstable
-    /// eigenvalue; the damping figures are then null.
-    pub stable: bool,
-    /// Why the run is not stable, or what else the reader should know.
-    pub warnings: Vec<String>,
-    /// The root's friction law (`saturated-viscous`, `lugre`).
-    pub friction_model: String,
-    /// The inner loop's friction compensation (`none`, `integral`, `observer`, `dither`).
-    pub friction_compensation: String,
-    /// Share of the maneuver during which the root was stuck (0 to 1).
-    pub stick_fraction: f64,
-    /// Maneuver figures.
-    #[serde(flatten)]
-    pub summary: RunSummary,
-    /// How the free decay started (`first-mode` or `tip-twist`).
-    pub free_decay_start: String,
-    /// First-mode damping ratio from the free-decay record: the envelope fit of theta_tip after a
-    /// first-mode start, the ERA's lowest identified mode after a tip-twist start; null if neither
-    /// could be made.
-    pub first_mode_damping_ratio: Option<f64>,
-    /// Second mode's damping ratio, identified by ERA from the free decay's root, station and tip
-    /// twist; null when ERA does not see a second mode.
-    pub second_mode_damping_ratio: Option<f64>,
-    /// Third mode's damping ratio (ERA).
-    pub third_mode_damping_ratio: Option<f64>,
-    /// Every mode ERA identified in the free decay (frequency order); the first, second and third
-    /// mode figures are the strongest of these near the blade's clamped-root modes.
-    pub identified_modes: Vec<IdentifiedMode>,
-    /// First-mode damping ratio from the linearised closed loop's eigenvalues; null when the loop is
-    /// not linear (quantised or sampled sensor, LuGre friction).
-    pub first_mode_damping_ratio_eig: Option<f64>,
-    /// First-mode frequency (cycles per rev), from the free decay.
-    pub first_mode_freq_per_rev: Option<f64>,
-    /// The mode `first_mode_damping_ratio_eig` belongs to: the linearised loop's oscillatory
-    /// eigenvalue of lowest frequency (cycles per rev).
-    pub first_mode_eig_freq_per_rev: Option<f64>,
-    /// Eigenvalues of the linearised loop with a positive real part (any mode).
-    pub unstable_eigen_modes: usize,
-    /// Details of the envelope fit.
-    pub free_decay: Option<EnvelopeFit>,
-    /// Sensor counters over the maneuver run.
-    pub sensor_stats: SensorStats,
-    /// Image sensing figures (maneuver and free decay together), with the image sensor only.
-    #[serde(flatten)]
-    pub image: Option<ImageSummary>,
-}
-
-/// Image-in-the-loop figures: frames, invalid frames, measurement error and per-stage time.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ImageSummary {
-    /// Camera samples (frames) in both runs.
-    pub frames: usize,
-    /// Frames without a valid measurement (the loop held the last valid value).
-    pub invalid_frames: usize,
-    /// Of those, lost to the injected frame drop.
-    pub dropped_frames: usize,
-    /// RMS of the estimate against the true differential twist over the valid frames (deg).
-    pub measurement_rms_error_deg: f64,
-    /// Mean time to render a frame (ms).
-    pub render_ms_per_frame: f64,
-    /// Mean time to measure a frame (ms).
-    pub measure_ms_per_frame: f64,
-    /// Mean time of the control (integration) per frame: the runs' wall time less render and
-    /// measure (ms). The maneuver and the free decay run in parallel, so the wall clock is shorter.
-    pub control_ms_per_frame: f64,
-}
 
 /// Which sensor closes the outer loop, with the image sensor's seed and frame loss.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -195,19 +121,23 @@ pub fn simulate_with_law(
         Some(law) => scenario.closed_loop_with_law(law.clone()),
         None => scenario.closed_loop(),
     };
-    let (report, records, images) = match choice {
-        SensorChoice::Ideal => {
-            let (mut a, mut b) = (scenario.ideal_sensor(), scenario.ideal_sensor());
-            return Ok(simulate_with_sensors(
-                scenario, &system, &mut a, &mut b, progress,
-            )?);
-        }
-        SensorChoice::Quantized => {
-            let (mut a, mut b) = (scenario.quantized_sensor(), scenario.quantized_sensor());
-            return Ok(simulate_with_sensors(
-                scenario, &system, &mut a, &mut b, progress,
-            )?);
-        }
+    match choice {
+        SensorChoice::Ideal => Ok(linked(
+            scenario,
+            &system,
+            scenario.ideal_sensor(),
+            scenario.ideal_sensor(),
+            progress,
+        )?
+        .0),
+        SensorChoice::Quantized => Ok(linked(
+            scenario,
+            &system,
+            scenario.quantized_sensor(),
+            scenario.quantized_sensor(),
+            progress,
+        )?
+        .0),
         SensorChoice::Image {
             seed,
             drop_probability,
@@ -215,28 +145,36 @@ pub fn simulate_with_law(
             let mut a = scenario.image_sensor(seed, drop_probability)?;
             let rate = scenario.sensing.camera_rate_hz;
             let frames_a = (scenario.simulation.duration_s * rate).ceil() as u64 + 1;
-            let mut b = a.fresh(seed + frames_a);
+            let b = a.fresh(seed + frames_a);
             if let Some((h, every)) = hook {
                 a = a.with_hook_every(h, every);
             }
-            let SimulationRun {
-                report: mut r,
-                records: rec,
-                ..
-            } = simulate_with_sensors(scenario, &system, &mut a, &mut b, progress)?;
-            r.image = Some(image_summary(&a, &b, &rec));
-            let images = ImageRecords {
-                maneuver: std::mem::take(&mut a.records),
-                free_decay: std::mem::take(&mut b.records),
+            let (mut run, mut a, mut b) = linked(scenario, &system, a, b, progress)?;
+            run.report.image = Some(image_summary(&a.inner, &b.inner, &run.records));
+            run.images = ImageRecords {
+                maneuver: std::mem::take(&mut a.inner.records),
+                free_decay: std::mem::take(&mut b.inner.records),
             };
-            (r, rec, images)
+            Ok(run)
         }
-    };
-    Ok(SimulationRun {
-        report,
-        records,
-        images,
-    })
+    }
+}
+
+/// [`simulate_with_sensors`] with each sensor behind the scenario's camera-pipeline faults
+/// (`Scenario::faults`: the maneuver's, and the free decay's without the outage), the maneuver's
+/// fault counters in the report, and the links back (their sensors hold the image records).
+fn linked<A: Sensor, B: Sensor + Send>(
+    scenario: &Scenario,
+    system: &ClosedLoop,
+    maneuver_sensor: A,
+    decay_sensor: B,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(SimulationRun, FaultyLink<A>, FaultyLink<B>), SimError> {
+    let mut a = FaultyLink::new(maneuver_sensor, scenario.faults(0));
+    let mut b = FaultyLink::new(decay_sensor, scenario.faults(1));
+    let mut run = simulate_with_sensors(scenario, system, &mut a, &mut b, progress)?;
+    run.report.faults = a.stats;
+    Ok((run, a, b))
 }
 
 /// The image figures of the two runs together.
@@ -295,6 +233,17 @@ pub fn simulate_with_sensors(
     let eig = (linear && stable)
         .then(|| system.first_mode_damping_eig())
         .flatten();
+    let period = 2.0 * std::f64::consts::PI / spin;
+    let held = scenario.maneuver.kind == ManeuverKind::Collective;
+    let static_tip = reference.amplitude_rad * static_tip_per_root_pitch(&system.ladder);
+    let settling_time_revs = (stable && held)
+        .then(|| held_pitch_settling_s(&maneuver_run.record, period, static_tip))
+        .flatten()
+        .map(|t| t / period);
+    let free_decay_settling_time_revs = stable
+        .then(|| free_decay_settling_s(&free_decay))
+        .flatten()
+        .map(|t| t / period);
     let (maneuver, stats) = (maneuver_run.record, maneuver_run.stats);
     Ok(SimulationRun {
         report: SimulationReport {
@@ -315,6 +264,10 @@ pub fn simulate_with_sensors(
             first_mode_damping_ratio: decay.first.filter(|_| stable),
             second_mode_damping_ratio: decay.second.filter(|_| stable),
             third_mode_damping_ratio: decay.third.filter(|_| stable),
+            mode_damping_ratios: decay.modes.iter().map(|z| z.filter(|_| stable)).collect(),
+            settling_time_revs,
+            free_decay_settling_time_revs,
+            root_offset_per_bias: system.root_offset_per_bias(),
             first_mode_damping_ratio_eig: eig,
             first_mode_freq_per_rev: decay.first_freq_per_rev.filter(|_| stable),
             identified_modes: decay.identified.into_iter().filter(|_| stable).collect(),
@@ -322,6 +275,7 @@ pub fn simulate_with_sensors(
             unstable_eigen_modes,
             free_decay: decay.fit.filter(|_| stable),
             sensor_stats: stats,
+            faults: FaultStats::default(),
             image: None,
         },
         records: SimulationRecords {
@@ -409,6 +363,8 @@ struct DecayFigures {
     first: Option<f64>,
     second: Option<f64>,
     third: Option<f64>,
+    /// Blade modes 1 to [`REPORTED_MODES`] (ERA).
+    modes: Vec<Option<f64>>,
     first_freq_per_rev: Option<f64>,
 }
 
@@ -465,96 +421,8 @@ fn free_decay_figures(
         first,
         second: zeta(1),
         third: zeta(2),
+        modes: (0..REPORTED_MODES).map(zeta).collect(),
         first_freq_per_rev,
-    }
-}
-
-/// The first three blade modes among ERA's: mode k is the strongest identified mode whose frequency
-/// lies in the k-th window between the midpoints of the blade's clamped-root mode frequencies
-/// (the first from 0.6 times the first clamped mode). Controller modes and stick-slip artefacts lie
-/// outside or are weaker; a window with no mode gives None.
-fn pick_blade_modes(
-    identified: &[IdentifiedMode],
-    ladder: &crate::blade::LadderModel,
-) -> Vec<Option<IdentifiedMode>> {
-    let Ok(clamped) = ladder.clamped_root_modes(4) else {
-        return vec![None; 3];
-    };
-    let w: Vec<f64> = clamped.iter().map(|m| m.omega_rad_s).collect();
-    (0..3.min(w.len()))
-        .map(|k| {
-            let lo = if k == 0 {
-                0.6 * w[0]
-            } else {
-                0.5 * (w[k - 1] + w[k])
-            };
-            let hi = w
-                .get(k + 1)
-                .map_or(f64::INFINITY, |next| 0.5 * (w[k] + next));
-            identified
-                .iter()
-                .filter(|m| m.freq_rad_s >= lo && m.freq_rad_s < hi)
-                .max_by(|a, b| a.relative_amplitude.total_cmp(&b.relative_amplitude))
-                .copied()
-        })
-        .collect()
-}
-
-/// Whether a free decay grows: the largest |tip twist| over its last quarter above 1.5 times that
-/// over its first (a stable decay, however lightly damped, only shrinks; 1.5 leaves room for a
-/// quantised or image-sensed loop's bounded limit cycle).
-fn decay_grows(tip_rad: &[f64]) -> bool {
-    let q = tip_rad.len() / 4;
-    if q == 0 {
-        return false;
-    }
-    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    let (first, last) = (peak(&tip_rad[..q]), peak(&tip_rad[tip_rad.len() - q..]));
-    last.is_nan() || last > 1.5 * first
-}
-
-impl SimulationReport {
-    /// A readable summary.
-    pub fn to_table(&self) -> String {
-        let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.5} %", 100.0 * z));
-        let image = self.image.map_or(String::new(), |i| {
-            format!(
-                "image sensing: {} frames, {} invalid ({} dropped), measurement RMS error {:.4} deg; per frame: render {:.2} ms, measure {:.2} ms, control {:.2} ms\n",
-                i.frames, i.invalid_frames, i.dropped_frames, i.measurement_rms_error_deg, i.render_ms_per_frame, i.measure_ms_per_frame, i.control_ms_per_frame
-            )
-        });
-        let warnings: String = self
-            .warnings
-            .iter()
-            .map(|w| format!("UNSTABLE: {w}\n"))
-            .collect();
-        let friction = format!(
-            "friction: {} (compensation: {}), root stuck {:.1} % of the maneuver; peak motor current {:.4} A; power drawn {:.4} W\n",
-            self.friction_model,
-            self.friction_compensation,
-            100.0 * self.stick_fraction,
-            self.summary.peak_motor_current_a,
-            self.summary.avg_power_drawn_w
-        );
-        warnings + &image + &friction + &format!(
-            "sensor: {} ({} loop), {:.0} s simulated, step {} s\n\
-             root tracking error (steady amplitude of theta_ref - theta_1): {:.4} rad\n\
-             first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\
-             average power V I (net): {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
-             sensor samples {}, invalid {}\n",
-            self.sensor,
-            if self.outer_loop { "inner + outer" } else { "inner only" },
-            self.duration_s,
-            self.step_s,
-            self.summary.root_tracking_error_rad,
-            pct(self.first_mode_damping_ratio),
-            pct(self.first_mode_damping_ratio_eig),
-            self.summary.avg_power_w,
-            self.summary.peak_friction_torque_nm,
-            self.summary.peak_root_torque_nm,
-            self.sensor_stats.samples,
-            self.sensor_stats.invalid,
-        )
     }
 }
 

@@ -21,6 +21,7 @@ use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::{Measurer, SigmaMethod};
 use crate::render::noise::SensorNoise;
 use crate::render::Scene;
+use crate::sensing::faults::Faults;
 use crate::sensing::image::{ImageSensor, ImageSensorConfig};
 use crate::sensing::{IdealSensor, QuantizedSensor};
 use crate::sim::{ClosedLoop, RunOptions};
@@ -385,6 +386,22 @@ impl Scenario {
             m.ramp_revs,
             rpm_to_rad_s(self.blade.spin_rate_rpm),
         )
+    }
+
+    /// The camera pipeline's faults of `[faults]` and `[sensing] bias_deg`, for the maneuver
+    /// (`run` 0) or the free decay (`run` 1: the next seed, and no outage).
+    pub fn faults(&self, run: u64) -> Faults {
+        let f = &self.faults;
+        Faults {
+            loss_probability: f.loss_probability,
+            loss_burst_frames: f.loss_burst_frames,
+            outage_start_s: f.outage_start_s,
+            outage_length_s: if run == 0 { f.outage_length_s } else { 0.0 },
+            wrong_frame_probability: f.wrong_frame_probability,
+            wrong_frame_error_rad: f.wrong_frame_error_deg.to_radians(),
+            bias_rad: self.sensing.bias_deg.to_radians(),
+            seed: f.seed.wrapping_add(run),
+        }
     }
 
     /// The maneuver run's options: `simulation.duration_s`, `simulation.step_s`, `sensing.delay_s`.

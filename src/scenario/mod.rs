@@ -1,8 +1,8 @@
 //! The TOML scenario: every physical parameter with its unit, defaults from the thesis, validation.
 //!
 //! A scenario file has the sections `[blade]` (Table 2.1), `[actuator]` (Table 3.1), `[controller]`,
-//! `[maneuver]`, `[sensing]`, `[camera]` (Table 4.1, Eqs. 4.3-4.4), `[geometry]` (Eqs. 4.1-4.2) and
-//! `[simulation]`. Units are in the key names
+//! `[maneuver]`, `[sensing]`, `[camera]` (Table 4.1, Eqs. 4.3-4.4), `[geometry]` (Eqs. 4.1-4.2),
+//! `[render]`, `[faults]` (the camera pipeline's) and `[simulation]`. Units are in the key names
 //! (`span_m`, `spin_rate_rpm`, `damping_n_m2_s_per_rad`). The documented default file is
 //! `scenarios/default.toml`, printed by `heliotwist config --print-default`; a test checks that it
 //! parses to [`Scenario::default`].
@@ -61,6 +61,8 @@ pub struct Scenario {
     pub geometry: GeometrySection,
     /// The synthetic frames' scene and sensor.
     pub render: RenderSection,
+    /// The camera pipeline's faults.
+    pub faults: FaultsSection,
     /// Simulation settings.
     pub simulation: SimulationSection,
     /// Directory that relative paths in the scenario are resolved against (the scenario file's
@@ -80,6 +82,7 @@ impl Default for Scenario {
             camera: CameraSection::default(),
             geometry: GeometrySection::default(),
             render: RenderSection::default(),
+            faults: FaultsSection::default(),
             simulation: SimulationSection::default(),
             base_dir: PathBuf::from("."),
         }

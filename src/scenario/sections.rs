@@ -171,6 +171,32 @@ pub struct SensingSection {
     pub delay_s: f64,
     /// Frame rate of the image sensor (Hz): each frame is rendered and measured.
     pub camera_rate_hz: f64,
+    /// A constant bias on every measurement (deg), whatever the sensor: a camera mount slightly
+    /// off. The report gives the root's static offset it causes (`root_offset_per_bias`).
+    pub bias_deg: f64,
+}
+
+/// `[faults]`: the camera pipeline's faults between the sensor and the loop, for every sensor
+/// (`sensing::faults`). All off by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultsSection {
+    /// Share of frames lost (0 to 1), whatever the sensor (the image sensor's `--drop-frames`
+    /// loses frames of its own besides).
+    pub loss_probability: f64,
+    /// Mean length of a run of lost frames (frames): 0 for independent losses, else at least
+    /// 1 / (1 - loss_probability).
+    pub loss_burst_frames: f64,
+    /// A camera outage: no frame from this time of the maneuver (s)...
+    pub outage_start_s: f64,
+    /// ...for this long (s); 0 for none. The free decay has no outage.
+    pub outage_length_s: f64,
+    /// Share of the frames that arrive whose measurement is valid but off (a glint, a star).
+    pub wrong_frame_probability: f64,
+    /// How far off such a frame is (deg), with a random sign.
+    pub wrong_frame_error_deg: f64,
+    /// Seed of the faults' random stream (the free decay's is the next).
+    pub seed: u64,
 }
 
 /// `[camera]`: the camera model file and its mount at the root (Eqs. 4.3-4.4).
@@ -375,6 +401,21 @@ impl Default for SensingSection {
             sample_rate_hz: 0.0,
             delay_s: 0.0,
             camera_rate_hz: 1.0,
+            bias_deg: 0.0,
+        }
+    }
+}
+
+impl Default for FaultsSection {
+    fn default() -> Self {
+        Self {
+            loss_probability: 0.0,
+            loss_burst_frames: 0.0,
+            outage_start_s: 0.0,
+            outage_length_s: 0.0,
+            wrong_frame_probability: 0.0,
+            wrong_frame_error_deg: 0.5,
+            seed: 1,
         }
     }
 }

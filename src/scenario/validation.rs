@@ -233,6 +233,7 @@ impl Scenario {
         check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
         check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
         check_positive("sensing.camera_rate_hz", self.sensing.camera_rate_hz)?;
+        self.faults(0).validate("faults")?;
         if self.camera.model.trim().is_empty() {
             return Err(InvalidValue::new(
                 "camera.model",

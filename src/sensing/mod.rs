@@ -6,6 +6,7 @@
 //! and, for an invalid measurement, holds the last valid value. The loop is the same whatever the
 //! sensor.
 
+pub mod faults;
 pub mod ideal;
 pub mod image;
 

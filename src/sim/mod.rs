@@ -188,6 +188,21 @@ impl ClosedLoop {
         a + b.column(IN_Y) * cd.transpose()
     }
 
+    /// The root's static angle per unit of a constant bias b on the measurement (rad/rad), from
+    /// the ideal closed loop: `A_cl x + B_y b = 0`, theta_1 = x_1. None when `A_cl` is singular
+    /// (no static equilibrium under a bias: the root walks away). A wave law without its leak
+    /// has one: its integrator holds the measured twist at zero, so the root pitches until the
+    /// static twist it causes cancels the bias.
+    pub fn root_offset_per_bias(&self) -> Option<f64> {
+        let a = self.ideal_closed_loop();
+        let by: DVector<f64> = -self.linear_model().b.column(IN_Y);
+        let lu = a.lu();
+        if !lu.is_invertible() {
+            return None;
+        }
+        lu.solve(&by).map(|x| x[0]).filter(|v| v.is_finite())
+    }
+
     /// Eigenvalues of the ideal closed loop (rad/s), sorted by imaginary part.
     pub fn closed_loop_eigenvalues(&self) -> Vec<Complex<f64>> {
         let mut e: Vec<Complex<f64>> = self

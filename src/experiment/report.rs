@@ -1,0 +1,152 @@
+//! What `heliotwist simulate` reports: [`SimulationReport`] (the `--json` keys) and its table.
+
+use serde::Serialize;
+
+use crate::sensing::faults::FaultStats;
+use crate::sim::damping::EnvelopeFit;
+use crate::sim::identify::IdentifiedMode;
+use crate::sim::{RunSummary, SensorStats};
+
+/// Everything `simulate --json` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationReport {
+    /// Sensor name.
+    pub sensor: String,
+    /// Simulated maneuver time (s).
+    pub duration_s: f64,
+    /// Integration step (s).
+    pub step_s: f64,
+    /// Whether the outer loop is on (outer gain > 0).
+    pub outer_loop: bool,
+    /// False when a run diverged, the free decay grew, or the linearised loop has an unstable
+    /// eigenvalue; the damping figures are then null.
+    pub stable: bool,
+    /// Why the run is not stable, or what else the reader should know.
+    pub warnings: Vec<String>,
+    /// The root's friction law (`saturated-viscous`, `lugre`).
+    pub friction_model: String,
+    /// The inner loop's friction compensation (`none`, `integral`, `observer`, `dither`).
+    pub friction_compensation: String,
+    /// Share of the maneuver during which the root was stuck (0 to 1).
+    pub stick_fraction: f64,
+    /// Maneuver figures.
+    #[serde(flatten)]
+    pub summary: RunSummary,
+    /// How the free decay started (`first-mode` or `tip-twist`).
+    pub free_decay_start: String,
+    /// First-mode damping ratio from the free-decay record: the envelope fit of theta_tip after a
+    /// first-mode start, the ERA's lowest identified mode after a tip-twist start; null if neither
+    /// could be made.
+    pub first_mode_damping_ratio: Option<f64>,
+    /// Second mode's damping ratio, identified by ERA from the free decay's root, station and tip
+    /// twist; null when ERA does not see a second mode.
+    pub second_mode_damping_ratio: Option<f64>,
+    /// Third mode's damping ratio (ERA).
+    pub third_mode_damping_ratio: Option<f64>,
+    /// The damping ratios of blade modes 1 to 6 (ERA on the free decay's root, station and tip
+    /// twist; a mode ERA does not see is null; all null when the loop is not stable). Modes 1-3
+    /// are those of `first_mode_damping_ratio` and the next two after a tip-twist start; after a
+    /// first-mode start the first entry is ERA's, the envelope fit is `first_mode_damping_ratio`.
+    pub mode_damping_ratios: Vec<Option<f64>>,
+    /// Revolutions from the maneuver's start until the tip twist is within 5 % of its final value
+    /// for good: the collective's settling to its held pitch. Null for the sine maneuvers (no held
+    /// pitch), when the root never reached the pitch, when the tip is outside the band at the end,
+    /// or when the loop is not stable.
+    pub settling_time_revs: Option<f64>,
+    /// Revolutions from the free decay's release until the tip twist is within 5 % of its value at
+    /// the release for good (every mode the start excites); null if never, or when not stable.
+    pub free_decay_settling_time_revs: Option<f64>,
+    /// The root's static offset per degree of a constant bias on the measurement (deg/deg), from
+    /// the linearised loop with an ideal sensor: how far a camera mount that is slightly off
+    /// walks the held pitch. Null when the loop has no static equilibrium under a bias (the root
+    /// walks away without bound).
+    pub root_offset_per_bias: Option<f64>,
+    /// Every mode ERA identified in the free decay (frequency order); the first, second and third
+    /// mode figures are the strongest of these near the blade's clamped-root modes.
+    pub identified_modes: Vec<IdentifiedMode>,
+    /// First-mode damping ratio from the linearised closed loop's eigenvalues; null when the loop is
+    /// not linear (quantised or sampled sensor, LuGre friction).
+    pub first_mode_damping_ratio_eig: Option<f64>,
+    /// First-mode frequency (cycles per rev), from the free decay.
+    pub first_mode_freq_per_rev: Option<f64>,
+    /// The mode `first_mode_damping_ratio_eig` belongs to: the linearised loop's oscillatory
+    /// eigenvalue of lowest frequency (cycles per rev).
+    pub first_mode_eig_freq_per_rev: Option<f64>,
+    /// Eigenvalues of the linearised loop with a positive real part (any mode).
+    pub unstable_eigen_modes: usize,
+    /// Details of the envelope fit.
+    pub free_decay: Option<EnvelopeFit>,
+    /// Sensor counters over the maneuver run.
+    pub sensor_stats: SensorStats,
+    /// What the camera pipeline's faults (`[faults]`, `sensing.bias_deg`) did to the maneuver's
+    /// frames.
+    pub faults: FaultStats,
+    /// Image sensing figures (maneuver and free decay together), with the image sensor only.
+    #[serde(flatten)]
+    pub image: Option<ImageSummary>,
+}
+
+/// Image-in-the-loop figures: frames, invalid frames, measurement error and per-stage time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ImageSummary {
+    /// Camera samples (frames) in both runs.
+    pub frames: usize,
+    /// Frames without a valid measurement (the loop held the last valid value).
+    pub invalid_frames: usize,
+    /// Of those, lost to the injected frame drop.
+    pub dropped_frames: usize,
+    /// RMS of the estimate against the true differential twist over the valid frames (deg).
+    pub measurement_rms_error_deg: f64,
+    /// Mean time to render a frame (ms).
+    pub render_ms_per_frame: f64,
+    /// Mean time to measure a frame (ms).
+    pub measure_ms_per_frame: f64,
+    /// Mean time of the control (integration) per frame: the runs' wall time less render and
+    /// measure (ms). The maneuver and the free decay run in parallel, so the wall clock is shorter.
+    pub control_ms_per_frame: f64,
+}
+
+impl SimulationReport {
+    /// A readable summary.
+    pub fn to_table(&self) -> String {
+        let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.5} %", 100.0 * z));
+        let image = self.image.map_or(String::new(), |i| {
+            format!(
+                "image sensing: {} frames, {} invalid ({} dropped), measurement RMS error {:.4} deg; per frame: render {:.2} ms, measure {:.2} ms, control {:.2} ms\n",
+                i.frames, i.invalid_frames, i.dropped_frames, i.measurement_rms_error_deg, i.render_ms_per_frame, i.measure_ms_per_frame, i.control_ms_per_frame
+            )
+        });
+        let warnings: String = self
+            .warnings
+            .iter()
+            .map(|w| format!("UNSTABLE: {w}\n"))
+            .collect();
+        let friction = format!(
+            "friction: {} (compensation: {}), root stuck {:.1} % of the maneuver; peak motor current {:.4} A; power drawn {:.4} W\n",
+            self.friction_model,
+            self.friction_compensation,
+            100.0 * self.stick_fraction,
+            self.summary.peak_motor_current_a,
+            self.summary.avg_power_drawn_w
+        );
+        warnings + &image + &friction + &format!(
+            "sensor: {} ({} loop), {:.0} s simulated, step {} s\n\
+             root tracking error (steady amplitude of theta_ref - theta_1): {:.4} rad\n\
+             first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\
+             average power V I (net): {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
+             sensor samples {}, invalid {}\n",
+            self.sensor,
+            if self.outer_loop { "inner + outer" } else { "inner only" },
+            self.duration_s,
+            self.step_s,
+            self.summary.root_tracking_error_rad,
+            pct(self.first_mode_damping_ratio),
+            pct(self.first_mode_damping_ratio_eig),
+            self.summary.avg_power_w,
+            self.summary.peak_friction_torque_nm,
+            self.summary.peak_root_torque_nm,
+            self.sensor_stats.samples,
+            self.sensor_stats.invalid,
+        )
+    }
+}
