@@ -28,6 +28,7 @@ fn main() {
         density_kg_m3: blade.density_kg_m3,
         spin_rate_rad_s: blade.spin_rate_rad_s,
         span_m: blade.span_m,
+        tip_tension_n_per_m: 0.0,
     };
     let geometry = BladeGeometry {
         elements: 51,

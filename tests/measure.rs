@@ -388,3 +388,68 @@ fn an_untold_edge_scallop_is_rejected_with_its_depth() {
         assert!(z.abs() < 3.5, "{amplitude} deg, no scallop: z = {z}");
     }
 }
+
+/// The scallop test without false alarms (issue 25): a blade coned by its tip mass's tension as
+/// well as the membrane's (`[geometry] coning = "tip-mass"`, 0.58 and 1.74 m at the tip) is
+/// never called scalloped by a measurer that assumes Eq. 4.1 (before the test took the
+/// pattern's smooth part out and became one-sided, the 1.74 m frames were rejected as sagging by
+/// "-0.4 mm", a bulge); told the shape, the measurement is valid within 0.01 deg (measured:
+/// under 3e-4 deg). And edges that bulge between the rungs, which a tensioned edge cannot do,
+/// are no scallop whatever the pattern's size.
+#[test]
+fn the_scallop_test_has_no_false_alarms() {
+    for pressure in [3e-6, 9.08e-6] {
+        let mut told = Scenario::default();
+        told.geometry.solar_pressure_pa = pressure;
+        told.geometry.coning = heliotwist::scenario::ConingShape::TipMass;
+        let mut untold = told.clone();
+        untold.geometry.coning = heliotwist::scenario::ConingShape::Membrane;
+        let (mt, mu) = (
+            told.measurer().expect("measurer"),
+            untold.measurer().expect("measurer"),
+        );
+        for (k, amplitude) in [(0u64, -11f64), (1, 7.0), (2, 25.0)] {
+            let blade = DeformedBlade::from_profile(
+                &told.blade_geometry(),
+                TwistProfile::Cyclic,
+                amplitude.to_radians(),
+            );
+            let truth = blade.twist_at(mt.station_m);
+            let frame = render_frame(
+                &mt.camera,
+                &blade,
+                &told.scene(mt.max_dn, true),
+                mt.station_m,
+                300 + k,
+            );
+            if let Err(r) = mu.measure(&frame, None) {
+                assert!(
+                    !matches!(r.reason, InvalidReason::UntoldScallop { .. }),
+                    "{pressure} Pa, {amplitude} deg: {}",
+                    r.reason
+                );
+            }
+            let m = mt.measure(&frame, None).expect("told: valid");
+            let err = (m.differential_twist_rad - truth).to_degrees();
+            assert!(
+                err.abs() < 0.01,
+                "{pressure} Pa, {amplitude} deg: error {err}"
+            );
+        }
+    }
+    // A bulge of 3 mm: the pattern is strong (|z| far above 5) but points the wrong way.
+    let s = Scenario::default();
+    let m = s.measurer().expect("measurer");
+    let mut scene = s.scene(m.max_dn, true);
+    scene.edge_scallop_m = -3e-3;
+    let blade = DeformedBlade::from_profile(&s.blade_geometry(), TwistProfile::Collective, 0.2);
+    let frame = render_frame(&m.camera, &blade, &scene, m.station_m, 9);
+    match m.measure(&frame, None) {
+        Ok(measured) => assert!(measured.quality.scallop_z.abs() > 5.0),
+        Err(r) => assert!(
+            !matches!(r.reason, InvalidReason::UntoldScallop { .. }),
+            "a bulge: {}",
+            r.reason
+        ),
+    }
+}

@@ -10,6 +10,9 @@
 //! membrane's own centrifugal stress only, so the tip mass does not enter it. With Table 2.1's blade
 //! the tip deflection is `2 ln 2 p_n / (t rho Omega^2) = 3.03e5 m/Pa * p_n`: the thesis's 0.28 m needs
 //! p_n = 9.23e-7 Pa; a perfect reflector facing the Sun at 1 AU feels 9.08e-6 Pa and cones 2.75 m.
+//! With the tip mass's tension as well (`Coning::tip_tension_n_per_m`, `[geometry] coning =
+//! "tip-mass"`) the slope balances the pressure outboard against the whole tension and the tip
+//! is level: 100 g flattens the thesis's 0.28 m to 0.18 m, and 1 AU's 2.75 m to 1.74 m.
 //!
 //! # Twist (Eq. 4.2)
 //!
@@ -22,96 +25,17 @@
 //! cubic through them ([`DeformedBlade::twist_at`]); the dynamics ladder's rung angles reach the
 //! sections linearly in span ([`DeformedBlade::from_rung_angles`]), as in the membrane ladder.
 
-use nalgebra::{Point3, Vector3};
+mod coning;
+
+pub use coning::Coning;
+
+use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
 /// Thesis value of the solar pressure that reproduces its 0.28 m tip deflection (Pa).
 pub const THESIS_SOLAR_PRESSURE_PA: f64 = 9.23e-7;
 /// Radiation pressure on a perfect reflector facing the Sun at 1 AU, 2 * 1361 W/m^2 / c (Pa).
 pub const PHYSICAL_SOLAR_PRESSURE_1AU_PA: f64 = 2.0 * 1361.0 / 299_792_458.0;
-
-/// Coning of the blade under solar pressure (Eq. 4.1).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Coning {
-    /// Normal solar pressure p_n (Pa); zero for a flat blade.
-    pub solar_pressure_pa: f64,
-    /// Membrane thickness t (m).
-    pub thickness_m: f64,
-    /// Membrane density rho (kg/m^3).
-    pub density_kg_m3: f64,
-    /// Spin rate Omega (rad/s).
-    pub spin_rate_rad_s: f64,
-    /// Blade span R (m).
-    pub span_m: f64,
-}
-
-impl Coning {
-    fn scale_m(&self) -> f64 {
-        2.0 * self.solar_pressure_pa
-            / (self.thickness_m * self.density_kg_m3 * self.spin_rate_rad_s.powi(2))
-    }
-
-    /// Local coning slope beta(r) = dw/dr (rad).
-    pub fn slope_rad(&self, r_m: f64) -> f64 {
-        self.scale_m() / (self.span_m + r_m)
-    }
-
-    /// Flapwise deflection w(r) away from the camera (m), w(0) = 0.
-    pub fn deflection_m(&self, r_m: f64) -> f64 {
-        self.scale_m() * ((self.span_m + r_m) / self.span_m).ln()
-    }
-
-    /// The blade-frame point at span `r_m`, chordwise coordinate `s_m` (+c/2 leading edge), of a
-    /// section twisted by `theta_rad` about the coned span axis (Eq. 4.2 applied locally).
-    #[inline]
-    pub fn section_point(&self, r_m: f64, s_m: f64, theta_rad: f64) -> Point3<f64> {
-        let (centre, normal, _) = self.centre_and_normal(r_m);
-        let (sin_t, cos_t) = theta_rad.sin_cos();
-        centre + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t)
-    }
-
-    /// The coned centreline's point (0, r, -w) at span `r_m`, the unit normal toward the camera
-    /// side (0, w', 1) / |.| (the tangent is (0, 1, -w')), and the slope w'.
-    #[inline]
-    fn centre_and_normal(&self, r_m: f64) -> (Point3<f64>, Vector3<f64>, f64) {
-        let w = self.deflection_m(r_m);
-        let slope = self.slope_rad(r_m);
-        let normal = Vector3::new(0.0, slope, 1.0).normalize();
-        (Point3::new(0.0, r_m, -w), normal, slope)
-    }
-
-    /// [`Coning::section_point`] and its derivatives: per radian of the section's twist, and per
-    /// pascal of solar pressure (the coning's scale grows linearly with it).
-    #[inline]
-    pub fn section_point_with_derivatives(
-        &self,
-        r_m: f64,
-        s_m: f64,
-        theta_rad: f64,
-    ) -> (Point3<f64>, Vector3<f64>, Vector3<f64>) {
-        let (centre, normal, slope) = self.centre_and_normal(r_m);
-        let (sin_t, cos_t) = theta_rad.sin_cos();
-        let point = centre + Vector3::x() * (s_m * cos_t) - normal * (s_m * sin_t);
-        let grow = 1.0 + slope * slope;
-        let per_theta = -Vector3::x() * (s_m * sin_t) - normal * (s_m * cos_t);
-        // d scale / d pressure; the deflection is scale x ln((R + r) / R), the slope
-        // scale / (R + r), and the unit normal (0, slope, 1) / sqrt(1 + slope^2) turns by
-        // (0, 1, -slope) / (1 + slope^2)^(3/2) per unit of slope.
-        let scale_per_pa =
-            2.0 / (self.thickness_m * self.density_kg_m3 * self.spin_rate_rad_s.powi(2));
-        let sum = self.span_m + r_m;
-        let normal_per_slope = Vector3::new(0.0, 1.0, -slope) / (grow * grow.sqrt());
-        let per_pa = (Vector3::new(0.0, 0.0, -((sum / self.span_m).ln()))
-            - normal_per_slope * (s_m * sin_t / sum))
-            * scale_per_pa;
-        (point, per_theta, per_pa)
-    }
-
-    /// Deflection at the tip (m).
-    pub fn tip_deflection_m(&self) -> f64 {
-        self.deflection_m(self.span_m)
-    }
-}
 
 /// Static differential-twist profiles along the span, in the spirit of thesis Fig. 4.4, as functions
 /// of `xi = r / R` with amplitude `A` (the twist at the profile's peak).
@@ -363,82 +287,8 @@ fn interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::coning::tests::thesis_coning;
     use super::*;
-
-    /// The section point's derivatives against central differences, at the thesis's coning and
-    /// ten times it (where the normal's turn matters more), both edges, twists to 60 deg: to 1e-8
-    /// relative (the differences' own error at the steps used is ~1e-10).
-    #[test]
-    fn section_derivatives_match_differences() {
-        for p in [9.23e-7, 9.23e-6] {
-            let c = thesis_coning(p);
-            for (r, s, theta) in [
-                (52.6, 0.375, 0.2),
-                (10.0, -0.375, -1.05),
-                (150.0, 0.375, 0.7),
-            ] {
-                let (point, per_theta, per_pa) = c.section_point_with_derivatives(r, s, theta);
-                assert_eq!(point, c.section_point(r, s, theta));
-                let h = 1e-6;
-                let fd_theta = (c.section_point(r, s, theta + h)
-                    - c.section_point(r, s, theta - h))
-                    / (2.0 * h);
-                let dp = p * 1e-4;
-                let (up, down) = (thesis_coning(p + dp), thesis_coning(p - dp));
-                let fd_pa =
-                    (up.section_point(r, s, theta) - down.section_point(r, s, theta)) / (2.0 * dp);
-                assert!(
-                    (per_theta - fd_theta).norm() < 1e-8 * fd_theta.norm(),
-                    "{per_theta:?} {fd_theta:?}"
-                );
-                assert!(
-                    (per_pa - fd_pa).norm() < 1e-8 * fd_pa.norm(),
-                    "{per_pa:?} {fd_pa:?}"
-                );
-            }
-        }
-    }
-
-    fn thesis_coning(p: f64) -> Coning {
-        Coning {
-            solar_pressure_pa: p,
-            thickness_m: 2.5e-6,
-            density_kg_m3: 1500.0,
-            spin_rate_rad_s: std::f64::consts::PI / 90.0,
-            span_m: 200.0,
-        }
-    }
-
-    /// Eq. 4.1 integrated in closed form vs a numerical (Simpson) integral of the slope, and the
-    /// thesis's 0.28 m at p_n = 9.23e-7 Pa; 2.75 m at the physical 9.08e-6 Pa.
-    #[test]
-    fn coning_deflection() {
-        let c = thesis_coning(THESIS_SOLAR_PRESSURE_PA);
-        let n = 1000;
-        let h = 200.0 / n as f64;
-        let simpson: f64 = (0..=n)
-            .map(|i| {
-                let wgt = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                wgt * c.slope_rad(i as f64 * h)
-            })
-            .sum::<f64>()
-            * h
-            / 3.0;
-        assert!((simpson - c.tip_deflection_m()).abs() < 1e-9);
-        assert!(
-            (c.tip_deflection_m() - 0.28).abs() < 0.001,
-            "{}",
-            c.tip_deflection_m()
-        );
-        let phys = thesis_coning(PHYSICAL_SOLAR_PRESSURE_1AU_PA).tip_deflection_m();
-        assert!((phys - 2.75).abs() < 0.01, "{phys}");
-    }
 
     /// Edges stay a chord apart, and the twist of the section is recovered from them.
     #[test]

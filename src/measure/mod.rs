@@ -32,6 +32,7 @@
 //!     density_kg_m3: 1500.0,
 //!     spin_rate_rad_s: std::f64::consts::PI / 90.0,
 //!     span_m: 200.0,
+//!     tip_tension_n_per_m: 0.0,
 //! };
 //! let geometry = BladeGeometry { elements: 51, chord_m: 0.75, coning };
 //! // A 10 deg collective profile: 10 (2 xi - xi^2) deg, 4.57 deg at the 52.63 m station.
@@ -130,6 +131,7 @@ pub(crate) fn thesis_measurer() -> Measurer {
         density_kg_m3: 1500.0,
         spin_rate_rad_s: std::f64::consts::PI / 90.0,
         span_m: 200.0,
+        tip_tension_n_per_m: 0.0,
     };
     Measurer::new(camera, 0.75, coning, 52.63)
 }

@@ -299,10 +299,13 @@ impl Measurer {
         quality.scallop_z = scallop_z;
         // In order: no scallop between the rungs that the model lacks, the model describes the
         // edges, the station's edges are in sight, the blur is within what the edge locator is
-        // validated for.
+        // validated for. The scallop test is one-sided: a tensioned edge sags, so a pattern that
+        // indicates a bulge (a total depth below zero) is no scallop, whatever its z.
+        let indicated_depth_m = self.config.edge_scallop_m + missing_depth_m;
+        let scallop = scallop_z.abs() > self.config.max_scallop_z && indicated_depth_m >= 0.0;
         let failed = [
-            (scallop_z.abs() > self.config.max_scallop_z).then_some(InvalidReason::UntoldScallop {
-                depth_mm: 1e3 * (self.config.edge_scallop_m + missing_depth_m),
+            scallop.then_some(InvalidReason::UntoldScallop {
+                depth_mm: 1e3 * indicated_depth_m,
                 assumed_mm: 1e3 * self.config.edge_scallop_m,
                 z: scallop_z,
                 max: self.config.max_scallop_z,

@@ -237,6 +237,7 @@ mod tests {
                     density_kg_m3: 1500.0,
                     spin_rate_rad_s: std::f64::consts::PI / 90.0,
                     span_m: 200.0,
+                    tip_tension_n_per_m: 0.0,
                 },
             };
             for profile in [TwistProfile::Collective, TwistProfile::Cyclic] {

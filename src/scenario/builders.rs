@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::{Scenario, ScenarioError};
+use super::{ConingShape, Scenario, ScenarioError};
 use crate::actuator::{
     Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StaticMap, StictionKind,
 };
@@ -56,14 +56,25 @@ impl Scenario {
         LadderModel::new(&self.blade_params())
     }
 
-    /// The coning of Eq. 4.1 for this blade and solar pressure.
+    /// The blade's coning under `[geometry] solar_pressure_pa`, the blade the camera sees and the
+    /// measurement models: Eq. 4.1's (`coning = "membrane"`), or with `coning = "tip-mass"` the
+    /// tip mass's tension too (`m Omega^2 R / c` per metre of chord).
     pub fn coning(&self) -> Coning {
+        let spin_rate_rad_s = rpm_to_rad_s(self.blade.spin_rate_rpm);
+        let tip_tension_n_per_m = match self.geometry.coning {
+            ConingShape::Membrane => 0.0,
+            ConingShape::TipMass => {
+                self.blade.tip_mass_kg * spin_rate_rad_s.powi(2) * self.blade.span_m
+                    / self.blade.chord_m
+            }
+        };
         Coning {
             solar_pressure_pa: self.geometry.solar_pressure_pa,
             thickness_m: self.blade.thickness_m,
             density_kg_m3: self.blade.density_kg_m3,
-            spin_rate_rad_s: rpm_to_rad_s(self.blade.spin_rate_rpm),
+            spin_rate_rad_s,
             span_m: self.blade.span_m,
+            tip_tension_n_per_m,
         }
     }
 

@@ -274,6 +274,21 @@ pub struct GeometrySection {
     pub elements: usize,
     /// Normal solar pressure p_n (Pa) of Eq. 4.1, zero for a flat blade.
     pub solar_pressure_pa: f64,
+    /// The coned shape the camera sees: `membrane` (Eq. 4.1, the membrane's own tension) or
+    /// `tip-mass` (the tip mass's tension too, `Coning::tip_tension_n_per_m`: a level tip). The
+    /// measurement models the same shape.
+    pub coning: ConingShape,
+}
+
+/// Which tension holds the coned blade up (`[geometry] coning`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ConingShape {
+    /// Eq. 4.1: the membrane's own centrifugal tension.
+    #[default]
+    Membrane,
+    /// The membrane's and the tip mass's (`[blade] tip_mass_kg`).
+    TipMass,
 }
 
 /// `[simulation]`: run length and step.
@@ -436,6 +451,7 @@ impl Default for GeometrySection {
         Self {
             elements: 51,
             solar_pressure_pa: crate::geometry::THESIS_SOLAR_PRESSURE_PA,
+            coning: ConingShape::Membrane,
         }
     }
 }
