@@ -93,12 +93,74 @@ pub enum FrameReadError {
         /// Its colour type.
         color: image::ColorType,
     },
+    /// A raw frame that is not the camera's (its length, a value beyond 10 bits).
+    #[error("frame {path}: {error}")]
+    Encoding {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong with it.
+        error: crate::render::encoding::EncodingError,
+    },
+    /// An extension no encoding has.
+    #[error("frame {path}: unknown extension (allowed: {allowed})")]
+    Extension {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The extensions read.
+        allowed: &'static str,
+    },
 }
 
 impl FrameReadError {
     /// A frame file is the user's: every case is theirs to fix.
     pub fn kind(&self) -> crate::validate::ErrorKind {
         crate::validate::ErrorKind::UserInput
+    }
+}
+
+/// Read a frame file as the camera delivers it, by its extension
+/// ([`crate::render::encoding::FrameEncoding`]): a 16-bit grey PNG of the sensor's values (8-bit
+/// grey is taken on the 8-bit scale, as a JPEG), RAW10 packed or in a 16-bit container (no
+/// header: the camera's `width` x `height`), or the camera's 8-bit JPEG, put back on the sensor's
+/// scale of `max_dn`.
+pub fn read_camera_frame(
+    path: &std::path::Path,
+    width: u32,
+    height: u32,
+    max_dn: u16,
+) -> Result<crate::render::Frame, FrameReadError> {
+    use crate::render::encoding::{from_8bit, from_raw16, unpack_raw10, FrameEncoding};
+    let encoding = FrameEncoding::of_path(path).ok_or_else(|| FrameReadError::Extension {
+        path: path.to_path_buf(),
+        allowed: FrameEncoding::EXTENSIONS,
+    })?;
+    let raw = |decode: fn(&[u8], u32, u32) -> Result<_, _>| {
+        let bytes = std::fs::read(path).map_err(|e| FrameReadError::Decode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        decode(&bytes, width, height).map_err(|error| FrameReadError::Encoding {
+            path: path.to_path_buf(),
+            error,
+        })
+    };
+    match encoding {
+        FrameEncoding::Raw10Packed => raw(unpack_raw10),
+        FrameEncoding::Raw10Unpacked => raw(from_raw16),
+        FrameEncoding::Png | FrameEncoding::Jpeg => {
+            let img = image::open(path).map_err(|e| FrameReadError::Decode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+            match img {
+                image::DynamicImage::ImageLuma16(f) => Ok(f),
+                image::DynamicImage::ImageLuma8(f) => Ok(from_8bit(&f, max_dn)),
+                other => Err(FrameReadError::NotGrey {
+                    path: path.to_path_buf(),
+                    color: other.color(),
+                }),
+            }
+        }
     }
 }
 

@@ -27,6 +27,7 @@
 //! 10 bits ([`noise`]). A seed gives the same frame bit for bit. Only a window around the blade is
 //! rendered in full; the rest of the frame is sky, drawn from a table.
 
+pub mod encoding;
 pub mod frame;
 pub mod noise;
 pub mod polygons;

@@ -161,14 +161,58 @@ pub fn write_frame(
     png: &Path,
     json: &Path,
 ) -> Result<(), WriteError> {
+    write_encoded_frame(frame, truth, png, json, &Encoded::Png)
+}
+
+/// How [`write_encoded_frame`] writes the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoded {
+    /// 16-bit grey PNG.
+    Png,
+    /// MIPI RAW10, packed.
+    Raw10Packed,
+    /// RAW10 in a 16-bit little-endian container.
+    Raw10Unpacked,
+    /// The camera's 8-bit JPEG of a `max_dn` sensor at a quality (1 to 100).
+    Jpeg {
+        /// The sensor's largest value.
+        max_dn: u16,
+        /// JPEG quality.
+        quality: u8,
+    },
+}
+
+/// [`write_frame`] in another of the camera's encodings (`render::encoding`).
+pub fn write_encoded_frame(
+    frame: &Frame,
+    truth: &FrameTruth,
+    path: &Path,
+    json: &Path,
+    encoding: &Encoded,
+) -> Result<(), WriteError> {
+    use super::encoding::{encode_jpeg, pack_raw10, to_raw16};
     let err = |path: &Path, message: String| WriteError {
         path: path.to_path_buf(),
         message,
     };
-    let tmp_png = png.with_extension("png.partial");
-    frame
-        .save_with_format(&tmp_png, image::ImageFormat::Png)
-        .map_err(|e| err(png, e.to_string()))?;
+    let png = path;
+    let tmp_png = path.with_extension("frame.partial");
+    match *encoding {
+        Encoded::Png => frame
+            .save_with_format(&tmp_png, image::ImageFormat::Png)
+            .map_err(|e| err(png, e.to_string()))?,
+        Encoded::Raw10Packed => {
+            let bytes = pack_raw10(frame).map_err(|e| err(png, e.to_string()))?;
+            std::fs::write(&tmp_png, bytes).map_err(|e| err(png, e.to_string()))?;
+        }
+        Encoded::Raw10Unpacked => {
+            std::fs::write(&tmp_png, to_raw16(frame)).map_err(|e| err(png, e.to_string()))?
+        }
+        Encoded::Jpeg { max_dn, quality } => {
+            let bytes = encode_jpeg(frame, max_dn, quality).map_err(|e| err(png, e))?;
+            std::fs::write(&tmp_png, bytes).map_err(|e| err(png, e.to_string()))?;
+        }
+    }
     let text = serde_json::to_string_pretty(truth).map_err(|e| err(json, e.to_string()))?;
     let tmp_json = json.with_extension("json.partial");
     std::fs::write(&tmp_json, text).map_err(|e| err(json, e.to_string()))?;

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use heliotwist::measure::calibrate::{CombinedRoll, RollCalibrator, RollEstimate};
-use heliotwist::measure::read_frame;
+use heliotwist::measure::read_camera_frame;
 
 use super::{Context, JsonFlag, UsageError};
 
@@ -39,10 +39,16 @@ impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let s = ctx.scenario()?;
-        let calibrator = RollCalibrator::new(s.mounted_camera()?, s.blade.chord_m, s.coning());
+        let camera = s.mounted_camera()?;
+        let (w, h, max_dn) = (
+            camera.model.width_px,
+            camera.model.height_px,
+            camera.model.max_dn(),
+        );
+        let calibrator = RollCalibrator::new(camera, s.blade.chord_m, s.coning());
         let mut frames = Vec::new();
         for path in &self.frames {
-            let frame = read_frame(path)?;
+            let frame = read_camera_frame(path, w, h, max_dn)?;
             let estimate = calibrator
                 .estimate(&frame)
                 .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use heliotwist::measure::{read_frame, MeasureReport};
+use heliotwist::measure::{read_camera_frame, MeasureReport};
 use heliotwist::render::truth::FrameTruth;
 use heliotwist::viz::rerun_adapter::Recorder;
 
@@ -11,7 +11,8 @@ use super::{Context, JsonFlag, UsageError};
 /// `measure`'s flags.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The frame (16-bit PNG of the sensor's values).
+    /// The frame: 16-bit PNG of the sensor's values, RAW10 (.raw10 packed, .raw/.raw16 in 16 bits;
+    /// the camera file gives the size) or the camera's 8-bit JPEG (.jpg).
     frame: PathBuf,
     /// Its ground truth, to report the error.
     #[arg(long, value_name = "FRAME.json")]
@@ -31,7 +32,13 @@ impl Args {
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let measurer = scenario.measurer()?;
-        let frame = read_frame(&self.frame)?;
+        let model = &measurer.camera.model;
+        let frame = read_camera_frame(
+            &self.frame,
+            model.width_px,
+            model.height_px,
+            measurer.max_dn,
+        )?;
         let truth = match &self.truth {
             Some(p) => {
                 let text = std::fs::read_to_string(p).map_err(|e| {

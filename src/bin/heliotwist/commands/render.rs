@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use heliotwist::experiment::frame::{render_scenario_frame, TwistSource};
 use heliotwist::geometry::TwistProfile;
-use heliotwist::render::truth::write_frame;
+use heliotwist::render::encoding::FrameEncoding;
+use heliotwist::render::truth::{write_encoded_frame, Encoded};
 
 use super::{parse_twist_deg, Context, UsageError};
 
@@ -28,9 +29,13 @@ pub struct Args {
     /// Render without noise (the rounded noiseless signal).
     #[arg(long)]
     no_noise: bool,
-    /// Output frame (16-bit PNG).
+    /// Output frame, encoded by its extension: .png (16-bit), .raw10 (MIPI RAW10, packed),
+    /// .raw or .raw16 (RAW10 in 16-bit little-endian), .jpg (the camera's 8-bit JPEG).
     #[arg(long, value_name = "FRAME.png")]
     out: PathBuf,
+    /// JPEG quality (1 to 100) of a .jpg frame.
+    #[arg(long, value_name = "Q", default_value_t = 90, value_parser = clap::value_parser!(u8).range(1..=100))]
+    jpeg_quality: u8,
     /// Ground-truth JSON (default: FRAME.json beside the frame).
     #[arg(long, value_name = "FRAME.json")]
     truth: Option<PathBuf>,
@@ -44,18 +49,14 @@ impl Args {
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let out = &self.out;
-        if out
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.eq_ignore_ascii_case("png"))
-            != Some(true)
-        {
+        let Some(encoding) = FrameEncoding::of_path(out) else {
             return Err(UsageError(format!(
-                "--out {}: the frame must be a .png file",
-                out.display()
+                "--out {}: the frame's extension names its encoding, one of {}",
+                out.display(),
+                FrameEncoding::EXTENSIONS
             ))
             .into());
-        }
+        };
         let truth_path = self
             .truth
             .clone()
@@ -91,7 +92,16 @@ impl Args {
         let rendered =
             render_scenario_frame(&scenario, &source, self.seed, !self.no_noise, &image_name)
                 .map_err(|e| UsageError(e.to_string()))?;
-        write_frame(&rendered.frame, &rendered.truth, out, &truth_path)
+        let encoded = match encoding {
+            FrameEncoding::Png => Encoded::Png,
+            FrameEncoding::Raw10Packed => Encoded::Raw10Packed,
+            FrameEncoding::Raw10Unpacked => Encoded::Raw10Unpacked,
+            FrameEncoding::Jpeg => Encoded::Jpeg {
+                max_dn: rendered.scene.sensor.max_dn,
+                quality: self.jpeg_quality,
+            },
+        };
+        write_encoded_frame(&rendered.frame, &rendered.truth, out, &truth_path, &encoded)
             .map_err(|e| UsageError(e.to_string()))?;
         if let Some(p) = &self.preview {
             heliotwist::render::preview(&rendered.frame, rendered.scene.sensor.max_dn)
