@@ -78,3 +78,34 @@ fn jpeg_frames_measure_within_two_hundredths_of_a_degree() {
         assert!(err.abs() < 0.02, "{amplitude} deg: {err}");
     }
 }
+
+/// The RGGB mosaic (`[render] color_filter = "rggb"`, the default responses), made mono both ways:
+/// valid and within 0.01 deg, three times the RMS `examples/encoding_table` measures over 100
+/// frames (balanced 0.0033 deg, OpenCV's demosaic 0.0035; largest 0.0094 / 0.0083).
+#[test]
+fn rggb_mosaics_measure_balanced_and_demosaiced() {
+    use heliotwist::measure::mosaic::{to_mono, MosaicMethod};
+    use heliotwist::scenario::ColorFilterKind;
+    let mut s = Scenario::default();
+    s.render.color_filter = ColorFilterKind::Rggb;
+    let m = s.measurer().expect("measurer");
+    let scene = s.scene(m.max_dn, true);
+    for (k, amplitude) in [(0u64, -14f64), (1, 9.0), (2, 26.0)] {
+        let r = rendered(&s, amplitude, 70 + k);
+        for method in [MosaicMethod::Balance, MosaicMethod::OpenCv] {
+            let mono = to_mono(
+                &r.frame,
+                &scene.color_filter,
+                scene.sensor.dark_offset_dn,
+                m.max_dn,
+                method,
+            )
+            .expect("converts");
+            let measured = m.measure(&mono, None).expect("valid");
+            let err = (measured.differential_twist_rad
+                - r.truth.station.true_differential_twist_rad)
+                .to_degrees();
+            assert!(err.abs() < 0.01, "{method:?}, {amplitude} deg: {err}");
+        }
+    }
+}

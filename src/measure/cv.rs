@@ -21,6 +21,11 @@ pub struct CvError {
 }
 
 impl CvError {
+    /// OpenCV failing is the run's, not the user's.
+    pub fn kind(&self) -> crate::validate::ErrorKind {
+        crate::validate::ErrorKind::Run
+    }
+
     fn from_cv(operation: &'static str, e: opencv::Error) -> Self {
         Self {
             operation,
@@ -186,6 +191,31 @@ fn check_window(
         });
     }
     Ok(())
+}
+
+/// OpenCV's demosaicing of a row-major 16-bit RGGB mosaic (red at even rows and columns) to grey:
+/// `cvtColor` with `COLOR_BayerRGGB2GRAY` (each channel interpolated bilinearly, then
+/// 0.299 R + 0.587 G + 0.114 B), on a view of the caller's buffer. Returns the grey samples.
+pub fn demosaic_rggb_to_grey(
+    mosaic: &[u16],
+    width: usize,
+    height: usize,
+) -> Result<Vec<u16>, CvError> {
+    let err = |e| CvError::from_cv("cvtColor", e);
+    if mosaic.len() != width * height || width < 2 || height < 2 {
+        return Err(CvError {
+            operation: "cvtColor",
+            message: format!(
+                "{} samples is not a {width} x {height} mosaic",
+                mosaic.len()
+            ),
+        });
+    }
+    let src = Mat::new_rows_cols_with_data(height as i32, width as i32, mosaic).map_err(err)?;
+    let mut grey = Mat::default();
+    opencv::imgproc::cvt_color(&src, &mut grey, opencv::imgproc::COLOR_BayerRGGB2GRAY, 0)
+        .map_err(err)?;
+    Ok(grey.data_typed::<u16>().map_err(err)?.to_vec())
 }
 
 /// Sobel gradient magnitude of the window (x0, y0, width, height) of a row-major 16-bit frame,

@@ -64,8 +64,9 @@ pub mod sigma;
 // The pipeline that runs the stages in order, and the windowed measurement built on it.
 pub mod pipeline;
 pub mod window;
-// Apart from the pipeline: the camera's roll from an untwisted frame.
+// Apart from the pipeline: the camera's roll from an untwisted frame; a Bayer mosaic made mono.
 pub mod calibrate;
+pub mod mosaic;
 
 pub use estimate::{
     InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,

@@ -5,7 +5,7 @@ use super::noise::{counter_bits, normal_from_bits, Rng, SensorNoise};
 use super::polygons::{grow_bounds, polygons, EMPTY_BOUNDS};
 use super::psf::{blur_sparse, Sparse};
 use super::raster::Coverage;
-use super::scene::{Scene, SignalWindow};
+use super::scene::{ColorFilter, Scene, SignalWindow};
 use crate::camera::MountedCamera;
 use crate::geometry::DeformedBlade;
 
@@ -533,6 +533,11 @@ fn put_signal(
 ) {
     let sensor = scene.sensor;
     let i = v * w + u;
+    // The colour filter's response at the pixel (1 for a mono sensor: the same arithmetic).
+    let signal = match scene.color_filter {
+        ColorFilter::Mono => signal,
+        filter => signal * filter.gain(u, v),
+    };
     data[i] = if scene.noise {
         sensor.sample_with(
             signal,

@@ -35,6 +35,44 @@ pub struct Scene {
     pub sensor: SensorNoise,
     /// Whether to add noise (false: the noiseless signal, rounded).
     pub noise: bool,
+    /// The colour filter over the pixels (none in truth files written before it existed).
+    #[serde(default)]
+    pub color_filter: ColorFilter,
+}
+
+/// The colour filter over the sensor's pixels: none, or the NanoCam C1U's RGGB Bayer mosaic (red
+/// at even rows and columns, blue at odd rows and columns, green between), each channel's
+/// response to the scene's light relative to the monochrome sensor's.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", tag = "kind")]
+pub enum ColorFilter {
+    /// A monochrome sensor: every pixel responds as `[render]`'s rates say.
+    #[default]
+    Mono,
+    /// An RGGB mosaic with per-channel responses.
+    Rggb {
+        /// Red's response (relative).
+        red: f64,
+        /// Green's.
+        green: f64,
+        /// Blue's.
+        blue: f64,
+    },
+}
+
+impl ColorFilter {
+    /// The response of pixel (u, v) (column, row).
+    #[inline]
+    pub fn gain(&self, u: usize, v: usize) -> f64 {
+        match *self {
+            Self::Mono => 1.0,
+            Self::Rggb { red, green, blue } => match (v % 2, u % 2) {
+                (0, 0) => red,
+                (1, 1) => blue,
+                _ => green,
+            },
+        }
+    }
 }
 
 impl Scene {
@@ -65,6 +103,7 @@ impl Scene {
             stars: 0,
             star_dn: 400.0,
             psf_sigma_px: 0.5,
+            color_filter: ColorFilter::Mono,
             sensor: SensorNoise {
                 gain_e_per_dn: 10.0,
                 read_noise_dn: 2.0,

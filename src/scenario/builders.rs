@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::{ConingShape, Scenario, ScenarioError};
+use super::{ColorFilterKind, ConingShape, Scenario, ScenarioError};
 use crate::actuator::{
     Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StaticMap, StictionKind,
 };
@@ -20,11 +20,13 @@ use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Ref
 use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::{Measurer, SigmaMethod};
 use crate::render::noise::SensorNoise;
+use crate::render::scene::ColorFilter;
 use crate::render::Scene;
 use crate::sensing::faults::Faults;
 use crate::sensing::image::{ImageSensor, ImageSensorConfig};
 use crate::sensing::{IdealSensor, QuantizedSensor};
 use crate::sim::{ClosedLoop, RunOptions};
+use crate::validate::InvalidValue;
 
 impl Scenario {
     /// The blade parameters in SI units for [`crate::blade::LadderModel`].
@@ -142,6 +144,14 @@ impl Scenario {
                 max_dn,
             },
             noise,
+            color_filter: match r.color_filter {
+                ColorFilterKind::Mono => ColorFilter::Mono,
+                ColorFilterKind::Rggb => ColorFilter::Rggb {
+                    red: r.red_response,
+                    green: r.green_response,
+                    blue: r.blue_response,
+                },
+            },
         }
     }
 
@@ -177,6 +187,15 @@ impl Scenario {
         seed: u64,
         drop_probability: f64,
     ) -> Result<ImageSensor<'static>, ScenarioError> {
+        if self.render.color_filter != ColorFilterKind::Mono {
+            // The loop's windowed render-and-measure has no mosaic step yet.
+            return Err(InvalidValue::new(
+                "render.color_filter",
+                "rggb",
+                "mono for the image sensor in the closed loop (render and measure take rggb)",
+            )
+            .into());
+        }
         let measurer = self.loop_measurer()?;
         let scene = self.scene(measurer.max_dn, true);
         Ok(ImageSensor::new(

@@ -243,6 +243,26 @@ pub struct RenderSection {
     pub read_noise_dn: f64,
     /// Dark offset (DN).
     pub dark_offset_dn: f64,
+    /// The colour filter over the pixels: `mono`, or `rggb` (the NanoCam C1U's Bayer mosaic,
+    /// with the responses below; `measure` balances or demosaics it).
+    pub color_filter: ColorFilterKind,
+    /// `rggb`: the red pixels' response relative to a monochrome pixel's (0 to 1].
+    pub red_response: f64,
+    /// `rggb`: the green pixels' response.
+    pub green_response: f64,
+    /// `rggb`: the blue pixels' response.
+    pub blue_response: f64,
+}
+
+/// `[render] color_filter`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorFilterKind {
+    /// A monochrome sensor.
+    #[default]
+    Mono,
+    /// An RGGB Bayer mosaic.
+    Rggb,
 }
 
 impl Default for RenderSection {
@@ -262,6 +282,10 @@ impl Default for RenderSection {
             gain_e_per_dn: s.sensor.gain_e_per_dn,
             read_noise_dn: s.sensor.read_noise_dn,
             dark_offset_dn: s.sensor.dark_offset_dn,
+            color_filter: ColorFilterKind::Mono,
+            red_response: 0.40,
+            green_response: 0.50,
+            blue_response: 0.35,
         }
     }
 }

@@ -287,6 +287,13 @@ impl Scenario {
         }
         check_non_negative("render.star_dn", r.star_dn)?;
         check_non_negative("render.psf_sigma_px", r.psf_sigma_px)?;
+        for (key, value) in [
+            ("render.red_response", r.red_response),
+            ("render.green_response", r.green_response),
+            ("render.blue_response", r.blue_response),
+        ] {
+            check_range(key, value, 1e-3, 1.0, "(relative to a monochrome pixel)")?;
+        }
         if r.psf_sigma_px > 10.0 {
             return Err(InvalidValue::new(
                 "render.psf_sigma_px",

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use heliotwist::measure::mosaic::{to_mono, MosaicMethod};
 use heliotwist::measure::{read_camera_frame, MeasureReport};
 use heliotwist::render::truth::FrameTruth;
 use heliotwist::viz::rerun_adapter::Recorder;
@@ -25,6 +26,10 @@ pub struct Args {
     /// Also measure every rung of the dynamics model in view (the twist along the whole span).
     #[arg(long)]
     all_stations: bool,
+    /// With `[render] color_filter = "rggb"`: how the mosaic is made monochrome, `balance` (each
+    /// pixel by its channel's response) or `opencv` (OpenCV's demosaicing to grey).
+    #[arg(long, value_parser = super::named::<MosaicMethod>(), default_value = "balance")]
+    demosaic: MosaicMethod,
 }
 
 impl Args {
@@ -38,6 +43,14 @@ impl Args {
             model.width_px,
             model.height_px,
             measurer.max_dn,
+        )?;
+        let scene = scenario.scene(measurer.max_dn, true);
+        let frame = to_mono(
+            &frame,
+            &scene.color_filter,
+            scene.sensor.dark_offset_dn,
+            measurer.max_dn,
+            self.demosaic,
         )?;
         let truth = match &self.truth {
             Some(p) => {

@@ -117,6 +117,7 @@ from_library!(
     heliotwist::sim::SimError,
     heliotwist::sim::record::CsvError,
     heliotwist::blade::BladeError,
+    heliotwist::measure::cv::CvError,
 );
 
 /// Errors of the run itself: I/O, serialisation, and whatever the CLI wrapped with context.
