@@ -125,3 +125,51 @@ fn free_decay_settling_follows_the_first_modes_envelope() {
         "{got} revs against {expected_revs} (a period is {period_revs} revs)"
     );
 }
+
+/// A delay that is not a whole number of steps (0.33 s at 0.05 s steps, a 1 Hz sensor) reaches
+/// the loop when it is due: the run agrees with one at 0.01 s steps, where 0.33 s is a whole
+/// number of steps and no step is split, to 3.4e-6 of the tip's excursion (2e-5 held; the
+/// reference's mid-step hold is the two runs' only difference, second order in the step);
+/// delivering at the next step instead (0.35 s, what the loop did before) is 8.3e-4 off, 245
+/// times further (30 held).
+#[test]
+fn a_fractional_delay_is_delivered_when_due() {
+    let base = {
+        let mut s = case(
+            &Scenario::default(),
+            ControllerKind::WaveAbsorbing,
+            StictionKind::Off,
+        );
+        s.sensing.sample_rate_hz = 1.0;
+        s.simulation.duration_s = 1500.0;
+        s.simulation.free_decay_duration_s = 10.0;
+        s
+    };
+    let tip = |delay_s: f64, step_s: f64| {
+        let mut s = base.clone();
+        s.sensing.delay_s = delay_s;
+        s.simulation.step_s = step_s;
+        let rec = run(&s).records.maneuver;
+        // The tip at whole seconds.
+        let every = (1.0 / step_s).round() as usize;
+        rec.theta_tip_rad
+            .iter()
+            .step_by(every)
+            .copied()
+            .collect::<Vec<f64>>()
+    };
+    let (coarse, fine, late) = (tip(0.33, 0.05), tip(0.33, 0.01), tip(0.35, 0.01));
+    let scale = fine.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let gap = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / scale
+    };
+    let (split, next_step) = (gap(&coarse, &fine), gap(&late, &fine));
+    assert!(split < 2e-5, "split {split}");
+    assert!(
+        next_step > 30.0 * split,
+        "split {split}, next step {next_step}"
+    );
+}

@@ -20,9 +20,10 @@
 //! enough to resolve the bristle spring. The viscous friction is never explicit. Sticking is the
 //! actuator's to decide: [`stepper`] calls its friction step before and after each sub-step.
 //!
-//! A sensor is sampled at its own rate ([`Sensor::sample_rate_hz`]; every step when it has none),
-//! its measurement delayed by [`RunOptions::delay_s`] and held; an invalid measurement holds the
-//! last valid one and is counted.
+//! A sensor is sampled at its own rate ([`crate::sensing::Sensor::sample_rate_hz`]; every step when it has none),
+//! its measurement delayed by [`RunOptions::delay_s`] (any value: a delivery inside a sub-step
+//! splits it into two exact parts) and held; an invalid measurement holds the last valid one and
+//! is counted.
 
 pub mod compensator;
 pub mod damping;

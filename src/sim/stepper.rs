@@ -121,7 +121,11 @@ pub fn run(
             break;
         }
         for sub in 0..stepper.substeps {
-            stepper.substep(t + sub as f64 * stepper.hs);
+            let ts = t + sub as f64 * stepper.hs;
+            if sub > 0 {
+                stepper.deliver_due(ts);
+            }
+            stepper.substep(ts);
         }
         if stepper.diverged() {
             diverged_at_s = Some(t + h);
@@ -166,6 +170,9 @@ struct Stepper<'a> {
     hs: f64,
     coarse: Discrete,
     fine: Discrete,
+    /// A delay that is not a whole number of sub-steps delivers each measurement at the same
+    /// point inside a sub-step: the two parts' exact discretisations (before, after).
+    partial: Option<(Discrete, Discrete)>,
     /// The saturated viscous law's kinetic limit (N m); None for the laws that never saturate.
     saturation_limit: Option<f64>,
     blade_load: BladeLoad,
@@ -213,6 +220,12 @@ impl<'a> Stepper<'a> {
         };
         let coarse = Discrete::new(system, hs, saturation_limit.is_some());
         let fine = Discrete::new(system, hs / FINE as f64, saturation_limit.is_some());
+        let partial = delivery_offset_s(opts.delay_s, hs).map(|before| {
+            (
+                Discrete::new(system, before, saturation_limit.is_some()),
+                Discrete::new(system, hs - before, saturation_limit.is_some()),
+            )
+        });
         let (k, c) = (system.ladder.stiffness(), system.ladder.damping());
         let x = x0
             .cloned()
@@ -229,6 +242,7 @@ impl<'a> Stepper<'a> {
             hs,
             coarse,
             fine,
+            partial,
             saturation_limit,
             blade_load: BladeLoad {
                 k: [k.diag[0], k.off[0]],
@@ -347,7 +361,11 @@ impl<'a> Stepper<'a> {
         let mut w = std::mem::replace(&mut self.w, DVector::zeros(0));
         let mut next = std::mem::replace(&mut self.tmp, DVector::zeros(0));
         w[IN_CUR] = delivered - linear;
-        self.linear_step(&mut w, &mut next, ts, v);
+        if self.partial.is_some() && self.due_inside(ts) {
+            self.split_step(&mut w, &mut next, ts, v);
+        } else {
+            self.linear_step(&mut w, &mut next, ts, v);
+        }
         let before = RootMotion {
             angle_rad: self.x[0],
             rate_rad_s: v,
@@ -361,6 +379,30 @@ impl<'a> Stepper<'a> {
         let motion = act.end_friction_step(&mut self.friction, before, after, self.hs);
         (self.x[0], self.x[n]) = (motion.angle_rad, motion.rate_rad_s);
         self.comp.advance(v, error, self.hs, delivered != wanted);
+    }
+
+    /// Whether a measurement falls due strictly inside the sub-step from `ts`.
+    fn due_inside(&self, ts: f64) -> bool {
+        self.pending
+            .front()
+            .is_some_and(|(due, _)| *due > ts + 1e-9 && *due < ts + self.hs - 1e-9)
+    }
+
+    /// The sub-step from `ts` in two exact parts around the delivery inside it: the held
+    /// measurement before, the new one after (the current, its clipping and the friction held
+    /// over the whole sub-step as in any other; a saturation switch inside it is located to the
+    /// part, not to a sixteenth).
+    fn split_step(&mut self, w: &mut DVector<f64>, next: &mut DVector<f64>, ts: f64, v: f64) {
+        let Some((first, _)) = &self.partial else {
+            return self.linear_step(w, next, ts, v);
+        };
+        let before_h = first.h;
+        let mut mid = DVector::zeros(self.x.len());
+        self.exact_step(first, &self.x, &mut mid, w, ts, v);
+        self.deliver_due(ts + before_h);
+        if let Some((_, second)) = &self.partial {
+            self.exact_step(second, &mid, next, w, ts + before_h, v);
+        }
     }
 
     /// The kinetic limit when the saturated viscous friction is saturated at root rate `v`.
@@ -421,6 +463,19 @@ impl<'a> Stepper<'a> {
     fn diverged(&self) -> bool {
         !(self.x[0].abs() < DIVERGED_RAD && self.x[self.n - 1].abs() < DIVERGED_RAD)
     }
+}
+
+/// Where inside a sub-step of `hs` a measurement delayed by `delay_s` arrives (s from the
+/// sub-step's start): None when the delay is a whole number of sub-steps (to 1e-6 of one), so
+/// deliveries fall on sub-step boundaries. Samples are taken at step boundaries, so the offset is
+/// the same for every measurement.
+fn delivery_offset_s(delay_s: f64, hs: f64) -> Option<f64> {
+    if !(delay_s > 0.0 && hs > 0.0) {
+        return None;
+    }
+    let substeps = delay_s / hs;
+    let fraction = substeps - substeps.floor();
+    (fraction > 1e-6 && fraction < 1.0 - 1e-6).then_some(fraction * hs)
 }
 
 /// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it): an
