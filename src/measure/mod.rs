@@ -148,38 +148,42 @@ pub fn read_camera_frame(
     match encoding {
         FrameEncoding::Raw10Packed => raw(unpack_raw10),
         FrameEncoding::Raw10Unpacked => raw(from_raw16),
-        FrameEncoding::Png | FrameEncoding::Jpeg => {
-            let img = image::open(path).map_err(|e| FrameReadError::Decode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
-            match img {
-                image::DynamicImage::ImageLuma16(f) => Ok(f),
-                image::DynamicImage::ImageLuma8(f) => Ok(from_8bit(&f, max_dn)),
-                other => Err(FrameReadError::NotGrey {
-                    path: path.to_path_buf(),
-                    color: other.color(),
-                }),
-            }
-        }
+        FrameEncoding::Png | FrameEncoding::Jpeg => match open_grey(path)? {
+            Grey::Sixteen(f) => Ok(f),
+            Grey::Eight(f) => Ok(from_8bit(&f, max_dn)),
+        },
+    }
+}
+
+/// A decoded grey image file, at its own bit depth.
+enum Grey {
+    Sixteen(crate::render::Frame),
+    Eight(image::GrayImage),
+}
+
+/// Decode a PNG or JPEG file as a grey image; colour images and undecodable files are errors.
+fn open_grey(path: &std::path::Path) -> Result<Grey, FrameReadError> {
+    let img = image::open(path).map_err(|e| FrameReadError::Decode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    match img {
+        image::DynamicImage::ImageLuma16(f) => Ok(Grey::Sixteen(f)),
+        image::DynamicImage::ImageLuma8(f) => Ok(Grey::Eight(f)),
+        other => Err(FrameReadError::NotGrey {
+            path: path.to_path_buf(),
+            color: other.color(),
+        }),
     }
 }
 
 /// Read a frame file (a 16-bit grey PNG holding the sensor's values; 8-bit grey is accepted and
 /// widened). Colour images and undecodable files are errors.
 pub fn read_frame(path: &std::path::Path) -> Result<crate::render::Frame, FrameReadError> {
-    let img = image::open(path).map_err(|e| FrameReadError::Decode {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    match img {
-        image::DynamicImage::ImageLuma16(f) => Ok(f),
-        image::DynamicImage::ImageLuma8(f) => Ok(image::DynamicImage::ImageLuma8(f).into_luma16()),
-        other => Err(FrameReadError::NotGrey {
-            path: path.to_path_buf(),
-            color: other.color(),
-        }),
-    }
+    Ok(match open_grey(path)? {
+        Grey::Sixteen(f) => f,
+        Grey::Eight(f) => image::DynamicImage::ImageLuma8(f).into_luma16(),
+    })
 }
 
 /// The thesis's camera, mount, blade and station for the module's unit tests (the scenario's
