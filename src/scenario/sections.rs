@@ -7,6 +7,7 @@ use crate::blade::{BladeParams, THESIS_SPIN_RATE_RPM};
 use crate::control::designs::ControllerKind;
 use crate::control::{CompensationKind, ManeuverKind};
 use crate::render::Scene;
+use crate::sensing::faults::Faults;
 
 /// Default lag compensator zero (rad/s); see docs/validation.md for how it was chosen.
 pub const LAG_ZERO_DEFAULT: f64 = 0.2;
@@ -446,15 +447,18 @@ impl Default for SensingSection {
 }
 
 impl Default for FaultsSection {
+    /// No faults, as [`Faults::default`] (the one place they are written); a wrong frame, when
+    /// asked for, 0.5 deg off.
     fn default() -> Self {
+        let f = Faults::default();
         Self {
-            loss_probability: 0.0,
-            loss_burst_frames: 0.0,
-            outage_start_s: 0.0,
-            outage_length_s: 0.0,
-            wrong_frame_probability: 0.0,
+            loss_probability: f.loss_probability,
+            loss_burst_frames: f.loss_burst_frames,
+            outage_start_s: f.outage_start_s,
+            outage_length_s: f.outage_length_s,
+            wrong_frame_probability: f.wrong_frame_probability,
             wrong_frame_error_deg: 0.5,
-            seed: 1,
+            seed: f.seed,
         }
     }
 }
