@@ -4,6 +4,8 @@
 //! or by OpenCV's demosaicing to grey (each channel interpolated, then 0.299 R + 0.587 G +
 //! 0.114 B: smoother, but its interpolation spreads an edge over neighbouring pixels).
 
+use std::borrow::Cow;
+
 use super::cv::{demosaic_rggb_to_grey, CvError};
 use crate::render::scene::ColorFilter;
 use crate::render::Frame;
@@ -24,17 +26,18 @@ impl Named for MosaicMethod {
         &[("balance", Self::Balance), ("opencv", Self::OpenCv)];
 }
 
-/// The frame a mosaic under `filter` gives the pipeline (a mono frame is returned as it is), on
-/// the sensor's scale: `dark_offset_dn` the black level, `max_dn` the largest value kept.
-pub fn to_mono(
-    frame: &Frame,
+/// The frame a mosaic under `filter` gives the pipeline (a mono frame is borrowed as it is, not
+/// copied), on the sensor's scale: `dark_offset_dn` the black level, `max_dn` the largest value
+/// kept.
+pub fn to_mono<'a>(
+    frame: &'a Frame,
     filter: &ColorFilter,
     dark_offset_dn: f64,
     max_dn: u16,
     method: MosaicMethod,
-) -> Result<Frame, CvError> {
+) -> Result<Cow<'a, Frame>, CvError> {
     if *filter == ColorFilter::Mono {
-        return Ok(frame.clone());
+        return Ok(Cow::Borrowed(frame));
     }
     let (w, h) = (frame.width() as usize, frame.height() as usize);
     let data = match method {
@@ -54,7 +57,9 @@ pub fn to_mono(
         }
         MosaicMethod::OpenCv => demosaic_rggb_to_grey(frame.as_raw(), w, h)?,
     };
-    Ok(Frame::from_raw(frame.width(), frame.height(), data).expect("same size"))
+    Ok(Cow::Owned(
+        Frame::from_raw(frame.width(), frame.height(), data).expect("same size"),
+    ))
 }
 
 #[cfg(test)]
@@ -99,7 +104,8 @@ mod tests {
                 1023,
                 MosaicMethod::Balance
             )
-            .expect("mono"),
+            .expect("mono")
+            .into_owned(),
             mosaic
         );
     }
