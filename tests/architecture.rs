@@ -455,3 +455,37 @@ fn the_import_scanner_sees_code_not_comments() {
         vec!["scenario".to_string(), "sim".to_string()]
     );
 }
+
+/// OpenCV and rerun each behind one adapter: only files under `measure/cv/` name `opencv::`, only
+/// files under `viz/rerun_adapter/` name `rerun::` (comments aside).
+#[test]
+fn opencv_and_rerun_each_stay_behind_their_adapter() {
+    let mut files = Vec::new();
+    rust_files(&src(), &mut files);
+    let mut outside = Vec::new();
+    for f in &files {
+        let rel = f
+            .strip_prefix(src())
+            .expect("under src")
+            .to_string_lossy()
+            .replace('\\', "/");
+        let code: String = std::fs::read_to_string(f)
+            .expect("readable")
+            .lines()
+            .map(|l| l.split("//").next().unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n");
+        for (krate, adapter) in [
+            ("opencv::", "measure/cv/"),
+            ("rerun::", "viz/rerun_adapter/"),
+        ] {
+            let names = code.match_indices(krate).any(|(i, _)| {
+                i == 0 || !code[..i].ends_with(|c: char| c.is_ascii_alphanumeric() || c == '_')
+            });
+            if names && !rel.starts_with(adapter) {
+                outside.push(format!("{rel} names {krate}"));
+            }
+        }
+    }
+    assert!(outside.is_empty(), "{}", outside.join("\n"));
+}

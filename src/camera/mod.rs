@@ -23,51 +23,21 @@
 //! ```
 
 mod distortion;
+mod file;
 pub mod mount;
 mod projector;
-
-use std::path::{Path, PathBuf};
 
 use nalgebra::{Point2, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::SectionEdges;
-use crate::validate::{check_finite, check_positive, InvalidValue};
 
 /// A position in the pixel frame: u right, v down, pixel centres at integer coordinates (px).
 /// Serialised as `[u, v]`.
 pub type Pixel = Point2<f64>;
 
-/// Why a camera model file cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum CameraFileError {
-    /// The file could not be read.
-    #[error("cannot read camera model {path}: {error}")]
-    Io {
-        /// The path given.
-        path: PathBuf,
-        /// The I/O error.
-        error: std::io::Error,
-    },
-    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
-    #[error("invalid camera model {source_name}: {message}")]
-    Parse {
-        /// The file (or the name of the compiled-in text).
-        source_name: String,
-        /// What the parser said.
-        message: String,
-    },
-    /// A value is out of its allowed range (the key names the file and the field).
-    #[error(transparent)]
-    Invalid(#[from] InvalidValue),
-}
-
-impl CameraFileError {
-    /// A camera file is the user's: every case is theirs to fix.
-    pub fn kind(&self) -> crate::validate::ErrorKind {
-        crate::validate::ErrorKind::UserInput
-    }
-}
+pub use distortion::Distortion;
+pub use file::{CameraFile, CameraFileError, Intrinsics, NANOCAM_C1U_70MM_TOML, NANOCAM_C1U_TOML};
 
 /// The full fields of view of a camera (deg), derived from the sensor size and focal length.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -103,37 +73,6 @@ impl EdgePixels {
     pub fn both(&self) -> Option<[Pixel; 2]> {
         Some([self.leading_edge_px?, self.trailing_edge_px?])
     }
-}
-
-/// The default camera file, compiled in so the default scenario works from any directory.
-pub const NANOCAM_C1U_TOML: &str = include_str!("../../camera-models/nanocam-c1u.toml");
-/// The 70 mm lens option.
-pub const NANOCAM_C1U_70MM_TOML: &str = include_str!("../../camera-models/nanocam-c1u-70mm.toml");
-
-pub use distortion::Distortion;
-
-/// A camera model file (`camera-models/*.toml`), as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CameraFile {
-    /// Human-readable name.
-    pub name: String,
-    /// Lens focal length (mm).
-    pub focal_length_mm: f64,
-    /// Image width (px).
-    pub width_px: u32,
-    /// Image height (px).
-    pub height_px: u32,
-    /// Square pixel pitch (um).
-    pub pixel_pitch_um: f64,
-    /// Sensor output bit depth (bits), 1 to 16.
-    pub bit_depth: u32,
-    /// Principal point (px); the image centre when left out.
-    #[serde(default)]
-    pub principal_point_px: Option<[f64; 2]>,
-    /// Lens distortion; zero when left out.
-    #[serde(default)]
-    pub distortion: Distortion,
 }
 
 /// A validated pinhole camera: intrinsics in pixels plus distortion.
@@ -183,102 +122,6 @@ pub enum ProjectionError {
 }
 
 impl CameraModel {
-    /// Parse and validate a camera file's text. `source` names it in errors.
-    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, CameraFileError> {
-        let file: CameraFile = toml::from_str(text).map_err(|e| CameraFileError::Parse {
-            source_name: source.to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_file(&file, source)
-    }
-
-    /// Read a camera file from disk. The two shipped models (`camera-models/nanocam-c1u.toml`,
-    /// `camera-models/nanocam-c1u-70mm.toml`) are compiled in and used when a path ending in that
-    /// name is not on disk, so the default scenario works from any directory.
-    pub fn load(path: &Path) -> Result<Self, CameraFileError> {
-        match std::fs::read_to_string(path) {
-            Ok(text) => Self::from_toml_str(&text, &path.display().to_string()),
-            Err(error) => {
-                let name = path.to_string_lossy();
-                let builtin = if name.ends_with("camera-models/nanocam-c1u.toml") {
-                    Some(NANOCAM_C1U_TOML)
-                } else if name.ends_with("camera-models/nanocam-c1u-70mm.toml") {
-                    Some(NANOCAM_C1U_70MM_TOML)
-                } else {
-                    None
-                };
-                match builtin {
-                    Some(text) => Self::from_toml_str(text, &name),
-                    None => Err(CameraFileError::Io {
-                        path: path.to_path_buf(),
-                        error,
-                    }),
-                }
-            }
-        }
-    }
-
-    /// Validate a parsed camera file.
-    pub fn from_file(file: &CameraFile, source: &str) -> Result<Self, CameraFileError> {
-        let key = |k: &str| format!("{source}: {k}");
-        check_positive(&key("focal_length_mm"), file.focal_length_mm)?;
-        check_positive(&key("pixel_pitch_um"), file.pixel_pitch_um)?;
-        for (k, v) in [("width_px", file.width_px), ("height_px", file.height_px)] {
-            if !(2..=65536).contains(&v) {
-                return Err(InvalidValue::new(key(k), v, "an integer from 2 to 65536").into());
-            }
-        }
-        if !(1..=16).contains(&file.bit_depth) {
-            return Err(InvalidValue::new(key("bit_depth"), file.bit_depth, "1 to 16 bits").into());
-        }
-        let (w, h) = (file.width_px as f64, file.height_px as f64);
-        let [cx, cy] = file
-            .principal_point_px
-            .unwrap_or([(w - 1.0) / 2.0, (h - 1.0) / 2.0]);
-        check_finite(&key("principal_point_px[0]"), cx)?;
-        check_finite(&key("principal_point_px[1]"), cy)?;
-        if !(-0.5..=w - 0.5).contains(&cx) || !(-0.5..=h - 0.5).contains(&cy) {
-            return Err(InvalidValue::new(
-                key("principal_point_px"),
-                format!("[{cx}, {cy}]"),
-                "a point inside the image",
-            )
-            .into());
-        }
-        let d = file.distortion;
-        for (k, v) in [
-            ("k1", d.k1),
-            ("k2", d.k2),
-            ("p1", d.p1),
-            ("p2", d.p2),
-            ("k3", d.k3),
-        ] {
-            check_finite(&key(&format!("distortion.{k}")), v)?;
-        }
-        let f_px = file.focal_length_mm / (file.pixel_pitch_um * 1e-3);
-        Ok(Self {
-            name: file.name.clone(),
-            focal_length_mm: file.focal_length_mm,
-            pixel_pitch_um: file.pixel_pitch_um,
-            fx: f_px,
-            fy: f_px,
-            cx,
-            cy,
-            width_px: file.width_px,
-            height_px: file.height_px,
-            bit_depth: file.bit_depth,
-            distortion: d,
-        })
-    }
-
-    /// The thesis's camera (Table 4.1): NanoCam C1U, 35 mm, 2048 x 1536, 3.1 um.
-    pub fn nanocam_c1u() -> Self {
-        match Self::from_toml_str(NANOCAM_C1U_TOML, "camera-models/nanocam-c1u.toml") {
-            Ok(c) => c,
-            Err(e) => panic!("the compiled-in camera file is invalid: {e}"),
-        }
-    }
-
     /// The largest value the sensor outputs, 2^bit_depth - 1 (DN).
     pub fn max_dn(&self) -> u16 {
         max_dn_for_bits(self.bit_depth)

@@ -35,6 +35,7 @@ pub mod psf;
 pub mod raster;
 pub mod renderer;
 pub mod scene;
+pub mod target;
 pub mod truth;
 
 pub use frame::{preview, Frame};

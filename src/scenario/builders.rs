@@ -100,10 +100,11 @@ impl Scenario {
         }
     }
 
-    /// The camera model file, loaded and validated. The two shipped models are compiled in and used
-    /// when `camera.model` names one of them and no such file is on disk.
+    /// The camera model file, loaded and validated: heliotwist's TOML, or OpenCV's FileStorage
+    /// (`.yaml`, `.yml`, `.xml`, `.json`). The two shipped models are compiled in and used when
+    /// `camera.model` names one of them and no such file is on disk.
     pub fn camera_model(&self) -> Result<CameraModel, CameraFileError> {
-        CameraModel::load(&self.camera_model_path())
+        crate::measure::lens::load_camera(&self.camera_model_path())
     }
 
     /// The camera's mount at the root (Eqs. 4.3-4.4).

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    analyze, calibrate, compare, config, dataset, demo, export, measure, modes, project, render,
-    resolution, simulate, sweep, Context, Failure,
+    analyze, calibrate, compare, config, dataset, demo, export, lens, measure, modes, project,
+    render, resolution, simulate, sweep, Context, Failure,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -47,6 +47,12 @@ enum Command {
     Measure(measure::Args),
     /// Estimate the camera's roll on its mount from frames of a settled blade.
     Calibrate(calibrate::Args),
+    /// Render views of a planar chessboard through the camera's lens, with the true corners, to
+    /// check a lens calibration against.
+    RenderTarget(lens::RenderArgs),
+    /// Calibrate the lens with OpenCV (findChessboardCorners, cornerSubPix, calibrateCamera) from
+    /// frames of a chessboard; write a camera file (TOML, or OpenCV's FileStorage YAML).
+    CalibrateLens(lens::CalibrateArgs),
     /// Generate a dataset of frames over a documented range of states and noise levels.
     Dataset(dataset::Args),
     /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
@@ -76,6 +82,8 @@ fn main() -> ExitCode {
         Command::Render(a) => a.run(&ctx),
         Command::Measure(a) => a.run(&ctx),
         Command::Calibrate(a) => a.run(&ctx),
+        Command::RenderTarget(a) => a.run(&ctx),
+        Command::CalibrateLens(a) => a.run(&ctx),
         Command::Dataset(a) => a.run(&ctx),
         Command::Simulate(a) => a.run(&ctx),
         Command::Demo(a) => a.run(&ctx),

@@ -7,6 +7,7 @@ pub mod config;
 pub mod dataset;
 pub mod demo;
 pub mod export;
+pub mod lens;
 pub mod measure;
 pub mod modes;
 pub mod project;
@@ -81,7 +82,7 @@ pub struct Failure {
 pub type CmdResult<T = ()> = Result<T, Failure>;
 
 impl Failure {
-    fn of(kind: ErrorKind, error: impl Into<anyhow::Error>) -> Self {
+    pub fn of(kind: ErrorKind, error: impl Into<anyhow::Error>) -> Self {
         let exit = match kind {
             ErrorKind::UserInput => Exit::Input,
             ErrorKind::Run => Exit::Other,

@@ -4,6 +4,8 @@
 //! speaks nalgebra and `image`. OpenCV objects (`Mat`, `Vector`) are created and dropped inside each
 //! call; they are not `Sync` and never leave the calling thread.
 
+pub mod calib;
+
 use nalgebra::{Isometry3, Point2, Point3, Vector2};
 use opencv::core::{Mat, Point2d, Point2f, Point3d, Vec4f, Vector};
 use opencv::prelude::*;
