@@ -20,6 +20,7 @@ fn main() {
             offset_m: 0.2,
             tilt_rad: (-2.35f64).to_radians(),
             roll_rad: 0.0,
+            yaw_rad: 0.0,
         },
     };
     let coning = Coning {

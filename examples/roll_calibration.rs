@@ -2,13 +2,13 @@
 //! the roll estimated from an untwisted frame, and a twisted frame's error measured without and
 //! with the calibration. Run: `cargo run --release --example roll_calibration`.
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::calibrate::RollCalibrator;
+use heliotwist::measure::calibrate::MountCalibrator;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
 fn main() {
     let s = Scenario::default();
-    let calibrator = RollCalibrator::new(
+    let calibrator = MountCalibrator::new(
         s.mounted_camera().expect("camera"),
         s.blade.chord_m,
         s.coning(),
@@ -50,7 +50,7 @@ fn main() {
         }
         println!(
             "| {roll} | {:.5} | {:.5} | {} | {:.4} (max over 4 twists) | {:.4} |",
-            est.roll_deg, est.sigma_deg, est.rows, errors[0], errors[1]
+            est.roll_deg, est.roll_sigma_deg, est.rows, errors[0], errors[1]
         );
     }
 }

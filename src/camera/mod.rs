@@ -275,6 +275,7 @@ pub(crate) fn thesis_camera() -> MountedCamera {
             offset_m: 0.2,
             tilt_rad: (-2.35f64).to_radians(),
             roll_rad: 0.0,
+            yaw_rad: 0.0,
         },
     }
 }
@@ -295,6 +296,7 @@ mod tests {
                 offset_m: 0.2,
                 tilt_rad: (-2.35f64).to_radians(),
                 roll_rad: 0.01,
+                yaw_rad: 0.0,
             },
         };
         let projector = camera.projector();

@@ -22,7 +22,9 @@
 //! rotation about the chord axis written in OpenCV's axes. A camera rolled on its mount by `roll`
 //! about its optical axis has `R = R_z(roll) R_BN`, with
 //! `R_z(roll) = [[cos, sin, 0], [-sin, cos, 0], [0, 0, 1]]`: the whole image turns about the
-//! principal point by `roll` (`measure::calibrate` estimates it).
+//! principal point by `roll`. A camera yawed by `yaw` about its own y axis has
+//! `R = R_z(roll) R_y(yaw) R_BN`, `R_y(yaw) = [[cos, 0, -sin], [0, 1, 0], [sin, 0, cos]]`: the image
+//! moves sideways by about `fx yaw` px. `measure::calibrate` estimates roll, yaw and tilt.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
@@ -36,6 +38,11 @@ pub struct CameraMount {
     pub tilt_rad: f64,
     /// Roll of the camera about its optical axis (rad): a mounting error, 0 when aligned.
     pub roll_rad: f64,
+    /// Yaw of the camera about its own y axis (image down) (rad): a mounting error, 0 when
+    /// aligned. Positive turns the optical axis toward image right (+x_B), so the scene moves left
+    /// in the image by about `fx * yaw` px (a principal point `fx * yaw` px to the left is the same
+    /// image to first order).
+    pub yaw_rad: f64,
 }
 
 impl CameraMount {
@@ -43,12 +50,14 @@ impl CameraMount {
     pub fn camera_from_blade_rotation(&self) -> Rotation3<f64> {
         let (s, c) = self.tilt_rad.sin_cos();
         let tilt = Matrix3::new(1.0, 0.0, 0.0, 0.0, -s, -c, 0.0, c, -s);
-        if self.roll_rad == 0.0 {
+        if self.roll_rad == 0.0 && self.yaw_rad == 0.0 {
             return Rotation3::from_matrix_unchecked(tilt);
         }
         let (sr, cr) = self.roll_rad.sin_cos();
         let roll = Matrix3::new(cr, sr, 0.0, -sr, cr, 0.0, 0.0, 0.0, 1.0);
-        Rotation3::from_matrix_unchecked(roll * tilt)
+        let (sy, cy) = self.yaw_rad.sin_cos();
+        let yaw = Matrix3::new(cy, 0.0, -sy, 0.0, 1.0, 0.0, sy, 0.0, cy);
+        Rotation3::from_matrix_unchecked(roll * yaw * tilt)
     }
 
     /// Camera position in the blade frame (m).
@@ -88,6 +97,7 @@ mod tests {
             offset_m: 0.2,
             tilt_rad: 0.3,
             roll_rad: 0.01,
+            yaw_rad: 0.0,
         };
         let r = m.camera_from_blade_rotation();
         assert!((r.matrix().determinant() - 1.0).abs() < 1e-12);
@@ -109,6 +119,7 @@ mod tests {
             offset_m: 0.2,
             tilt_rad: 0.0,
             roll_rad: 0.0,
+            yaw_rad: 0.0,
         };
         let p = m.point_in_camera(&Point3::new(0.375, 50.0, 0.0));
         assert!(

@@ -1,5 +1,5 @@
-//! Mount calibration: the camera's roll about its optical axis, estimated from a frame of a settled
-//! (untwisted) blade.
+//! Mount calibration: the camera's roll, yaw and tilt on its mount, estimated from a frame of a
+//! blade in a known state (settled and untwisted, or a known static twist).
 //!
 //! A roll of a few arc-minutes biases the twist tenfold beyond the measurement's noise (a 0.05 deg
 //! roll gives -0.07 deg), and it is visible in every frame: rolling the camera turns the whole image
@@ -7,23 +7,48 @@
 //! image row that crosses the blade the edges are located to sub-pixel precision (gradient peak of
 //! the row, refined by a parabola through the logarithms of the three samples around it); the
 //! projected edge curves of an untwisted, coned blade are then fitted to them by Gauss-Newton over
-//! two parameters, the roll and the solar pressure behind the coning, through the same camera model
-//! the renderer and the measurement use. The fit's covariance gives the roll's standard error.
+//! the roll, the yaw, the tilt and the solar pressure behind the coning, through the same camera
+//! model the renderer and the measurement use. The fit's covariance gives each one's standard error
+//! and their correlations.
+//!
+//! # What one frame tells and what it cannot
+//!
+//! * A yaw moves the whole image sideways: the two edges, converging toward the vanishing point
+//!   with opposite slopes, move apart at every row exactly as a twist growing from the root moves
+//!   them. So the yaw is found only against a known twist (the reference frame's), and a frame's
+//!   twist only against a known yaw: calibrate on a reference, then measure.
+//! * The principal point is not fitted: a principal point off by d px sideways is, to first
+//!   order, the same image as a yaw of atan(d / fx), and d px vertically the same as a tilt of
+//!   atan(d / fy). The fitted yaw and tilt carry the lens calibration's principal-point error with
+//!   them, which is what the twist needs.
+//! * Tilt and coning both move the edges vertically; the fit separates them by their different
+//!   growth along the span, and its covariance says how well.
 
-use nalgebra::{Matrix2, Point2, Vector2};
+use nalgebra::{DMatrix, DVector, Point2};
 use serde::Serialize;
 
 use crate::camera::MountedCamera;
-use crate::geometry::Coning;
+use crate::geometry::{Coning, TwistProfile};
 use crate::render::Frame;
 
-/// The roll found in one frame.
+/// The mount found in one frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RollEstimate {
+pub struct MountEstimate {
     /// The camera's roll on its mount (deg).
     pub roll_deg: f64,
-    /// Its standard error from the fit's covariance (deg).
-    pub sigma_deg: f64,
+    /// Its standard error from the fit's covariance (deg); 0 when held.
+    pub roll_sigma_deg: f64,
+    /// The camera's yaw on its mount (deg).
+    pub yaw_deg: f64,
+    /// Its standard error (deg); 0 when held.
+    pub yaw_sigma_deg: f64,
+    /// The mount's tilt (deg).
+    pub tilt_deg: f64,
+    /// Its standard error (deg); 0 when held.
+    pub tilt_sigma_deg: f64,
+    /// Correlation coefficients of (roll, yaw, tilt, solar pressure), row by row (0 for a held
+    /// parameter).
+    pub correlation: [[f64; 4]; 4],
     /// The solar pressure of the fitted coning (Pa).
     pub solar_pressure_pa: f64,
     /// Image rows in which both edges were found.
@@ -32,40 +57,40 @@ pub struct RollEstimate {
     pub residual_px: f64,
 }
 
-/// The roll of several frames together.
+/// One value of several frames together.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct CombinedRoll {
-    /// The inverse-variance mean of the frames' rolls (deg).
-    pub roll_deg: f64,
+pub struct Combined {
+    /// The inverse-variance mean of the frames' values (deg).
+    pub value_deg: f64,
     /// Its standard error (deg): the larger of the fits' (`1 / sqrt(sum w)`) and the frames'
     /// scatter about the mean (the standard error of the mean of their spread), so frames that
     /// disagree by more than their fits say are not averaged into false precision.
     pub sigma_deg: f64,
 }
 
-impl CombinedRoll {
-    /// The inverse-variance mean of `estimates` (weights `1 / sigma^2`, a sigma below 1e-9 deg
-    /// taken as 1e-9); None for no estimate.
-    pub fn of(estimates: &[RollEstimate]) -> Option<Self> {
+impl Combined {
+    /// The inverse-variance mean of `(value, sigma)` pairs (weights `1 / sigma^2`, a sigma below
+    /// 1e-9 deg taken as 1e-9); None for none.
+    pub fn of(estimates: &[(f64, f64)]) -> Option<Self> {
         if estimates.is_empty() {
             return None;
         }
         let w: Vec<f64> = estimates
             .iter()
-            .map(|e| 1.0 / e.sigma_deg.max(1e-9).powi(2))
+            .map(|(_, s)| 1.0 / s.max(1e-9).powi(2))
             .collect();
         let sum_w: f64 = w.iter().sum();
-        let roll = estimates
+        let mean = estimates
             .iter()
             .zip(&w)
-            .map(|(e, w)| e.roll_deg * w)
+            .map(|((v, _), w)| v * w)
             .sum::<f64>()
             / sum_w;
         let n = estimates.len() as f64;
         let scatter = if estimates.len() > 1 {
             (estimates
                 .iter()
-                .map(|e| (e.roll_deg - roll).powi(2))
+                .map(|(v, _)| (v - mean).powi(2))
                 .sum::<f64>()
                 / (n - 1.0)
                 / n)
@@ -74,13 +99,44 @@ impl CombinedRoll {
             0.0
         };
         Some(Self {
-            roll_deg: roll,
+            value_deg: mean,
             sigma_deg: (1.0 / sum_w.sqrt()).max(scatter),
         })
     }
 }
 
-/// Why a frame gives no roll.
+/// Which mount parameters a calibration fits (the others held at the camera's values).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct MountFit {
+    /// Fit the roll.
+    pub roll: bool,
+    /// Fit the yaw (needs the reference's twist to be known: see the module doc).
+    pub yaw: bool,
+    /// Fit the tilt.
+    pub tilt: bool,
+}
+
+impl Default for MountFit {
+    fn default() -> Self {
+        Self {
+            roll: true,
+            yaw: true,
+            tilt: true,
+        }
+    }
+}
+
+/// The reference frame's known twist: a static profile and its amplitude (as `render --profile
+/// --twist-deg` draws it); untwisted by default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReferenceTwist {
+    /// The profile's shape.
+    pub profile: TwistProfile,
+    /// Its amplitude (rad).
+    pub amplitude_rad: f64,
+}
+
+/// Why a frame gives no mount.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CalibrationError {
     /// The frame's size is not the camera's.
@@ -109,12 +165,17 @@ pub enum CalibrationError {
     },
 }
 
-/// Estimates the roll of `camera` (its mount's own roll is the starting point) from frames of an
-/// untwisted blade of chord `chord_m` coned as `coning` (its solar pressure is the first guess).
+/// Estimates the mount of `camera` (its mount is the starting point) from frames of a blade of
+/// chord `chord_m` coned as `coning` (its solar pressure is the first guess) and twisted as
+/// `reference` (untwisted by default).
 #[derive(Debug, Clone)]
-pub struct RollCalibrator {
-    /// The camera; its mount's roll is replaced by the estimate.
+pub struct MountCalibrator {
+    /// The camera; its mount's fitted parameters are replaced by the estimate.
     pub camera: MountedCamera,
+    /// What is fitted.
+    pub fit: MountFit,
+    /// The reference frames' known twist.
+    pub reference: ReferenceTwist,
     /// Chord (m).
     pub chord_m: f64,
     /// Coning template.
@@ -130,11 +191,22 @@ pub struct RollCalibrator {
 /// Samples along each edge curve.
 const CURVE_SAMPLES: usize = 1500;
 
-impl RollCalibrator {
-    /// A calibrator for the camera and blade.
+/// The mount parameters of the fit's vector: roll, yaw, tilt (rad) and solar pressure (uPa).
+type MountVector = [f64; 4];
+
+/// Finite-difference steps of the four parameters.
+const PROBE: MountVector = [1e-5, 1e-6, 1e-5, 1e-3];
+
+impl MountCalibrator {
+    /// A calibrator for the camera and blade: roll, yaw and tilt fitted, an untwisted reference.
     pub fn new(camera: MountedCamera, chord_m: f64, coning: Coning) -> Self {
         Self {
             camera,
+            fit: MountFit::default(),
+            reference: ReferenceTwist {
+                profile: TwistProfile::Uniform,
+                amplitude_rad: 0.0,
+            },
             chord_m,
             coning,
             near_span_m: 8.0,
@@ -143,20 +215,27 @@ impl RollCalibrator {
         }
     }
 
-    /// The leading (right) and trailing (left) edge curves in pixels for roll and pressure.
-    fn curves(&self, roll_rad: f64, pressure_pa: f64) -> [Vec<Point2<f64>>; 2] {
+    /// The leading (right) and trailing (left) edge curves in pixels for a mount and pressure.
+    fn curves(&self, x: &MountVector) -> [Vec<Point2<f64>>; 2] {
         let mut cam = self.camera.clone();
-        cam.mount.roll_rad = roll_rad;
+        cam.mount.roll_rad = x[0];
+        cam.mount.yaw_rad = x[1];
+        cam.mount.tilt_rad = x[2];
         let coning = Coning {
-            solar_pressure_pa: pressure_pa,
+            solar_pressure_pa: (x[3] * 1e-6).max(0.0),
             ..self.coning
+        };
+        let twist = |r: f64| {
+            self.reference
+                .profile
+                .twist_rad(r / coning.span_m, self.reference.amplitude_rad)
         };
         let (a, b) = (1.0 / self.near_span_m, 1.0 / coning.span_m);
         let curve = |s_m: f64| {
             (0..=CURVE_SAMPLES)
                 .filter_map(|k| {
                     let r = 1.0 / (a + (b - a) * k as f64 / CURVE_SAMPLES as f64);
-                    cam.pixel_from_blade_unbounded(&coning.section_point(r, s_m, 0.0))
+                    cam.pixel_from_blade_unbounded(&coning.section_point(r, s_m, twist(r)))
                         .ok()
                 })
                 .collect()
@@ -164,8 +243,8 @@ impl RollCalibrator {
         [curve(self.chord_m / 2.0), curve(-self.chord_m / 2.0)]
     }
 
-    /// Estimate the roll from a frame of an untwisted blade.
-    pub fn estimate(&self, frame: &Frame) -> Result<RollEstimate, CalibrationError> {
+    /// Estimate the mount from a frame of the reference blade.
+    pub fn estimate(&self, frame: &Frame) -> Result<MountEstimate, CalibrationError> {
         let model = &self.camera.model;
         if frame.dimensions() != (model.width_px, model.height_px) {
             return Err(CalibrationError::WrongSize {
@@ -175,8 +254,46 @@ impl RollCalibrator {
                 expected_height: model.height_px,
             });
         }
-        let start = (self.camera.mount.roll_rad, self.coning.solar_pressure_pa);
-        let [right, left] = self.curves(start.0, start.1);
+        let m = &self.camera.mount;
+        let start: MountVector = [
+            m.roll_rad,
+            m.yaw_rad,
+            m.tilt_rad,
+            self.coning.solar_pressure_pa * 1e6,
+        ];
+        // The edges are searched for near where the current mount puts them, so a mount far from
+        // the nominal one (a tilt of 0.05 deg is 10 px) is found in passes: fit, search again
+        // around the fitted curves, refit, until the rows no longer change.
+        let mut x = start;
+        let mut estimate = None;
+        for _ in 0..4 {
+            let rows = self.edge_rows(frame, &x);
+            if rows.len() < 50 {
+                return Err(CalibrationError::TooFewRows { rows: rows.len() });
+            }
+            let e = self.fit_rows(&rows, start)?;
+            let next: MountVector = [
+                e.roll_deg.to_radians(),
+                e.yaw_deg.to_radians(),
+                e.tilt_deg.to_radians(),
+                e.solar_pressure_pa * 1e6,
+            ];
+            let moved_px = (next[1] - x[1]).abs().max((next[2] - x[2]).abs()) * model.fx
+                + (next[0] - x[0]).abs() * model.width_px as f64;
+            x = next;
+            estimate = Some(e);
+            if moved_px < 0.5 {
+                break;
+            }
+        }
+        estimate.ok_or(CalibrationError::TooFewRows { rows: 0 })
+    }
+
+    /// The rows crossing both edge curves of mount `x` and the sub-pixel edges found in each
+    /// within the search window: (v, right edge u, left edge u).
+    fn edge_rows(&self, frame: &Frame, x: &MountVector) -> Vec<(f64, f64, f64)> {
+        let model = &self.camera.model;
+        let [right, left] = self.curves(x);
         // Rows well inside both curves' extent, so a fit's small changes of roll and coning still
         // cross every one of them.
         let extent = |c: &[Point2<f64>]| {
@@ -205,70 +322,87 @@ impl RollCalibrator {
                 rows.push((vf, r, l));
             }
         }
-        if rows.len() < 50 {
-            return Err(CalibrationError::TooFewRows { rows: rows.len() });
-        }
-        // Gauss-Newton on (roll, pressure / 1e-6).
-        let residuals = |roll: f64, p_scaled: f64| -> Option<Vec<f64>> {
-            let [r, l] = self.curves(roll, (p_scaled * 1e-6).max(0.0));
+        rows
+    }
+
+    /// Gauss-Newton over the fitted parameters (and always the pressure) on the rows' edges.
+    fn fit_rows(
+        &self,
+        rows: &[(f64, f64, f64)],
+        start: MountVector,
+    ) -> Result<MountEstimate, CalibrationError> {
+        let failed = |residual_px: f64| CalibrationError::FitFailed { residual_px };
+        let residuals = |x: &MountVector| -> Option<Vec<f64>> {
+            let [r, l] = self.curves(x);
             let mut out = Vec::with_capacity(2 * rows.len());
-            for (v, ur, ul) in &rows {
+            for (v, ur, ul) in rows {
                 out.push(ur - u_at_row(&r, *v)?);
                 out.push(ul - u_at_row(&l, *v)?);
             }
             Some(out)
         };
-        let mut x = Vector2::new(start.0, start.1 * 1e6);
-        let mut res = residuals(x[0], x[1]).ok_or(CalibrationError::FitFailed {
-            residual_px: f64::NAN,
-        })?;
-        let mut jtj = Matrix2::zeros();
-        for _ in 0..10 {
-            let probe = [1e-5, 1e-3];
-            let mut cols = Vec::new();
-            for (j, h) in probe.iter().enumerate() {
+        let free: Vec<usize> = [self.fit.roll, self.fit.yaw, self.fit.tilt, true]
+            .iter()
+            .enumerate()
+            .filter_map(|(i, f)| f.then_some(i))
+            .collect();
+        let k = free.len();
+        let mut x = start;
+        let mut res = residuals(&x).ok_or(failed(f64::NAN))?;
+        let mut jtj = DMatrix::<f64>::zeros(k, k);
+        for _ in 0..12 {
+            let mut jac = DMatrix::<f64>::zeros(res.len(), k);
+            for (c, &j) in free.iter().enumerate() {
                 let mut xp = x;
-                xp[j] += h;
-                let rp = residuals(xp[0], xp[1]).ok_or(CalibrationError::FitFailed {
-                    residual_px: f64::NAN,
-                })?;
-                cols.push(
-                    rp.iter()
-                        .zip(&res)
-                        .map(|(a, b)| (a - b) / h)
-                        .collect::<Vec<_>>(),
-                );
+                xp[j] += PROBE[j];
+                let rp = residuals(&xp).ok_or(failed(f64::NAN))?;
+                for (i, (a, b)) in rp.iter().zip(&res).enumerate() {
+                    jac[(i, c)] = (a - b) / PROBE[j];
+                }
             }
-            jtj = Matrix2::zeros();
-            let mut jtr = Vector2::zeros();
-            for i in 0..res.len() {
-                let g = Vector2::new(cols[0][i], cols[1][i]);
-                jtj += g * g.transpose();
-                jtr += g * res[i];
-            }
-            let Some(step) = jtj.lu().solve(&(-jtr)) else {
+            jtj = jac.transpose() * &jac;
+            let jtr = jac.transpose() * DVector::from_column_slice(&res);
+            let Some(step) = jtj.clone().lu().solve(&(-jtr)) else {
                 break;
             };
-            x += step;
-            x[1] = x[1].max(0.0);
-            res = residuals(x[0], x[1]).ok_or(CalibrationError::FitFailed {
-                residual_px: f64::NAN,
-            })?;
-            if step[0].abs() < 1e-9 && step[1].abs() < 1e-6 {
+            for (c, &j) in free.iter().enumerate() {
+                x[j] += step[c];
+            }
+            x[3] = x[3].max(0.0);
+            res = residuals(&x).ok_or(failed(f64::NAN))?;
+            let small = free
+                .iter()
+                .enumerate()
+                .all(|(c, &j)| step[c].abs() < PROBE[j] * 1e-3);
+            if small {
                 break;
             }
         }
         let n = res.len() as f64;
         let rms = (res.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
         if rms.is_nan() || rms >= 1.0 {
-            return Err(CalibrationError::FitFailed { residual_px: rms });
+            return Err(failed(rms));
         }
-        let variance = rms * rms * n / (n - 2.0);
-        let cov = jtj.try_inverse().unwrap_or_else(Matrix2::zeros) * variance;
-        Ok(RollEstimate {
+        let variance = rms * rms * n / (n - k as f64);
+        let cov = jtj.try_inverse().unwrap_or_else(|| DMatrix::zeros(k, k)) * variance;
+        let mut sigma = [0.0; 4];
+        let mut correlation = [[0.0; 4]; 4];
+        for (a, &i) in free.iter().enumerate() {
+            sigma[i] = cov[(a, a)].max(0.0).sqrt();
+            for (b, &j) in free.iter().enumerate() {
+                let d = (cov[(a, a)] * cov[(b, b)]).sqrt();
+                correlation[i][j] = if d > 0.0 { cov[(a, b)] / d } else { 0.0 };
+            }
+        }
+        Ok(MountEstimate {
             roll_deg: x[0].to_degrees(),
-            sigma_deg: cov[(0, 0)].max(0.0).sqrt().to_degrees(),
-            solar_pressure_pa: x[1] * 1e-6,
+            roll_sigma_deg: sigma[0].to_degrees(),
+            yaw_deg: x[1].to_degrees(),
+            yaw_sigma_deg: sigma[1].to_degrees(),
+            tilt_deg: x[2].to_degrees(),
+            tilt_sigma_deg: sigma[2].to_degrees(),
+            correlation,
+            solar_pressure_pa: x[3] * 1e-6,
             rows: rows.len(),
             residual_px: rms,
         })
@@ -323,29 +457,19 @@ fn u_at_row(curve: &[Point2<f64>], v: f64) -> Option<f64> {
 mod tests {
     use super::*;
 
-    fn estimate(roll_deg: f64, sigma_deg: f64) -> RollEstimate {
-        RollEstimate {
-            roll_deg,
-            sigma_deg,
-            solar_pressure_pa: 0.0,
-            rows: 100,
-            residual_px: 0.1,
-        }
-    }
-
     /// Two frames of sigmas 1 and 2: weights 1 and 1/4, mean (1 * 0 + 0.25 * 1) / 1.25 = 0.2,
     /// the fits' sigma 1 / sqrt(1.25) = 0.894; their scatter about 0.2,
     /// sqrt((0.04 + 0.64) / 1 / 2) = 0.583, is smaller, so the fits' sigma stands. Frames that
     /// disagree by 10 sigma take the scatter instead.
     #[test]
-    fn the_combined_roll_is_the_inverse_variance_mean() {
-        let c = CombinedRoll::of(&[estimate(0.0, 1.0), estimate(1.0, 2.0)]).expect("two");
-        assert!((c.roll_deg - 0.2).abs() < 1e-12);
+    fn the_combined_value_is_the_inverse_variance_mean() {
+        let c = Combined::of(&[(0.0, 1.0), (1.0, 2.0)]).expect("two");
+        assert!((c.value_deg - 0.2).abs() < 1e-12);
         assert!((c.sigma_deg - 1.25f64.sqrt().recip()).abs() < 1e-12);
-        let c = CombinedRoll::of(&[estimate(0.0, 0.01), estimate(0.2, 0.01)]).expect("two");
-        assert!((c.roll_deg - 0.1).abs() < 1e-12);
+        let c = Combined::of(&[(0.0, 0.01), (0.2, 0.01)]).expect("two");
+        assert!((c.value_deg - 0.1).abs() < 1e-12);
         // Scatter sqrt((0.01 + 0.01) / 1 / 2) = 0.1 against the fits' 0.01 / sqrt(2).
         assert!((c.sigma_deg - 0.1).abs() < 1e-12);
-        assert_eq!(CombinedRoll::of(&[]), None);
+        assert_eq!(Combined::of(&[]), None);
     }
 }

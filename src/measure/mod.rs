@@ -24,7 +24,7 @@
 //!
 //! let camera = MountedCamera {
 //!     model: CameraModel::nanocam_c1u(),
-//!     mount: CameraMount { offset_m: 0.2, tilt_rad: (-2.35f64).to_radians(), roll_rad: 0.0 },
+//!     mount: CameraMount { offset_m: 0.2, tilt_rad: (-2.35f64).to_radians(), roll_rad: 0.0, yaw_rad: 0.0 },
 //! };
 //! let coning = Coning {
 //!     solar_pressure_pa: 9.23e-7,

@@ -59,6 +59,9 @@ pub struct FrameTruth {
     /// Camera roll about its optical axis (deg); absent in files written before it existed.
     #[serde(default)]
     pub camera_roll_deg: f64,
+    /// Camera yaw on its mount (deg); 0 in truth files written before it existed.
+    #[serde(default)]
+    pub camera_yaw_deg: f64,
     /// Blade span (m).
     pub span_m: f64,
     /// Chord (m).
@@ -125,6 +128,7 @@ impl FrameTruth {
             camera_in_blade_m: [c.x, c.y, c.z],
             camera_tilt_deg: camera.mount.tilt_rad.to_degrees(),
             camera_roll_deg: camera.mount.roll_rad.to_degrees(),
+            camera_yaw_deg: camera.mount.yaw_rad.to_degrees(),
             span_m: blade.coning.span_m,
             chord_m: blade.chord_m,
             rung_span_m: blade.rung_span_m.clone(),

@@ -113,6 +113,7 @@ impl Scenario {
             offset_m: self.camera.offset_m,
             tilt_rad: self.camera.tilt_deg.to_radians(),
             roll_rad: self.camera.roll_deg.to_radians(),
+            yaw_rad: self.camera.yaw_deg.to_radians(),
         }
     }
 

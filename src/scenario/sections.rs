@@ -213,6 +213,13 @@ pub struct CameraSection {
     /// Roll of the camera about its optical axis on the mount (deg), -10 to 10; 0 when aligned
     /// (`heliotwist calibrate` estimates it from frames).
     pub roll_deg: f64,
+    /// Yaw of the camera about its own vertical axis on the mount (deg), -10 to 10; 0 when
+    /// aligned. The image moves sideways by about fx * yaw (a 0.005 deg yaw is one pixel of the
+    /// 35 mm lens, and reads like a twist growing from the root: `heliotwist calibrate` estimates
+    /// it from a frame of a blade in a known state). A principal point off by d px is the same as
+    /// a yaw of atan(d / fx) to first order.
+    #[serde(default)]
+    pub yaw_deg: f64,
 }
 
 /// `[render]`: the radiometric scene and the sensor model of synthetic frames.
@@ -470,6 +477,7 @@ impl Default for CameraSection {
             offset_m: 0.2,
             tilt_deg: -2.35,
             roll_deg: 0.0,
+            yaw_deg: 0.0,
         }
     }
 }

@@ -251,6 +251,7 @@ impl Scenario {
             ));
         }
         check_range("camera.roll_deg", self.camera.roll_deg, -10.0, 10.0, "deg")?;
+        check_range("camera.yaw_deg", self.camera.yaw_deg, -10.0, 10.0, "deg")?;
         let g = &self.geometry;
         if g.elements < 1 || g.elements > hi {
             return Err(InvalidValue::new(

@@ -1,38 +1,62 @@
-//! `heliotwist calibrate`: the camera's roll on its mount, from frames of a settled blade.
+//! `heliotwist calibrate`: the camera's roll, yaw and tilt on its mount, from frames of a blade in
+//! a known state.
 
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use heliotwist::measure::calibrate::{CombinedRoll, RollCalibrator, RollEstimate};
+use heliotwist::geometry::TwistProfile;
+use heliotwist::measure::calibrate::{
+    Combined, MountCalibrator, MountEstimate, MountFit, ReferenceTwist,
+};
 use heliotwist::measure::read_camera_frame;
 
-use super::{Context, JsonFlag, UsageError};
+use super::{parse_twist_deg, Context, JsonFlag, UsageError};
 
 /// `calibrate`'s flags.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Frames of the blade at rest (no differential twist), from the camera to calibrate.
+    /// Frames of the reference blade (at rest, in the state the reference flags give), from the
+    /// camera to calibrate.
     #[arg(required = true, value_name = "FRAME.png")]
     frames: Vec<PathBuf>,
+    /// The reference's known twist amplitude (deg), drawn as `render --twist-deg` draws it; 0: a
+    /// settled, untwisted blade. The yaw is found only against a known twist (a yaw and a twist
+    /// growing from the root look the same in one frame).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = 0.0, value_parser = parse_twist_deg)]
+    reference_twist_deg: f64,
+    /// The reference twist's profile.
+    #[arg(long, value_parser = super::named::<TwistProfile>(), default_value = "collective")]
+    reference_profile: TwistProfile,
+    /// Hold these at the scenario's values instead of fitting them (comma-separated: roll, yaw,
+    /// tilt).
+    #[arg(long, value_name = "PARAMS", value_delimiter = ',', value_parser = ["roll", "yaw", "tilt"])]
+    hold: Vec<String>,
     #[command(flatten)]
     json: JsonFlag,
-    /// Write a scenario fragment (`[camera] roll_deg = ...`) that `--config` accepts.
+    /// Write a scenario fragment (`[camera] roll_deg, yaw_deg, tilt_deg`) that `--config` accepts.
     #[arg(long, value_name = "FILE.toml")]
     out: Option<PathBuf>,
 }
 
 #[derive(serde::Serialize)]
-struct FrameRoll {
+struct FrameMount {
     frame: String,
     #[serde(flatten)]
-    estimate: RollEstimate,
+    estimate: MountEstimate,
 }
 
 #[derive(serde::Serialize)]
 struct Output {
     roll_deg: f64,
-    sigma_deg: f64,
-    frames: Vec<FrameRoll>,
+    roll_sigma_deg: f64,
+    yaw_deg: f64,
+    yaw_sigma_deg: f64,
+    tilt_deg: f64,
+    tilt_sigma_deg: f64,
+    /// The same yaw as a principal-point shift (px): what one frame cannot tell it from.
+    yaw_as_principal_point_px: f64,
+    fitted: MountFit,
+    frames: Vec<FrameMount>,
 }
 
 impl Args {
@@ -40,66 +64,111 @@ impl Args {
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let s = ctx.scenario()?;
         let camera = s.mounted_camera()?;
-        let (w, h, max_dn) = (
+        let (w, h, max_dn, fx) = (
             camera.model.width_px,
             camera.model.height_px,
             camera.model.max_dn(),
+            camera.model.fx,
         );
-        let calibrator = RollCalibrator::new(camera, s.blade.chord_m, s.coning());
+        let mut calibrator = MountCalibrator::new(camera, s.blade.chord_m, s.coning());
+        let held = |p: &str| self.hold.iter().any(|h| h == p);
+        calibrator.fit = MountFit {
+            roll: !held("roll"),
+            yaw: !held("yaw"),
+            tilt: !held("tilt"),
+        };
+        calibrator.reference = ReferenceTwist {
+            profile: self.reference_profile,
+            amplitude_rad: self.reference_twist_deg.to_radians(),
+        };
         let mut frames = Vec::new();
         for path in &self.frames {
             let frame = read_camera_frame(path, w, h, max_dn)?;
             let estimate = calibrator
                 .estimate(&frame)
                 .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
-            frames.push(FrameRoll {
+            frames.push(FrameMount {
                 frame: path.display().to_string(),
                 estimate,
             });
         }
-        let estimates: Vec<RollEstimate> = frames.iter().map(|f| f.estimate).collect();
-        let Some(CombinedRoll {
-            roll_deg: roll,
-            sigma_deg: sigma,
-        }) = CombinedRoll::of(&estimates)
-        else {
+        let combine = |f: fn(&MountEstimate) -> (f64, f64)| {
+            let v: Vec<(f64, f64)> = frames.iter().map(|x| f(&x.estimate)).collect();
+            Combined::of(&v)
+        };
+        let (Some(roll), Some(yaw), Some(tilt)) = (
+            combine(|e| (e.roll_deg, e.roll_sigma_deg)),
+            combine(|e| (e.yaw_deg, e.yaw_sigma_deg)),
+            combine(|e| (e.tilt_deg, e.tilt_sigma_deg)),
+        ) else {
             return Err(UsageError("no frame to calibrate from".into()).into());
         };
         if let Some(path) = &self.out {
             let text = format!(
-                "# Written by `heliotwist calibrate` from {} frame(s): the camera's roll on its mount,\n\
-                 # {roll:.5} +/- {sigma:.5} deg. Pass with --config (other keys keep their defaults).\n\
-                 [camera]\nroll_deg = {roll:.6}\n",
-                frames.len()
+                "# Written by `heliotwist calibrate` from {} frame(s) of a reference blade ({} deg {:?}):\n\
+                 # the camera's mount, roll {:.5} +/- {:.5}, yaw {:.5} +/- {:.5}, tilt {:.5} +/- {:.5} deg.\n\
+                 # Pass with --config (other keys keep their defaults).\n\
+                 [camera]\nroll_deg = {:.7}\nyaw_deg = {:.7}\ntilt_deg = {:.7}\n",
+                frames.len(),
+                self.reference_twist_deg,
+                self.reference_profile,
+                roll.value_deg,
+                roll.sigma_deg,
+                yaw.value_deg,
+                yaw.sigma_deg,
+                tilt.value_deg,
+                tilt.sigma_deg,
+                roll.value_deg,
+                yaw.value_deg,
+                tilt.value_deg
             );
             std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         }
+        let out = Output {
+            roll_deg: roll.value_deg,
+            roll_sigma_deg: roll.sigma_deg,
+            yaw_deg: yaw.value_deg,
+            yaw_sigma_deg: yaw.sigma_deg,
+            tilt_deg: tilt.value_deg,
+            tilt_sigma_deg: tilt.sigma_deg,
+            yaw_as_principal_point_px: -fx * yaw.value_deg.to_radians().tan(),
+            fitted: calibrator.fit,
+            frames,
+        };
         if self.json.json {
-            let out = Output {
-                roll_deg: roll,
-                sigma_deg: sigma,
-                frames,
-            };
             println!("{}", serde_json::to_string_pretty(&out)?);
         } else {
-            println!(
-                "camera roll on its mount: {roll:.5} +/- {sigma:.5} deg from {} frame(s) (assumes a settled blade: no differential twist)",
-                frames.len()
-            );
-            for f in &frames {
-                println!(
-                    "  {}: {:.5} +/- {:.5} deg ({} rows, residual {:.3} px)",
-                    f.frame,
-                    f.estimate.roll_deg,
-                    f.estimate.sigma_deg,
-                    f.estimate.rows,
-                    f.estimate.residual_px
-                );
-            }
+            print_table(&out);
             if let Some(path) = &self.out {
                 println!("wrote {} (use it with --config)", path.display());
             }
         }
         Ok(())
+    }
+}
+
+fn print_table(out: &Output) {
+    println!(
+        "camera mount from {} frame(s) of the reference blade:",
+        out.frames.len()
+    );
+    println!(
+        "  roll  {:.5} +/- {:.5} deg",
+        out.roll_deg, out.roll_sigma_deg
+    );
+    println!(
+        "  yaw   {:.5} +/- {:.5} deg (or a principal point {:+.2} px sideways: one frame cannot tell them apart)",
+        out.yaw_deg, out.yaw_sigma_deg, out.yaw_as_principal_point_px
+    );
+    println!(
+        "  tilt  {:.5} +/- {:.5} deg",
+        out.tilt_deg, out.tilt_sigma_deg
+    );
+    for f in &out.frames {
+        let e = &f.estimate;
+        println!(
+            "  {}: roll {:.5}, yaw {:.5}, tilt {:.5} deg ({} rows, residual {:.3} px, roll-yaw correlation {:.2})",
+            f.frame, e.roll_deg, e.yaw_deg, e.tilt_deg, e.rows, e.residual_px, e.correlation[0][1]
+        );
     }
 }
