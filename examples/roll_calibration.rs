@@ -1,8 +1,9 @@
 //! The roll table of docs/validation.md: frames rendered with the camera rolled on its mount,
-//! the roll estimated from an untwisted frame, and a twisted frame's error measured without and
-//! with the calibration. Run: `cargo run --release --example roll_calibration`.
+//! the mount estimated from an untwisted frame (roll, yaw and tilt fitted, or the roll alone with
+//! `--hold yaw,tilt`'s setting), and a twisted frame's error measured without and with each
+//! calibration. Run: `cargo run --release --example roll_calibration`.
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::calibrate::MountCalibrator;
+use heliotwist::measure::calibrate::{MountCalibrator, MountFit};
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
@@ -13,8 +14,14 @@ fn main() {
         s.blade.chord_m,
         s.coning(),
     );
-    println!("| roll (deg) | estimated (deg) | sigma (deg) | rows | twist error, uncalibrated (deg) | calibrated (deg) |");
-    println!("| --- | --- | --- | --- | --- | --- |");
+    let mut roll_only = calibrator.clone();
+    roll_only.fit = MountFit {
+        roll: true,
+        yaw: false,
+        tilt: false,
+    };
+    println!("| roll (deg) | estimated, whole mount (deg) | sigma | estimated, roll only (deg) | sigma | rows | twist error, uncalibrated (deg) | whole mount | roll only |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for roll in [0.0, 0.05, 0.1, 0.2, 0.5] {
         let mut rolled = s.clone();
         rolled.camera.roll_deg = roll;
@@ -33,12 +40,20 @@ fn main() {
         };
         let (flat, _) = render(0.0, 21);
         let est = calibrator.estimate(&flat).expect("calibrates");
-        let mut errors = [0.0f64; 2];
+        let alone = roll_only.estimate(&flat).expect("calibrates");
+        let mut errors = [0.0f64; 3];
         for (k, twist) in [-20.0, -5.0, 5.0, 20.0].into_iter().enumerate() {
             let (frame, truth) = render(twist, 30 + k as u64);
-            for (i, cal_roll) in [0.0, est.roll_deg].into_iter().enumerate() {
+            let mounts = [
+                (0.0, 0.0, s.camera.tilt_deg),
+                (est.roll_deg, est.yaw_deg, est.tilt_deg),
+                (alone.roll_deg, 0.0, s.camera.tilt_deg),
+            ];
+            for (i, (roll, yaw, tilt)) in mounts.into_iter().enumerate() {
                 let mut c = s.clone();
-                c.camera.roll_deg = cal_roll;
+                c.camera.roll_deg = roll;
+                c.camera.yaw_deg = yaw;
+                c.camera.tilt_deg = tilt;
                 let m = c
                     .measurer()
                     .expect("measurer")
@@ -49,8 +64,15 @@ fn main() {
             }
         }
         println!(
-            "| {roll} | {:.5} | {:.5} | {} | {:.4} (max over 4 twists) | {:.4} |",
-            est.roll_deg, est.roll_sigma_deg, est.rows, errors[0], errors[1]
+            "| {roll} | {:.5} | {:.5} | {:.5} | {:.5} | {} | {:.4} (max over 4 twists) | {:.4} | {:.4} |",
+            est.roll_deg,
+            est.roll_sigma_deg,
+            alone.roll_deg,
+            alone.roll_sigma_deg,
+            est.rows,
+            errors[0],
+            errors[1],
+            errors[2]
         );
     }
 }
