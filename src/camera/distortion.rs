@@ -21,6 +21,24 @@ pub struct Distortion {
 }
 
 impl Distortion {
+    /// The coefficients in OpenCV's order (k1, k2, p1, p2, k3).
+    pub fn to_opencv(&self) -> [f64; 5] {
+        [self.k1, self.k2, self.p1, self.p2, self.k3]
+    }
+
+    /// From coefficients in OpenCV's order; missing ones are zero, any beyond five ignored (the
+    /// caller refuses a longer model it cannot represent).
+    pub fn from_opencv(c: &[f64]) -> Self {
+        let get = |i: usize| c.get(i).copied().unwrap_or(0.0);
+        Self {
+            k1: get(0),
+            k2: get(1),
+            p1: get(2),
+            p2: get(3),
+            k3: get(4),
+        }
+    }
+
     /// True when every coefficient is zero.
     pub fn is_zero(&self) -> bool {
         *self == Self::default()

@@ -258,7 +258,6 @@ fn camera_from_storage(s: StoredCamera, source: &str) -> Result<CameraModel, Cam
             "up to 5 (k1, k2, p1, p2, k3): the rational and thin-prism models are not supported",
         ));
     }
-    let get = |i: usize| d.get(i).copied().unwrap_or(0.0);
     let dim = |key: &str, v: i32| -> Result<u32, CameraFileError> {
         u32::try_from(v).map_err(|_| invalid(key, v.to_string(), "a positive integer"))
     };
@@ -279,13 +278,7 @@ fn camera_from_storage(s: StoredCamera, source: &str) -> Result<CameraModel, Cam
             height_px: dim("image_height", s.height_px)?,
             pixel_pitch_um: s.pixel_pitch_um.unwrap_or(DEFAULT_PITCH_UM),
             bit_depth,
-            distortion: Distortion {
-                k1: get(0),
-                k2: get(1),
-                p1: get(2),
-                p2: get(3),
-                k3: get(4),
-            },
+            distortion: Distortion::from_opencv(d),
         },
         source,
     )
@@ -301,7 +294,6 @@ pub fn save_camera(
     header: &str,
 ) -> Result<(), SaveError> {
     if is_file_storage(path) {
-        let d = camera.distortion;
         let k = camera.k_matrix();
         return calib::write_camera_storage(
             path,
@@ -309,7 +301,7 @@ pub fn save_camera(
                 width_px: camera.width_px as i32,
                 height_px: camera.height_px as i32,
                 k,
-                distortion: vec![d.k1, d.k2, d.p1, d.p2, d.k3],
+                distortion: camera.distortion.to_opencv().to_vec(),
                 name: Some(camera.name.clone()),
                 pixel_pitch_um: Some(camera.pixel_pitch_um),
                 bit_depth: Some(camera.bit_depth as i32),

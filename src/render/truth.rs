@@ -122,7 +122,7 @@ impl FrameTruth {
             height_px: camera.model.height_px,
             bit_depth: camera.model.bit_depth,
             cam_k: m9(&k),
-            distortion: [d.k1, d.k2, d.p1, d.p2, d.k3],
+            distortion: d.to_opencv(),
             cam_r_b2c: m9(r.matrix()),
             cam_t_b2c_m: [t.x, t.y, t.z],
             camera_in_blade_m: [c.x, c.y, c.z],

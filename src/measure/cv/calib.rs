@@ -213,16 +213,9 @@ pub fn calibrate_camera(
     for (s, v) in std_dev.iter_mut().zip(&sd) {
         *s = *v;
     }
-    let get = |i: usize| d.get(i).copied().unwrap_or(0.0);
     Ok(LensFit {
         k: kv,
-        distortion: Distortion {
-            k1: get(0),
-            k2: get(1),
-            p1: get(2),
-            p2: get(3),
-            k3: get(4),
-        },
+        distortion: Distortion::from_opencv(&d),
         rms_px: rms,
         std_dev,
         per_view_rms_px: mat_values(&per_view).map_err(err)?,

@@ -111,8 +111,7 @@ pub fn project_points_px(
         [0.0, 0.0, 1.0],
     ])
     .map_err(err)?;
-    let d = camera.distortion;
-    let dist = Vector::<f64>::from_slice(&[d.k1, d.k2, d.p1, d.p2, d.k3]);
+    let dist = Vector::<f64>::from_slice(&camera.distortion.to_opencv());
     let mut image: Vector<Point2d> = Vector::new();
     opencv::calib3d::project_points_def(&object, &rvec, &tvec, &k, &dist, &mut image)
         .map_err(err)?;
