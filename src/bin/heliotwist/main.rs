@@ -45,7 +45,7 @@ enum Command {
     Render(render::Args),
     /// Measure the differential twist at the sensing station in a frame.
     Measure(measure::Args),
-    /// Estimate the camera's roll on its mount from frames of a settled blade.
+    /// Estimate the camera's roll, yaw and tilt on its mount from frames of a blade in a known state.
     Calibrate(calibrate::Args),
     /// Render views of a planar chessboard through the camera's lens, with the true corners, to
     /// check a lens calibration against.
