@@ -271,7 +271,7 @@ impl MountCalibrator {
             if rows.len() < 50 {
                 return Err(CalibrationError::TooFewRows { rows: rows.len() });
             }
-            let e = self.fit_rows(&rows, start)?;
+            let e = self.fit_rows(&rows, x)?;
             let next: MountVector = [
                 e.roll_deg.to_radians(),
                 e.yaw_deg.to_radians(),
