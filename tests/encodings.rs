@@ -109,3 +109,59 @@ fn rggb_mosaics_measure_balanced_and_demosaiced() {
         }
     }
 }
+
+/// Dark and flat correction (`measure --dark --flat`): the default frame given a 2 % pixel response
+/// non-uniformity and 2000 hot pixels (300-1000 DN of dark signal, some beside the station's edges),
+/// its dark and flat frames made with the same pattern; corrected, it equals the clean frame within
+/// the rounding (1 DN) and measures the same twist within 0.001 deg (the noise is the same draw).
+#[test]
+fn dark_and_flat_correction_gives_back_the_clean_frame() {
+    use heliotwist::measure::flat::correct;
+    use heliotwist::render::noise::counter_bits;
+    let s = heliotwist::scenario::Scenario::default();
+    let camera = s.mounted_camera().expect("camera");
+    let blade = heliotwist::geometry::DeformedBlade::from_profile(
+        &s.blade_geometry(),
+        heliotwist::geometry::TwistProfile::Collective,
+        5f64.to_radians(),
+    );
+    let scene = s.scene(camera.model.max_dn(), true);
+    let clean = heliotwist::render::render_frame(&camera, &blade, &scene, s.station_m(), 4);
+    let dark_dn = scene.sensor.dark_offset_dn;
+    let n = clean.as_raw().len();
+    let uniform = |stream: u64, i: usize| {
+        (counter_bits(9, stream, i as u64) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let gain: Vec<f64> = (0..n).map(|i| 1.0 + 0.04 * (uniform(1, i) - 0.5)).collect();
+    let mut hot = vec![0.0; n];
+    for k in 0..2000 {
+        let i = (uniform(2, k) * n as f64) as usize;
+        hot[i] = 300.0 + 700.0 * uniform(3, k);
+    }
+    let make = |signal: &dyn Fn(usize) -> f64| {
+        let px: Vec<u16> = (0..n)
+            .map(|i| (dark_dn + hot[i] + signal(i) * gain[i]).round().min(1023.0) as u16)
+            .collect();
+        heliotwist::render::Frame::from_raw(clean.width(), clean.height(), px).expect("frame")
+    };
+    let raw = make(&|i| clean.as_raw()[i] as f64 - dark_dn);
+    let dark = make(&|_| 0.0);
+    let flat = make(&|_| 500.0);
+    let fixed = correct(&raw, Some(&dark), Some(&flat), dark_dn, 1023).expect("corrects");
+    // Hot pixels that saturate lose their signal: the clean value is back everywhere else.
+    let off = fixed
+        .as_raw()
+        .iter()
+        .zip(clean.as_raw())
+        .zip(&hot)
+        .filter(|((a, b), h)| **h + 620.0 < 1003.0 && a.abs_diff(**b) > 1)
+        .count();
+    assert_eq!(off, 0, "{off} pixels off by more than 1 DN");
+    let m = s.measurer().expect("measurer");
+    let twist = |f: &heliotwist::render::Frame| {
+        m.measure(f, None)
+            .map(|t| t.differential_twist_rad.to_degrees())
+    };
+    let (a, b) = (twist(&clean).expect("valid"), twist(&fixed).expect("valid"));
+    assert!((a - b).abs() < 1e-3, "clean {a}, corrected {b}");
+}

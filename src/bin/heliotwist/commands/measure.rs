@@ -30,6 +30,13 @@ pub struct Args {
     /// pixel by its channel's response) or `opencv` (OpenCV's demosaicing to grey).
     #[arg(long, value_parser = super::named::<MosaicMethod>(), default_value = "balance")]
     demosaic: MosaicMethod,
+    /// A dark frame of the same camera and exposure (capped): subtracted first, taking the hot
+    /// pixels and the dark signal's non-uniformity out (any encoding the frame may have).
+    #[arg(long, value_name = "DARK.png")]
+    dark: Option<PathBuf>,
+    /// A flat frame (uniform light, same camera): each pixel's response normalised to the mean.
+    #[arg(long, value_name = "FLAT.png")]
+    flat: Option<PathBuf>,
 }
 
 impl Args {
@@ -45,6 +52,23 @@ impl Args {
             measurer.max_dn,
         )?;
         let scene = scenario.scene(measurer.max_dn, true);
+        let read =
+            |p: &PathBuf| read_camera_frame(p, model.width_px, model.height_px, measurer.max_dn);
+        let (dark, flat) = (
+            self.dark.as_ref().map(read).transpose()?,
+            self.flat.as_ref().map(read).transpose()?,
+        );
+        let frame = if dark.is_some() || flat.is_some() {
+            heliotwist::measure::flat::correct(
+                &frame,
+                dark.as_ref(),
+                flat.as_ref(),
+                scene.sensor.dark_offset_dn,
+                measurer.max_dn,
+            )?
+        } else {
+            frame
+        };
         let frame = to_mono(
             &frame,
             &scene.color_filter,

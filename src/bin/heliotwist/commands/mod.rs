@@ -119,6 +119,7 @@ from_library!(
     heliotwist::sim::record::CsvError,
     heliotwist::blade::BladeError,
     heliotwist::measure::cv::CvError,
+    heliotwist::measure::flat::FlatError,
 );
 
 /// Errors of the run itself: I/O, serialisation, and whatever the CLI wrapped with context.
