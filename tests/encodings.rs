@@ -165,3 +165,51 @@ fn dark_and_flat_correction_gives_back_the_clean_frame() {
     let (a, b) = (twist(&clean).expect("valid"), twist(&fixed).expect("valid"));
     assert!((a - b).abs() < 1e-3, "clean {a}, corrected {b}");
 }
+
+/// The renderer's own fixed pattern (`[render] prnu_percent = 2`, `hot_pixels = 20000` of 100-300
+/// DN, so that none saturates on the 600 DN membrane: a saturated pixel's signal is lost, and
+/// 20000 hot pixels of 400 DN moved the twist by 0.0009 deg), noiseless so the frames are exact: the
+/// blade frame, a dark frame and a flat frame of the same sensor; `measure::flat::correct` gives
+/// back the pattern-free frame within the rounding (1 DN) and the same twist within 5e-4 deg: the
+/// pattern's and the correction's two roundings leave about 0.4 DN rms per pixel, a fifth of the
+/// read noise alone, whose twist sigma is 0.002 deg (measured: 1.5e-4).
+#[test]
+fn the_renderers_dark_and_flat_frames_take_its_pattern_out() {
+    use heliotwist::measure::flat::correct;
+    use heliotwist::render::{render_calibration_frame, render_frame};
+    let mut s = heliotwist::scenario::Scenario::default();
+    let camera = s.mounted_camera().expect("camera");
+    let blade = heliotwist::geometry::DeformedBlade::from_profile(
+        &s.blade_geometry(),
+        heliotwist::geometry::TwistProfile::Collective,
+        5f64.to_radians(),
+    );
+    let max = camera.model.max_dn();
+    let clean = render_frame(&camera, &blade, &s.scene(max, false), s.station_m(), 4);
+    s.render.prnu_percent = 2.0;
+    s.render.hot_pixels = 20000.0;
+    s.render.hot_pixel_dn = 200.0;
+    s.validate().expect("valid scenario");
+    let scene = s.scene(max, false);
+    let raw = render_frame(&camera, &blade, &scene, s.station_m(), 4);
+    let dark = render_calibration_frame(&camera.model, &scene, 0.0, 5);
+    let flat = render_calibration_frame(&camera.model, &scene, 500.0, 6);
+    let hot = dark.as_raw().iter().filter(|v| **v > 20).count();
+    assert!(
+        (hot as f64 - 20000.0).abs() < 4.0 * 20000f64.sqrt(),
+        "{hot} hot pixels"
+    );
+    let d = scene.sensor.dark_offset_dn;
+    let fixed = correct(&raw, Some(&dark), Some(&flat), d, max).expect("corrects");
+    let off = (0..clean.as_raw().len())
+        .filter(|&i| fixed.as_raw()[i].abs_diff(clean.as_raw()[i]) > 1)
+        .count();
+    assert_eq!(off, 0, "{off} pixels off by more than 1 DN");
+    let m = s.measurer().expect("measurer");
+    let twist = |f: &heliotwist::render::Frame| {
+        m.measure(f, None)
+            .map(|t| t.differential_twist_rad.to_degrees())
+    };
+    let (a, b) = (twist(&clean).expect("valid"), twist(&fixed).expect("valid"));
+    assert!((a - b).abs() < 5e-4, "clean {a}, corrected {b}");
+}

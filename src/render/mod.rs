@@ -30,6 +30,7 @@
 pub mod encoding;
 pub mod frame;
 pub mod noise;
+mod pattern;
 pub mod polygons;
 pub mod psf;
 pub mod raster;
@@ -40,5 +41,5 @@ pub mod truth;
 
 pub use frame::{preview, Frame};
 pub use psf::blur;
-pub use renderer::{render_frame, render_signal, Rect, Renderer};
-pub use scene::{Scene, SignalWindow};
+pub use renderer::{render_calibration_frame, render_frame, render_signal, Rect, Renderer};
+pub use scene::{FixedPattern, Scene, SignalWindow};

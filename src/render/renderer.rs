@@ -188,6 +188,7 @@ impl Renderer {
             }
         }
         self.stars_into(scene, seed, &clips, (w, h), data);
+        super::pattern::fixed_pattern_into(scene, &clips, w, data);
     }
 
     /// Stars: PSF-shaped points at seeded positions, outside the blade's (whole) window, into
@@ -522,6 +523,38 @@ pub fn render_frame(
 /// Pixel (u, v) of a `w`-wide frame holding `signal` DN above the dark offset: the sensor's noisy
 /// sample keyed by the seed and the pixel (so any window draws what the whole frame does), or the
 /// quantised value without noise.
+/// A calibration frame of the sensor, no blade and no stars: the dark level (`signal_dn` 0: a
+/// dark frame, the sensor capped) or a uniform light of `signal_dn` DN above it (a flat frame),
+/// with the scene's noise (keyed by `seed`), colour filter and fixed pattern.
+pub fn render_calibration_frame(
+    camera: &crate::camera::CameraModel,
+    scene: &Scene,
+    signal_dn: f64,
+    seed: u64,
+) -> Frame {
+    let (fw, fh) = (camera.width_px, camera.height_px);
+    let mut frame = Frame::new(fw, fh);
+    let full = Rect {
+        x0: 0,
+        y0: 0,
+        width: fw,
+        height: fh,
+    };
+    let w = fw as usize;
+    let data: &mut [u16] = &mut frame;
+    if signal_dn > 0.0 {
+        for v in 0..fh as usize {
+            for u in 0..w {
+                put_signal(scene, seed, w, data, u, v, signal_dn);
+            }
+        }
+    } else {
+        Renderer::new().sky_into(scene, seed, &[full], full, data);
+    }
+    super::pattern::fixed_pattern_into(scene, &[full], w, data);
+    frame
+}
+
 fn put_signal(
     scene: &Scene,
     seed: u64,

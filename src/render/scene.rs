@@ -38,6 +38,46 @@ pub struct Scene {
     /// The colour filter over the pixels (none in truth files written before it existed).
     #[serde(default)]
     pub color_filter: ColorFilter,
+    /// The sensor's fixed pattern: hot pixels and the pixels' response non-uniformity (none in
+    /// truth files written before it existed).
+    #[serde(default)]
+    pub fixed_pattern: FixedPattern,
+}
+
+/// The sensor's fixed pattern, the same in every frame of one sensor (keyed by its own seed, not
+/// the frame's): each pixel's response is `1 + prnu_rms z` (z a standard normal deviate of the
+/// pixel), and a pixel is hot with probability `hot_pixels / pixels`, adding `hot_pixel_dn` times
+/// a factor uniform in [0.5, 1.5) of dark signal. Applied to the frame's value about the dark
+/// offset after the noise, so the shot noise scales with the response as the signal does (to the
+/// 2 % of a 2 % non-uniformity); the stars get it too.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FixedPattern {
+    /// RMS of the pixels' relative response (0: uniform).
+    pub prnu_rms: f64,
+    /// Expected number of hot pixels in the frame.
+    pub hot_pixels: f64,
+    /// A hot pixel's typical dark signal at this exposure (DN).
+    pub hot_pixel_dn: f64,
+    /// The pattern's seed (a property of the sensor).
+    pub seed: u64,
+}
+
+impl Default for FixedPattern {
+    fn default() -> Self {
+        Self {
+            prnu_rms: 0.0,
+            hot_pixels: 0.0,
+            hot_pixel_dn: 300.0,
+            seed: 1,
+        }
+    }
+}
+
+impl FixedPattern {
+    /// Whether the pattern changes any pixel.
+    pub fn is_active(&self) -> bool {
+        self.prnu_rms != 0.0 || self.hot_pixels > 0.0
+    }
 }
 
 /// The colour filter over the sensor's pixels: none, or the NanoCam C1U's RGGB Bayer mosaic (red
@@ -111,6 +151,7 @@ impl Scene {
                 max_dn,
             },
             noise: true,
+            fixed_pattern: FixedPattern::default(),
         }
     }
 }

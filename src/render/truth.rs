@@ -168,6 +168,51 @@ pub fn write_frame(
     write_encoded_frame(frame, truth, png, json, &Encoded::Png)
 }
 
+/// Write a frame without a truth file (a dark or flat calibration frame) in an encoding.
+pub fn write_encoded_image(
+    frame: &Frame,
+    path: &Path,
+    encoding: &Encoded,
+) -> Result<(), WriteError> {
+    let tmp = encode_to_partial(frame, path, encoding)?;
+    std::fs::rename(&tmp, path).map_err(|e| WriteError {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Encode `frame` into `path`'s partial file (renamed into place by the caller once everything
+/// of the write is done); returns the partial file's path.
+fn encode_to_partial(
+    frame: &Frame,
+    path: &Path,
+    encoding: &Encoded,
+) -> Result<std::path::PathBuf, WriteError> {
+    use super::encoding::{encode_jpeg, pack_raw10, to_raw16};
+    let err = |message: String| WriteError {
+        path: path.to_path_buf(),
+        message,
+    };
+    let tmp = path.with_extension("frame.partial");
+    match *encoding {
+        Encoded::Png => frame
+            .save_with_format(&tmp, image::ImageFormat::Png)
+            .map_err(|e| err(e.to_string()))?,
+        Encoded::Raw10Packed => {
+            let bytes = pack_raw10(frame).map_err(|e| err(e.to_string()))?;
+            std::fs::write(&tmp, bytes).map_err(|e| err(e.to_string()))?;
+        }
+        Encoded::Raw10Unpacked => {
+            std::fs::write(&tmp, to_raw16(frame)).map_err(|e| err(e.to_string()))?
+        }
+        Encoded::Jpeg { max_dn, quality } => {
+            let bytes = encode_jpeg(frame, max_dn, quality).map_err(err)?;
+            std::fs::write(&tmp, bytes).map_err(|e| err(e.to_string()))?;
+        }
+    }
+    Ok(tmp)
+}
+
 /// How [`write_encoded_frame`] writes the frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoded {
@@ -194,29 +239,12 @@ pub fn write_encoded_frame(
     json: &Path,
     encoding: &Encoded,
 ) -> Result<(), WriteError> {
-    use super::encoding::{encode_jpeg, pack_raw10, to_raw16};
     let err = |path: &Path, message: String| WriteError {
         path: path.to_path_buf(),
         message,
     };
+    let tmp_png = encode_to_partial(frame, path, encoding)?;
     let png = path;
-    let tmp_png = path.with_extension("frame.partial");
-    match *encoding {
-        Encoded::Png => frame
-            .save_with_format(&tmp_png, image::ImageFormat::Png)
-            .map_err(|e| err(png, e.to_string()))?,
-        Encoded::Raw10Packed => {
-            let bytes = pack_raw10(frame).map_err(|e| err(png, e.to_string()))?;
-            std::fs::write(&tmp_png, bytes).map_err(|e| err(png, e.to_string()))?;
-        }
-        Encoded::Raw10Unpacked => {
-            std::fs::write(&tmp_png, to_raw16(frame)).map_err(|e| err(png, e.to_string()))?
-        }
-        Encoded::Jpeg { max_dn, quality } => {
-            let bytes = encode_jpeg(frame, max_dn, quality).map_err(|e| err(png, e))?;
-            std::fs::write(&tmp_png, bytes).map_err(|e| err(png, e.to_string()))?;
-        }
-    }
     let text = serde_json::to_string_pretty(truth).map_err(|e| err(json, e.to_string()))?;
     let tmp_json = json.with_extension("json.partial");
     std::fs::write(&tmp_json, text).map_err(|e| err(json, e.to_string()))?;

@@ -20,7 +20,7 @@ use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Ref
 use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::{Measurer, SigmaMethod};
 use crate::render::noise::SensorNoise;
-use crate::render::scene::ColorFilter;
+use crate::render::scene::{ColorFilter, FixedPattern};
 use crate::render::Scene;
 use crate::sensing::faults::Faults;
 use crate::sensing::image::{ImageSensor, ImageSensorConfig};
@@ -153,6 +153,12 @@ impl Scenario {
                     green: r.green_response,
                     blue: r.blue_response,
                 },
+            },
+            fixed_pattern: FixedPattern {
+                prnu_rms: r.prnu_percent / 100.0,
+                hot_pixels: r.hot_pixels,
+                hot_pixel_dn: r.hot_pixel_dn,
+                seed: r.sensor_seed,
             },
         }
     }

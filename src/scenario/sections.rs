@@ -260,6 +260,16 @@ pub struct RenderSection {
     pub green_response: f64,
     /// `rggb`: the blue pixels' response.
     pub blue_response: f64,
+    /// The pixels' response non-uniformity (PRNU), RMS (%), 0 to 20; 0: uniform. A flat frame
+    /// (`render --flat-dn`) records it and `measure --flat` takes it out.
+    pub prnu_percent: f64,
+    /// Expected number of hot pixels in the frame, 0 to 100000 (a dark frame records them,
+    /// `measure --dark` takes them out).
+    pub hot_pixels: f64,
+    /// A hot pixel's typical dark signal at this exposure (DN); each is 0.5 to 1.5 times it.
+    pub hot_pixel_dn: f64,
+    /// The seed of the sensor's fixed pattern (the same in every frame of one sensor).
+    pub sensor_seed: u64,
 }
 
 /// `[render] color_filter`.
@@ -294,6 +304,10 @@ impl Default for RenderSection {
             red_response: 0.40,
             green_response: 0.50,
             blue_response: 0.35,
+            prnu_percent: s.fixed_pattern.prnu_rms * 100.0,
+            hot_pixels: s.fixed_pattern.hot_pixels,
+            hot_pixel_dn: s.fixed_pattern.hot_pixel_dn,
+            sensor_seed: s.fixed_pattern.seed,
         }
     }
 }

@@ -287,6 +287,9 @@ impl Scenario {
             ));
         }
         check_non_negative("render.star_dn", r.star_dn)?;
+        check_range("render.prnu_percent", r.prnu_percent, 0.0, 20.0, "%")?;
+        check_range("render.hot_pixels", r.hot_pixels, 0.0, 1e5, "")?;
+        check_non_negative("render.hot_pixel_dn", r.hot_pixel_dn)?;
         check_non_negative("render.psf_sigma_px", r.psf_sigma_px)?;
         for (key, value) in [
             ("render.red_response", r.red_response),

@@ -6,7 +6,8 @@ use anyhow::Context as _;
 use heliotwist::experiment::frame::{render_scenario_frame, TwistSource};
 use heliotwist::geometry::TwistProfile;
 use heliotwist::render::encoding::FrameEncoding;
-use heliotwist::render::truth::{write_encoded_frame, Encoded};
+use heliotwist::render::render_calibration_frame;
+use heliotwist::render::truth::{write_encoded_frame, write_encoded_image, Encoded};
 
 use super::{parse_twist_deg, Context, UsageError};
 
@@ -39,6 +40,14 @@ pub struct Args {
     /// Ground-truth JSON (default: FRAME.json beside the frame).
     #[arg(long, value_name = "FRAME.json")]
     truth: Option<PathBuf>,
+    /// Write a dark frame instead (the sensor capped, the same exposure: the dark level, its noise
+    /// and the hot pixels of `[render] hot_pixels`); no truth file.
+    #[arg(long, conflicts_with_all = ["state", "flat_dn"])]
+    dark: bool,
+    /// Write a flat frame instead: a uniform light of DN above the dark level, with the noise and
+    /// the fixed pattern (`[render] prnu_percent`, `hot_pixels`); no truth file.
+    #[arg(long, value_name = "DN", conflicts_with = "state")]
+    flat_dn: Option<f64>,
     /// Also write an 8-bit preview PNG.
     #[arg(long, value_name = "FILE.png")]
     preview: Option<PathBuf>,
@@ -78,6 +87,31 @@ impl Args {
                 .into());
             }
         }
+        let encoded = |max_dn: u16| match encoding {
+            FrameEncoding::Png => Encoded::Png,
+            FrameEncoding::Raw10Packed => Encoded::Raw10Packed,
+            FrameEncoding::Raw10Unpacked => Encoded::Raw10Unpacked,
+            FrameEncoding::Jpeg => Encoded::Jpeg {
+                max_dn,
+                quality: self.jpeg_quality,
+            },
+        };
+        if self.dark || self.flat_dn.is_some() {
+            let level = self.flat_dn.unwrap_or(0.0);
+            heliotwist::validate::check_positive("--flat-dn", if self.dark { 1.0 } else { level })?;
+            let camera = scenario.camera_model()?;
+            let scene = scenario.scene(camera.max_dn(), !self.no_noise);
+            let frame = render_calibration_frame(&camera, &scene, level, self.seed);
+            write_encoded_image(&frame, out, &encoded(camera.max_dn()))
+                .map_err(|e| UsageError(e.to_string()))?;
+            let what = if self.dark {
+                "dark".to_string()
+            } else {
+                format!("flat ({level} DN)")
+            };
+            println!("wrote the {what} frame {}", out.display());
+            return Ok(());
+        }
         let source = match &self.state {
             Some(path) => TwistSource::StateFile(path.clone()),
             None => TwistSource::Profile {
@@ -92,15 +126,7 @@ impl Args {
         let rendered =
             render_scenario_frame(&scenario, &source, self.seed, !self.no_noise, &image_name)
                 .map_err(|e| UsageError(e.to_string()))?;
-        let encoded = match encoding {
-            FrameEncoding::Png => Encoded::Png,
-            FrameEncoding::Raw10Packed => Encoded::Raw10Packed,
-            FrameEncoding::Raw10Unpacked => Encoded::Raw10Unpacked,
-            FrameEncoding::Jpeg => Encoded::Jpeg {
-                max_dn: rendered.scene.sensor.max_dn,
-                quality: self.jpeg_quality,
-            },
-        };
+        let encoded = encoded(rendered.scene.sensor.max_dn);
         write_encoded_frame(&rendered.frame, &rendered.truth, out, &truth_path, &encoded)
             .map_err(|e| UsageError(e.to_string()))?;
         if let Some(p) = &self.preview {
