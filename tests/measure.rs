@@ -453,3 +453,57 @@ fn the_scallop_test_has_no_false_alarms() {
         ),
     }
 }
+
+/// The Cramer-Rao bound (`resolution --crlb`): no unbiased estimator reading the same pixels does
+/// better, so the measurement's scatter over 40 noisy frames of a 5 deg collective (its RMS about
+/// the truth) must be above it, and so must the sigma it reports; the bound with the nuisance
+/// parameters is above the one with them known. Measured: bound 0.00123 deg, the twist alone
+/// 0.00076, the measurement's RMS about 0.0022 (docs/validation.md, "The resolution limit").
+#[test]
+fn the_measurement_does_not_beat_the_cramer_rao_bound() {
+    use heliotwist::experiment::accuracy::twist_bound;
+    let s = heliotwist::scenario::Scenario::default();
+    let bound = twist_bound(&s, 5.0)
+        .expect("scenario")
+        .expect("edges in view");
+    assert!(bound.sigma_rad > bound.sigma_known_shape_rad);
+    assert!(bound.pixels > 1000, "{bound:?}");
+    let camera = s.mounted_camera().expect("camera");
+    let blade = heliotwist::geometry::DeformedBlade::from_profile(
+        &s.blade_geometry(),
+        heliotwist::geometry::TwistProfile::Collective,
+        5f64.to_radians(),
+    );
+    let truth = blade.twist_at(s.station_m());
+    let scene = s.scene(camera.model.max_dn(), true);
+    let m = s.measurer().expect("measurer");
+    let mut sq = 0.0;
+    let mut sigma = 0.0;
+    let n = 40;
+    for seed in 0..n {
+        let frame =
+            heliotwist::render::render_frame(&camera, &blade, &scene, s.station_m(), 100 + seed);
+        let t = m.measure(&frame, None).expect("valid");
+        sq += (t.differential_twist_rad - truth).powi(2);
+        sigma += t.sigma_rad / n as f64;
+    }
+    let rms = (sq / n as f64).sqrt();
+    // 40 frames: the RMS's own scatter is 11 %; the 0.9 leaves room for it.
+    assert!(
+        rms > 0.9 * bound.sigma_rad,
+        "RMS {rms} against the bound {}",
+        bound.sigma_rad
+    );
+    assert!(
+        sigma > bound.sigma_rad,
+        "sigma {sigma} against the bound {}",
+        bound.sigma_rad
+    );
+    eprintln!(
+        "bound {:.5} deg, known shape {:.5}, RMS {:.5}, mean sigma {:.5}",
+        bound.sigma_rad.to_degrees(),
+        bound.sigma_known_shape_rad.to_degrees(),
+        rms.to_degrees(),
+        sigma.to_degrees()
+    );
+}

@@ -184,3 +184,28 @@ pub fn monte_carlo(
         trials,
     })
 }
+
+/// The Cramer-Rao bound of the station's twist ([`crate::measure::crlb`]) for a static collective
+/// of `twist_deg` in the scenario's scene, over the pixels the scenario's measurer reads; `None`
+/// when the station's edges are not in the frame.
+pub fn twist_bound(
+    scenario: &Scenario,
+    twist_deg: f64,
+) -> Result<Option<crate::measure::crlb::TwistBound>, ScenarioError> {
+    let camera = scenario.mounted_camera()?;
+    let measurer = scenario.measurer()?;
+    let blade = DeformedBlade::from_profile(
+        &scenario.blade_geometry(),
+        TwistProfile::Collective,
+        twist_deg.to_radians(),
+    );
+    let station = scenario.station_m();
+    let prior = Prior::new(blade.twist_at(station), blade.coning.solar_pressure_pa);
+    let Some(rects) = measurer.read_rects(prior) else {
+        return Ok(None);
+    };
+    let scene = scenario.scene(camera.model.max_dn(), true);
+    Ok(crate::measure::crlb::twist_bound(
+        &camera, &blade, &scene, station, &rects,
+    ))
+}

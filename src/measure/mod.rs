@@ -66,6 +66,7 @@ pub mod pipeline;
 pub mod window;
 // Apart from the pipeline: the camera's roll from an untwisted frame; a Bayer mosaic made mono.
 pub mod calibrate;
+pub mod crlb;
 pub mod flat;
 pub mod lens;
 pub mod mosaic;

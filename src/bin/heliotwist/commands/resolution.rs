@@ -1,9 +1,9 @@
 //! `heliotwist resolution`: the camera's resolution at the station, optionally measured.
 
 use heliotwist::analysis::resolution::{resolution_report, ResolutionReport};
-use heliotwist::experiment::accuracy::{monte_carlo, AccuracyReport, PriorMode};
+use heliotwist::experiment::accuracy::{monte_carlo, twist_bound, AccuracyReport, PriorMode};
 
-use super::{CameraFlag, Context, JsonFlag, UsageError};
+use super::{parse_twist_deg, CameraFlag, Context, JsonFlag, UsageError};
 
 /// `resolution`'s flags.
 #[derive(Debug, clap::Args)]
@@ -32,6 +32,14 @@ pub struct Args {
     /// Frames for --measured (at least 1).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
     count: u64,
+    /// Also the Cramer-Rao bound of the station's twist from the frame's own signal, blur and noise
+    /// model (the pixels the measurement reads; the twist's span derivatives and the coning as
+    /// nuisance), at a collective of --crlb-twist-deg.
+    #[arg(long)]
+    crlb: bool,
+    /// The collective twist (deg) the bound is taken at.
+    #[arg(long, value_name = "DEG", default_value_t = 5.0, allow_negative_numbers = true, value_parser = parse_twist_deg)]
+    crlb_twist_deg: f64,
     #[command(flatten)]
     camera: CameraFlag,
     #[command(flatten)]
@@ -49,6 +57,12 @@ struct Output<'a> {
     measured_bias_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     measured: Option<&'a AccuracyReport>,
+    /// The bound (deg), with the nuisance parameters.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    crlb_deg: Option<f64>,
+    /// The bound (deg) with the twist's shape and the coning known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    crlb_known_shape_deg: Option<f64>,
 }
 
 impl Args {
@@ -73,12 +87,24 @@ impl Args {
         } else {
             None
         };
+        let bound = if self.crlb {
+            Some(twist_bound(&scenario, self.crlb_twist_deg)?.ok_or_else(|| {
+                UsageError(format!(
+                    "--crlb: the station's edges are not in the frame at {} deg",
+                    self.crlb_twist_deg
+                ))
+            })?)
+        } else {
+            None
+        };
         if self.json.json {
             let out = Output {
                 report: &report,
                 measured_rms_deg: mc.as_ref().map(|m| m.measured_rms_deg),
                 measured_bias_deg: mc.as_ref().map(|m| m.measured_bias_deg),
                 measured: mc.as_ref(),
+                crlb_deg: bound.map(|b| b.sigma_rad.to_degrees()),
+                crlb_known_shape_deg: bound.map(|b| b.sigma_known_shape_rad.to_degrees()),
             };
             println!("{}", serde_json::to_string_pretty(&out)?);
         } else {
@@ -87,6 +113,15 @@ impl Args {
                 println!(
                     "\nMeasured on {} rendered frames ({} valid): RMS error {:.4} deg, bias {:+.4} deg, max {:.4} deg; one-pixel figure {:.4} deg.",
                     m.count, m.valid, m.measured_rms_deg, m.measured_bias_deg, m.max_abs_error_deg, report.primary.twist_resolution_deg
+                );
+            }
+            if let Some(b) = bound {
+                println!(
+                    "\nCramer-Rao bound of the station's twist at {} deg collective: {:.5} deg (the twist's span derivatives and the coning as nuisance; {:.5} deg with them known), from the {} pixels the measurement reads.",
+                    self.crlb_twist_deg,
+                    b.sigma_rad.to_degrees(),
+                    b.sigma_known_shape_rad.to_degrees(),
+                    b.pixels
                 );
             }
         }
