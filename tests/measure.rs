@@ -507,3 +507,85 @@ fn the_measurement_does_not_beat_the_cramer_rao_bound() {
         sigma.to_degrees()
     );
 }
+
+/// A glint or a bright body beside the station's edges (issue 25, item 5): a saturated disc of
+/// 2 or 4 px radius, or a saturated streak 60 px long and 2 or 4 px wide along the edge, 3 to 12 px
+/// outside either edge of a 5 deg frame. Every frame is either measured within 0.015 deg of the
+/// truth (none taken for a scallop) or refused; before the opposite-polarity check, a streak 3 px
+/// outside the leading edge was measured at -1.9 deg, valid. Measured: every disc and every streak
+/// 8 px or more away is measured (errors 0.0001-0.014 deg); streaks 3-5 px away are refused
+/// (too few edge points on that edge).
+#[test]
+fn a_glint_beside_an_edge_is_measured_or_refused_never_taken_for_the_edge() {
+    let s = Scenario::default();
+    let camera = s.mounted_camera().expect("camera");
+    let blade = DeformedBlade::from_profile(
+        &s.blade_geometry(),
+        TwistProfile::Collective,
+        5f64.to_radians(),
+    );
+    let scene = s.scene(camera.model.max_dn(), true);
+    let truth = blade.twist_at(s.station_m());
+    let near = camera.edge_pixels(&blade.edges_at(s.station_m()));
+    let far = camera.edge_pixels(&blade.edges_at(s.station_m() + 3.0));
+    let (near, far) = (near.both().expect("edges"), far.both().expect("edges"));
+    let m = s.measurer().expect("measurer");
+    let clean = render_frame(&camera, &blade, &scene, s.station_m(), 3);
+    let (mut measured, mut refused) = (0, 0);
+    for k in 0..2 {
+        let dir = (far[k] - near[k]).normalize();
+        // The outward normal: the side where the clean frame is dark.
+        let mut normal = nalgebra::Vector2::new(-dir.y, dir.x);
+        let probe = near[k] + normal * 4.0;
+        if clean.get_pixel(probe.x as u32, probe.y as u32).0[0] > 100 {
+            normal = -normal;
+        }
+        for off in [3.0, 5.0, 8.0, 12.0] {
+            for width in [2.0f64, 4.0] {
+                for streak in [false, true] {
+                    let mut f = clean.clone();
+                    if streak {
+                        for t in -30..=30 {
+                            for w in 0..width as i32 {
+                                let p = near[k] + dir * t as f64 + normal * (off + w as f64);
+                                f.put_pixel(
+                                    p.x.round() as u32,
+                                    p.y.round() as u32,
+                                    image::Luma([1023]),
+                                );
+                            }
+                        }
+                    } else {
+                        let c = near[k] + normal * (off + width);
+                        for v in (c.y - 6.0) as u32..(c.y + 6.0) as u32 {
+                            for u in (c.x - 6.0) as u32..(c.x + 6.0) as u32 {
+                                if (nalgebra::Point2::new(u as f64, v as f64) - c).norm() <= width {
+                                    f.put_pixel(u, v, image::Luma([1023]));
+                                }
+                            }
+                        }
+                    }
+                    match m.measure(&f, None) {
+                        Ok(t) => {
+                            let e = (t.differential_twist_rad - truth).to_degrees();
+                            assert!(
+                                e.abs() < 0.015,
+                                "edge {k}, {off} px, {width} px, streak {streak}: {e} deg"
+                            );
+                            measured += 1;
+                        }
+                        Err(r) => {
+                            assert!(
+                                streak,
+                                "a disc {off} px from edge {k} refused: {:?}",
+                                r.reason
+                            );
+                            refused += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(measured >= 20, "{measured} measured, {refused} refused");
+}

@@ -134,6 +134,16 @@ impl Measurer {
             if !flat(&profile[3 * n_prof / 4..], step) {
                 continue;
             }
+            // A step of the other polarity between the blade's side and the peak (a dark gap,
+            // then something brighter beyond it: a glint or a bright body just outside the edge)
+            // makes the peak that body's far boundary, not the blade's edge: a saturated streak
+            // 3 px outside the edge was otherwise taken for it (-1.9 deg, valid). An edge tape's
+            // inner boundary is such a step too, at about 0.35 of the edge's.
+            let inner_end = imax.saturating_sub(4).max(1);
+            let opposite = grad[1..inner_end].iter().fold(0.0f64, |a, &g| a.min(g));
+            if opposite < -OPPOSITE_STEP_FRACTION * gmax {
+                continue;
+            }
             // The gradient's peak, refined by a Gaussian fitted to the samples within +/-1.5 px of
             // it (exact for a Gaussian-blurred step; `gaussian_peak`).
             if imax < 2 || imax + 2 >= n_prof {
@@ -370,6 +380,10 @@ fn flat(quarter: &[f64], step: f64) -> bool {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     (mean(&quarter[..h]) - mean(&quarter[h..])).abs() < 0.1 * step
 }
+
+/// A profile whose gradient has a step of the other polarity, between its blade side and its
+/// peak, steeper than this fraction of the peak's is dropped (see `locate`).
+const OPPOSITE_STEP_FRACTION: f64 = 0.5;
 
 /// Edge points blurred more than this multiple of their edge's median blur are dropped.
 const MAX_BLUR_RATIO: f64 = 1.8;
