@@ -580,6 +580,11 @@ fn a_glint_beside_an_edge_is_measured_or_refused_never_taken_for_the_edge() {
                                 "a disc {off} px from edge {k} refused: {:?}",
                                 r.reason
                             );
+                            assert!(
+                                !matches!(r.reason, InvalidReason::UntoldScallop { .. }),
+                                "a glint taken for a scallop: {}",
+                                r.reason
+                            );
                             refused += 1;
                         }
                     }
