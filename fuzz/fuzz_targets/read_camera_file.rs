@@ -20,7 +20,9 @@ fn measurer() -> &'static Measurer {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let [mode, w, h, rest @ ..] = data else { return };
+    let [mode, w, h, rest @ ..] = data else {
+        return;
+    };
     // HELIOTWIST_FUZZ_FORMAT (0-3) holds the format for a run that fuzzes one reader alone.
     static HELD: OnceLock<Option<u8>> = OnceLock::new();
     let held = HELD.get_or_init(|| {
@@ -50,7 +52,11 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(frame) = heliotwist::measure::read_camera_frame(&path, width, height, 1023) {
         if ext != "jpg" {
             // A raw file has no header: its size is the one asked for (a JPEG carries its own).
-            assert_eq!(frame.dimensions(), (width, height), "a raw frame has the size asked for");
+            assert_eq!(
+                frame.dimensions(),
+                (width, height),
+                "a raw frame has the size asked for"
+            );
         }
         if frame.dimensions() == (2048, 1536) {
             let _ = measurer().measure(&frame, None);
