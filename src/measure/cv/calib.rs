@@ -49,21 +49,21 @@ pub struct StoredCamera {
     pub rms_px: Option<f64>,
 }
 
-fn grey_mat(
-    frame: &[u16],
+/// The frame wrapped as a `Mat` without a copy (the buffer is borrowed).
+fn grey_mat<'a>(
+    frame: &'a [u16],
     width: usize,
     height: usize,
     operation: &'static str,
-) -> Result<Mat, CvError> {
+) -> Result<opencv::boxed_ref::BoxedRef<'a, Mat>, CvError> {
     if frame.len() != width * height || width < 2 || height < 2 {
         return Err(CvError {
             operation,
             message: format!("{} samples is not a {width} x {height} frame", frame.len()),
         });
     }
-    let m = Mat::new_rows_cols_with_data(height as i32, width as i32, frame)
-        .map_err(|e| CvError::from_cv(operation, e))?;
-    m.try_clone().map_err(|e| CvError::from_cv(operation, e))
+    Mat::new_rows_cols_with_data(height as i32, width as i32, frame)
+        .map_err(|e| CvError::from_cv(operation, e))
 }
 
 /// The inner corners of a `cols x rows` chessboard in a frame, row by row as OpenCV orders them,

@@ -9,6 +9,7 @@ use heliotwist::measure::read_camera_frame;
 use heliotwist::render::target::{
     calibration_views, render_checkerboard, Checkerboard, TargetLight,
 };
+use heliotwist::render::truth::{write_encoded_image, Encoded};
 
 use super::{CameraFlag, Context, JsonFlag, UsageError};
 
@@ -129,9 +130,8 @@ impl RenderArgs {
         for (k, pose) in poses.iter().enumerate() {
             let frame = render_checkerboard(&camera, &board, pose, &light, self.seed + k as u64);
             let name = format!("view-{k:02}.png");
-            frame
-                .save_with_format(self.out_dir.join(&name), image::ImageFormat::Png)
-                .with_context(|| format!("writing {name}"))?;
+            write_encoded_image(&frame, &self.out_dir.join(&name), &Encoded::Png)
+                .map_err(|e| UsageError(e.to_string()))?;
             let Some(corners) = board.corner_pixels(&camera, pose) else {
                 return Err(UsageError(format!(
                     "--distance-m {}: view {k} puts the board behind the camera",
