@@ -834,8 +834,9 @@ fn calibrate_writes_a_fragment_that_measure_uses() {
 }
 
 /// `compare --json`: a row for every named controller with both friction laws (and the historical
-/// designs' idealised rows), each with the issue's keys; the recommended design is stable there with
-/// at least 2 % in both friction laws.
+/// designs' idealised rows), each with the issue's keys; the wave law is stable there with at least
+/// 2 % in both friction laws (issue 12's bar), the frame law with the viscous friction (with LuGre
+/// stiction and no compensation its root sticks: docs/validation.md).
 #[test]
 fn compare_json_has_every_controller_and_friction() {
     let out = heliotwist()
@@ -856,6 +857,7 @@ fn compare_json_has_every_controller_and_friction() {
         "smith-thesis",
         "wave-absorbing",
         "lqg",
+        "frame-lqg",
     ] {
         for friction in ["saturated-viscous", "lugre"] {
             let row = rows
@@ -878,11 +880,13 @@ fn compare_json_has_every_controller_and_friction() {
                     "{controller} x {friction} lacks {key}"
                 );
             }
-            if controller == "wave-absorbing" {
+            if controller == "wave-absorbing"
+                || (controller == "frame-lqg" && friction == "saturated-viscous")
+            {
                 assert_eq!(row["stable"], true);
                 assert!(row["first_mode_damping_ratio"].as_f64().expect("number") >= 0.02);
             }
         }
     }
-    assert_eq!(rows.len(), 15);
+    assert_eq!(rows.len(), 17);
 }

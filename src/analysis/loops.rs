@@ -357,6 +357,69 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A frame law's discrete matrices and its sampled loop, for a check with another toolbox:
+/// discretise `--loop inner`'s (A, B, C) at `period_s` with the frame chain of `delay_s`, close
+/// the loop with `f, g, h, k, gain` and compare the eigenvalues with `closed_loop_eigenvalues_z`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExportedFrameLaw {
+    /// Frame period T (s).
+    pub period_s: f64,
+    /// Design latency d (s).
+    pub delay_s: f64,
+    /// Whole frames m of the latency.
+    pub delay_frames: usize,
+    /// Its remainder delta (s).
+    pub delay_remainder_s: f64,
+    /// The plant's states (2 (N + 1)).
+    pub plant_states: usize,
+    /// Length of the frame chain.
+    pub chain: usize,
+    /// Whether the model's last state is the measurement bias.
+    pub has_bias: bool,
+    /// The model's transition F, row-major.
+    pub f: Vec<Vec<f64>>,
+    /// Its input column g.
+    pub g: Vec<f64>,
+    /// Its measurement row h.
+    pub h: Vec<f64>,
+    /// The regulator's gain k (u = -k . xi_hat).
+    pub k: Vec<f64>,
+    /// The steady-state Kalman gain M.
+    pub gain: Vec<f64>,
+    /// The sampled loop's transition (plant and chain, then the estimator's prior), row-major.
+    pub closed_loop: Vec<Vec<f64>>,
+    /// Its eigenvalues z, [re, im].
+    pub closed_loop_eigenvalues_z: Vec<[f64; 2]>,
+}
+
+/// A frame law's export (None for a continuous law).
+pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedFrameLaw> {
+    let law = system.law.frame()?;
+    let sampled = system.sampled_loop()?;
+    let (m, delta) = crate::control::frame::split_delay(law.delay_s, law.period_s);
+    let v = |d: &nalgebra::DVector<f64>| d.iter().copied().collect::<Vec<f64>>();
+    Some(ExportedFrameLaw {
+        period_s: law.period_s,
+        delay_s: law.delay_s,
+        delay_frames: m,
+        delay_remainder_s: delta,
+        plant_states: law.plant_states,
+        chain: law.chain,
+        has_bias: law.has_bias,
+        f: rows(&law.f),
+        g: v(&law.g),
+        h: v(&law.h),
+        k: v(&law.k),
+        gain: v(&law.gain_steady),
+        closed_loop: rows(&sampled.a),
+        closed_loop_eigenvalues_z: sampled
+            .eigenvalues_z()
+            .iter()
+            .map(|z| [z.re, z.im])
+            .collect(),
+    })
+}
+
 /// Which matrices to export.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ExportKind {
@@ -366,6 +429,8 @@ pub enum ExportKind {
     Inner,
     /// Both loops closed, ideal continuous sensor: input theta_ref.
     Outer,
+    /// A frame law's discrete matrices and sampled loop ([`export_frame_law`]).
+    Frame,
 }
 
 impl crate::validate::Named for ExportKind {
@@ -373,6 +438,7 @@ impl crate::validate::Named for ExportKind {
         ("plant", Self::Plant),
         ("inner", Self::Inner),
         ("outer", Self::Outer),
+        ("frame", Self::Frame),
     ];
 }
 
@@ -422,7 +488,7 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
                 "theta_cmd_rad",
             )
         }
-        ExportKind::Outer => {
+        ExportKind::Outer | ExportKind::Frame => {
             states.extend((0..system.law.linear().states()).map(|k| format!("law_state_{k}")));
             let b = system.linear_model().b;
             (

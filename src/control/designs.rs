@@ -21,6 +21,10 @@
 //!   turn a blade that continued inboard: the wave is absorbed, not reflected (MacNeal's dashpot,
 //!   Guerrant's impedance matching and O'Connor's wave-based control rest on this).
 //! * `lqg` (new): an LQG outer loop designed on the inner-loop-closed model ([`super::lqg`]).
+//! * `frame-lqg` (new): an LQG outer loop designed in discrete time at the camera's frame rate with
+//!   the latency in the model, a Kalman filter that predicts through a lost frame, weighs each
+//!   frame by its own sigma, gates a frame that is valid but wrong, and estimates a measurement
+//!   bias ([`super::frame`]).
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -47,17 +51,20 @@ pub enum ControllerKind {
     WaveAbsorbing,
     /// An LQG outer loop on the inner-loop-closed model, with the camera in the design model.
     Lqg,
+    /// An LQG outer loop in discrete time at the camera's frames, latency in the model.
+    FrameLqg,
 }
 
 impl ControllerKind {
     /// Every design, in the comparison's order.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::MacnealPassive,
         Self::GuerrantPdFf,
         Self::BlomquistDual,
         Self::SmithThesis,
         Self::WaveAbsorbing,
         Self::Lqg,
+        Self::FrameLqg,
     ];
 
     /// The scenario name.
@@ -69,6 +76,7 @@ impl ControllerKind {
             Self::BlomquistDual => "blomquist-dual",
             Self::WaveAbsorbing => "wave-absorbing",
             Self::Lqg => "lqg",
+            Self::FrameLqg => "frame-lqg",
         }
     }
 
@@ -80,7 +88,10 @@ impl ControllerKind {
     /// Whether the design is a position source under the inner loop (so the friction compensation
     /// and the inner/outer loop analyses apply).
     pub fn is_position_source(&self) -> bool {
-        matches!(self, Self::SmithThesis | Self::WaveAbsorbing | Self::Lqg)
+        matches!(
+            self,
+            Self::SmithThesis | Self::WaveAbsorbing | Self::Lqg | Self::FrameLqg
+        )
     }
 }
 

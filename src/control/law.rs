@@ -12,6 +12,8 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use super::frame::FrameLaw;
+
 /// Index of theta_ref in the law's input v.
 pub const V_REF: usize = 0;
 /// Index of theta_ref'.
@@ -136,6 +138,15 @@ pub enum RootLaw {
     },
     /// Any linear law on v.
     General(LinearLaw),
+    /// A position source whose outer loop runs at the camera's frames ([`FrameLaw`]): the motor
+    /// current is `k_i (theta_ref + u_k - theta_1)`, `u_k` set at each frame's arrival and held.
+    /// The continuous part sees the held `u_k` where the other designs see the held measurement.
+    Frame {
+        /// Inner-loop gain k_i (A/rad).
+        inner_gain_a_per_rad: f64,
+        /// The discrete outer loop.
+        law: Box<FrameLaw>,
+    },
 }
 
 impl RootLaw {
@@ -143,6 +154,17 @@ impl RootLaw {
     pub fn linear(&self) -> LinearLaw {
         match self {
             Self::General(l) => l.clone(),
+            Self::Frame {
+                inner_gain_a_per_rad,
+                ..
+            } => Self::Position {
+                inner_gain_a_per_rad: *inner_gain_a_per_rad,
+                outer: OuterLaw {
+                    d: 1.0,
+                    ..OuterLaw::off()
+                },
+            }
+            .linear(),
             Self::Position {
                 inner_gain_a_per_rad: ki,
                 outer,
@@ -172,6 +194,10 @@ impl RootLaw {
             Self::Position {
                 inner_gain_a_per_rad,
                 ..
+            }
+            | Self::Frame {
+                inner_gain_a_per_rad,
+                ..
             } => Self::Position {
                 inner_gain_a_per_rad: *inner_gain_a_per_rad,
                 outer: OuterLaw::off(),
@@ -186,6 +212,10 @@ impl RootLaw {
             Self::Position {
                 inner_gain_a_per_rad,
                 ..
+            }
+            | Self::Frame {
+                inner_gain_a_per_rad,
+                ..
             } => Some(*inner_gain_a_per_rad),
             Self::General(_) => None,
         }
@@ -195,7 +225,15 @@ impl RootLaw {
     pub fn outer(&self) -> Option<&OuterLaw> {
         match self {
             Self::Position { outer, .. } => Some(outer),
-            Self::General(_) => None,
+            Self::General(_) | Self::Frame { .. } => None,
+        }
+    }
+
+    /// The frame law of a sampled design.
+    pub fn frame(&self) -> Option<&FrameLaw> {
+        match self {
+            Self::Frame { law, .. } => Some(law),
+            Self::Position { .. } | Self::General(_) => None,
         }
     }
 
@@ -204,6 +242,7 @@ impl RootLaw {
         match self {
             Self::Position { outer, .. } => outer.is_on(),
             Self::General(l) => l.uses_sensor(),
+            Self::Frame { .. } => true,
         }
     }
 }

@@ -210,6 +210,10 @@ pub struct Perturbation {
     /// A plant change (the design stays the nominal one: its law is kept); false for a design
     /// choice (the sensing rung), for which the design is made anew.
     pub plant: bool,
+    /// A change known in flight (spin rate, tip mass, and the camera's latency, which each
+    /// frame's exposure timestamp gives): a scheduled design (`frame-lqg`) is made anew on it,
+    /// the others keep their nominal law.
+    pub known_in_flight: bool,
     /// The edit.
     pub apply: Box<dyn Fn(&mut Scenario) + Sync>,
 }
@@ -219,9 +223,13 @@ pub fn perturbations() -> Vec<Perturbation> {
     let mut v: Vec<Perturbation> = Vec::new();
     let mut add = |label: String, f: Box<dyn Fn(&mut Scenario) + Sync>| {
         let plant = !label.starts_with("sensing.station_rung");
+        let known_in_flight = label.starts_with("blade.spin_rate_rpm")
+            || label.starts_with("blade.tip_mass_kg")
+            || label.starts_with("sensing.delay_s");
         v.push(Perturbation {
             label,
             plant,
+            known_in_flight,
             apply: f,
         })
     };
@@ -250,11 +258,63 @@ pub fn perturbations() -> Vec<Perturbation> {
             Box::new(move |s| s.sensing.station_rung = r),
         );
     }
-    for d in [0.5, 1.0, 2.0] {
+    for d in [0.0, 0.5, 1.0, 1.5, 2.0] {
         add(
             format!("sensing.delay_s = {d}"),
             Box::new(move |s| s.sensing.delay_s = d),
         );
+    }
+    for p in [0.0, 0.3] {
+        add(
+            format!("faults.loss_probability = {p}"),
+            Box::new(move |s| s.faults.loss_probability = p),
+        );
+    }
+    add(
+        "faults: a 60 s outage mid-maneuver".into(),
+        Box::new(|s| {
+            s.faults.outage_start_s = 0.5 * s.simulation.duration_s;
+            s.faults.outage_length_s = 60.0;
+        }),
+    );
+    for f in [0.5, 2.0] {
+        add(
+            format!("controller.observer_model_scale x {f}"),
+            Box::new(move |s| s.controller.observer_model_scale *= f),
+        );
+    }
+    type Edit = fn(&mut Scenario, f64);
+    let lugre: [(&str, Edit); 5] = [
+        ("actuator.kinetic_friction_limit_root_nm", |s, f| {
+            s.actuator.kinetic_friction_limit_root_nm *= f
+        }),
+        ("actuator.static_friction_root_nm", |s, f| {
+            s.actuator.static_friction_root_nm *= f
+        }),
+        ("actuator.stribeck_velocity_rad_s", |s, f| {
+            s.actuator.stribeck_velocity_rad_s *= f
+        }),
+        ("actuator.bristle_stiffness_nm_per_rad", |s, f| {
+            s.actuator.bristle_stiffness_nm_per_rad *= f
+        }),
+        ("actuator.bristle_damping_nm_s_per_rad", |s, f| {
+            s.actuator.bristle_damping_nm_s_per_rad *= f
+        }),
+    ];
+    for (key, edit) in lugre {
+        for f in [0.5, 2.0] {
+            add(
+                format!("{key} x {f}"),
+                Box::new(move |s| {
+                    edit(s, f);
+                    // Breakaway stays at or above the kinetic level.
+                    s.actuator.static_friction_root_nm = s
+                        .actuator
+                        .static_friction_root_nm
+                        .max(s.actuator.kinetic_friction_limit_root_nm);
+                }),
+            );
+        }
     }
     v
 }
@@ -270,6 +330,12 @@ pub struct RobustnessRow {
     pub stable: bool,
     /// First-mode damping ratio (ERA), null when unstable.
     pub first_mode_damping_ratio: Option<f64>,
+    /// Modes 1-3 (ERA), null when unstable or not identified.
+    pub mode_damping_ratios: Vec<Option<f64>>,
+    /// The held pitch's settling time (revolutions), null if never.
+    pub settling_time_revs: Option<f64>,
+    /// Frames the innovation gate rejected.
+    pub frames_gated: usize,
     /// Why the run is not stable.
     pub warnings: Vec<String>,
 }
@@ -282,8 +348,50 @@ impl RobustnessRow {
             change,
             stable: run.report.stable,
             first_mode_damping_ratio: run.report.first_mode_damping_ratio,
+            mode_damping_ratios: run
+                .report
+                .mode_damping_ratios
+                .iter()
+                .take(3)
+                .copied()
+                .collect(),
+            settling_time_revs: run.report.settling_time_revs,
+            frames_gated: run.report.sensor_stats.frames_gated,
             warnings: run.report.warnings.clone(),
         }
+    }
+
+    /// A design's worst case over its rows: stable only if every row is, each mode's least
+    /// damping (null if any row lacks it), the longest settling (null if any never settles).
+    pub fn worst_case(rows: &[RobustnessRow]) -> Option<Self> {
+        let first = rows.first()?;
+        let stable = rows.iter().all(|r| r.stable);
+        let least = |f: &dyn Fn(&RobustnessRow) -> Option<f64>| -> Option<f64> {
+            rows.iter()
+                .map(|r| f(r).filter(|_| r.stable))
+                .try_fold(f64::INFINITY, |acc, v| v.map(|v| acc.min(v)))
+        };
+        let modes = (0..3)
+            .map(|i| least(&|r| r.mode_damping_ratios.get(i).copied().flatten()))
+            .collect();
+        let settling = rows
+            .iter()
+            .map(|r| r.settling_time_revs.filter(|_| r.stable))
+            .try_fold(0.0f64, |acc, v| v.map(|v| acc.max(v)));
+        Some(Self {
+            controller: first.controller.clone(),
+            change: "worst case".into(),
+            stable,
+            first_mode_damping_ratio: least(&|r| r.first_mode_damping_ratio),
+            mode_damping_ratios: modes,
+            settling_time_revs: settling,
+            frames_gated: rows.iter().map(|r| r.frames_gated).max().unwrap_or(0),
+            warnings: rows
+                .iter()
+                .filter(|r| !r.stable)
+                .map(|r| format!("unstable under {}", r.change))
+                .collect(),
+        })
     }
 }
 
@@ -306,13 +414,22 @@ pub fn robustness(
             .validate()
             .map_err(crate::scenario::ScenarioError::from)?;
         let law = nominal.root_law();
+        let first_row = out.len();
         for p in &changes {
             let mut s = nominal.clone();
             (p.apply)(&mut s);
             s.validate().map_err(crate::scenario::ScenarioError::from)?;
-            // A plant change runs the nominal design's law unchanged.
-            let run = simulate_with_law(&s, p.plant.then_some(&law), choice, None, &mut |_| {})?;
-            out.push(RobustnessRow::new(kind, p.label.clone(), &run));
+            // A plant change runs the nominal design's law unchanged; a scheduled design is made
+            // anew on what is known in flight.
+            let scheduled = p.known_in_flight && kind == ControllerKind::FrameLqg;
+            let keep = p.plant && !scheduled;
+            let run = simulate_with_law(&s, keep.then_some(&law), choice, None, &mut |_| {})?;
+            let label = if scheduled {
+                format!("{} (scheduled)", p.label)
+            } else {
+                p.label.clone()
+            };
+            out.push(RobustnessRow::new(kind, label, &run));
             progress(out.len(), total);
         }
         if let SensorChoice::Image { seed, .. } = choice {
@@ -333,6 +450,9 @@ pub fn robustness(
                     &run,
                 ));
             }
+        }
+        if let Some(worst) = RobustnessRow::worst_case(&out[first_row..]) {
+            out.push(worst);
         }
     }
     Ok(out)

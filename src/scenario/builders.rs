@@ -13,7 +13,8 @@ use crate::camera::{CameraFileError, CameraModel, MountedCamera};
 use crate::control::designs::{
     smith_thesis, BlomquistDual, ControllerKind, GuerrantPdFf, MacNealPassive, WaveAbsorbing,
 };
-use crate::control::law::{OuterLaw, RootLaw};
+use crate::control::frame::{self, FrameError, FrameWeights};
+use crate::control::law::{LinearLaw, RootLaw};
 use crate::control::lqg::{self, LqgError, LqgWeights};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
@@ -221,7 +222,14 @@ impl Scenario {
 
     /// `sensing.sample_rate_hz` as a sensor's rate: 0 means every integration step.
     fn sample_rate(&self) -> Option<f64> {
-        (self.sensing.sample_rate_hz > 0.0).then_some(self.sensing.sample_rate_hz)
+        if self.sensing.sample_rate_hz > 0.0 {
+            Some(self.sensing.sample_rate_hz)
+        } else if self.controller.kind == ControllerKind::FrameLqg {
+            // A frame law runs at the camera's frames, whatever the sensor.
+            Some(self.sensing.camera_rate_hz)
+        } else {
+            None
+        }
     }
 
     /// The true differential twist, at `sensing.sample_rate_hz`.
@@ -297,21 +305,8 @@ impl Scenario {
     /// actuator from theta_cmd to the differential twist, with the ladder's stiffness and
     /// inertias ([`InnerLoopPlant`]).
     pub fn inner_loop_plant(&self, ki: f64) -> InnerLoopPlant {
-        let inner = self.closed_loop_with_law(RootLaw::Position {
-            inner_gain_a_per_rad: ki,
-            outer: OuterLaw::off(),
-        });
-        let model = inner.linear_model();
-        let k = inner.ladder.stiffness();
-        InnerLoopPlant {
-            b: model.b.column(0).into_owned(),
-            a: model.a,
-            c: inner.differential_output(),
-            stiffness_diag_nm_per_rad: k.diag.clone(),
-            stiffness_off_nm_per_rad: k.off.clone(),
-            root_inertia_kg_m2: inner.root_inertia_kg_m2(),
-            rung_inertia_kg_m2: inner.ladder.rung_inertia_kg_m2.clone(),
-        }
+        self.closed_loop_with_law(RootLaw::General(LinearLaw::static_gain([0.0; 5])))
+            .inner_loop_plant(ki)
     }
 
     /// c / L: the root's twist-wave speed over the sensing station's span (1/s), the gain of a
@@ -358,6 +353,9 @@ impl Scenario {
             }
             .law(torque_per_amp),
             ControllerKind::Lqg => self.lqg_law(),
+            ControllerKind::FrameLqg => self
+                .frame_design()
+                .expect("the frame design is checked by Scenario::validate"),
         }
     }
 
@@ -480,6 +478,36 @@ impl Scenario {
         Ok(RootLaw::Position {
             inner_gain_a_per_rad: ki,
             outer,
+        })
+    }
+
+    /// The frame law's weights and the camera it is made for: `[controller] frame_*`, the frame
+    /// period `1 / sensing.camera_rate_hz`, the latency `frame_model_delay_s` (or, negative,
+    /// `sensing.delay_s`).
+    pub fn frame_weights(&self) -> FrameWeights {
+        let c = &self.controller;
+        FrameWeights {
+            energy_weight_per_j: c.frame_energy_weight_per_j,
+            process_noise_nm2_s: c.frame_process_noise_nm2_s,
+            sensor_noise_rad: c.frame_sensor_noise_deg.to_radians(),
+            period_s: 1.0 / self.sensing.camera_rate_hz,
+            delay_s: if c.frame_model_delay_s < 0.0 {
+                self.sensing.delay_s
+            } else {
+                c.frame_model_delay_s
+            },
+            bias_walk_rad: c.frame_bias_walk_deg.to_radians(),
+            gate_sigmas: c.frame_gate_sigmas,
+        }
+    }
+
+    /// The `frame-lqg` design on this scenario's inner-loop plant ([`frame::design`]).
+    pub fn frame_design(&self) -> Result<RootLaw, FrameError> {
+        let ki = self.controller.frame_inner_gain_a_per_rad;
+        let law = frame::design(&self.inner_loop_plant(ki), &self.frame_weights())?;
+        Ok(RootLaw::Frame {
+            inner_gain_a_per_rad: ki,
+            law: Box::new(law),
         })
     }
 

@@ -140,6 +140,20 @@ pub struct ControllerSection {
     /// lqg: the sensor delay in the design model (s), a first-order Pade; a camera at rate f with
     /// transport delay D is seen as 1 / (2 f) + D.
     pub lqg_model_delay_s: f64,
+    /// frame-lqg: its inner-loop gain k_i (A/rad).
+    pub frame_inner_gain_a_per_rad: f64,
+    /// frame-lqg: weight on the blade's twist energy (1/J per rad^2 of command).
+    pub frame_energy_weight_per_j: f64,
+    /// frame-lqg: process noise, a torque on every rung (N^2 m^2 s).
+    pub frame_process_noise_nm2_s: f64,
+    /// frame-lqg: the camera's noise per frame for a frame that reports no sigma (deg, 1 sigma).
+    pub frame_sensor_noise_deg: f64,
+    /// frame-lqg: the latency in the design model (s); negative: `sensing.delay_s`, the camera's.
+    pub frame_model_delay_s: f64,
+    /// frame-lqg: the measurement bias's random walk per frame (deg, 1 sigma); 0: no bias state.
+    pub frame_bias_walk_deg: f64,
+    /// frame-lqg: the innovation gate (sigmas of the predicted spread).
+    pub frame_gate_sigmas: f64,
 }
 
 /// `[maneuver]`: the reference pitch theta_ref(t).
@@ -438,6 +452,13 @@ impl Default for ControllerSection {
             lqg_process_noise_nm2_s: 1e-16,
             lqg_sensor_noise_deg: 0.006,
             lqg_model_delay_s: 0.0,
+            frame_inner_gain_a_per_rad: 30.0,
+            frame_energy_weight_per_j: 1e4,
+            frame_process_noise_nm2_s: 1e-14,
+            frame_sensor_noise_deg: 0.006,
+            frame_model_delay_s: -1.0,
+            frame_bias_walk_deg: 1e-4,
+            frame_gate_sigmas: 4.0,
         }
     }
 }

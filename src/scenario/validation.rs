@@ -188,6 +188,45 @@ impl Scenario {
             60.0,
             "(s)",
         )?;
+        check_positive(
+            "controller.frame_inner_gain_a_per_rad",
+            c.frame_inner_gain_a_per_rad,
+        )?;
+        check_positive(
+            "controller.frame_energy_weight_per_j",
+            c.frame_energy_weight_per_j,
+        )?;
+        check_positive(
+            "controller.frame_process_noise_nm2_s",
+            c.frame_process_noise_nm2_s,
+        )?;
+        check_positive(
+            "controller.frame_sensor_noise_deg",
+            c.frame_sensor_noise_deg,
+        )?;
+        if c.frame_model_delay_s >= 0.0 || !c.frame_model_delay_s.is_finite() {
+            check_range(
+                "controller.frame_model_delay_s",
+                c.frame_model_delay_s,
+                0.0,
+                20.0,
+                "(s; negative: sensing.delay_s)",
+            )?;
+        }
+        check_range(
+            "controller.frame_bias_walk_deg",
+            c.frame_bias_walk_deg,
+            0.0,
+            1.0,
+            "(deg per frame; 0: no bias state)",
+        )?;
+        check_range(
+            "controller.frame_gate_sigmas",
+            c.frame_gate_sigmas,
+            1.5,
+            1e6,
+            "(sigmas)",
+        )?;
         check_non_negative("controller.outer_gain", c.outer_gain)?;
         check_positive("controller.lag_zero_rad_s", c.lag_zero_rad_s)?;
         check_positive("controller.lag_pole_rad_s", c.lag_pole_rad_s)?;
@@ -231,6 +270,20 @@ impl Scenario {
             self.sensing.quantizer_step_deg,
         )?;
         check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
+        if self.controller.kind == crate::control::designs::ControllerKind::FrameLqg
+            && self.sensing.sample_rate_hz > 0.0
+            && (self.sensing.sample_rate_hz - self.sensing.camera_rate_hz).abs()
+                > 1e-9 * self.sensing.camera_rate_hz
+        {
+            return Err(InvalidValue::new(
+                "sensing.sample_rate_hz",
+                self.sensing.sample_rate_hz,
+                format!(
+                    "0 or sensing.camera_rate_hz = {} for controller.kind = \"frame-lqg\" (the frame law is designed at the camera's frame rate)",
+                    self.sensing.camera_rate_hz
+                ),
+            ));
+        }
         check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
         check_positive("sensing.camera_rate_hz", self.sensing.camera_rate_hz)?;
         self.faults(0).validate("faults")?;
@@ -336,6 +389,15 @@ impl Scenario {
                     sim.duration_s
                 ),
             ));
+        }
+        if self.controller.kind == crate::control::designs::ControllerKind::FrameLqg {
+            if let Err(e) = self.frame_design() {
+                return Err(InvalidValue::new(
+                    "controller.frame_energy_weight_per_j",
+                    self.controller.frame_energy_weight_per_j,
+                    format!("weights for which the frame design exists ({e})"),
+                ));
+            }
         }
         if self.controller.kind == crate::control::designs::ControllerKind::Lqg {
             if let Err(e) = self.lqg_design() {

@@ -172,9 +172,7 @@ impl<S: Sensor> Sensor for FaultyLink<S> {
         if lost || outage {
             self.stats.frames_lost += 1;
             self.stats.frames_in_outage += outage as usize;
-            return Measurement {
-                differential_twist_rad: None,
-            };
+            return Measurement::NONE;
         }
         let Some(y) = measured.differential_twist_rad else {
             return measured;
@@ -188,6 +186,7 @@ impl<S: Sensor> Sensor for FaultyLink<S> {
         };
         Measurement {
             differential_twist_rad: Some(y + f.bias_rad + error),
+            sigma_rad: measured.sigma_rad,
         }
     }
 }

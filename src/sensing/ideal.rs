@@ -19,6 +19,7 @@ impl Sensor for IdealSensor {
     fn measure(&mut self, _t_s: f64, blade: &BladeSnapshot<'_>) -> Measurement {
         Measurement {
             differential_twist_rad: Some(blade.true_differential_twist_rad()),
+            sigma_rad: None,
         }
     }
 }
@@ -43,6 +44,8 @@ impl Sensor for QuantizedSensor {
         let y = blade.true_differential_twist_rad();
         Measurement {
             differential_twist_rad: Some((y / self.step_rad).round() * self.step_rad),
+            // A uniform quantiser's error: step / sqrt(12).
+            sigma_rad: Some(self.step_rad / 12f64.sqrt()),
         }
     }
 }

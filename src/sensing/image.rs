@@ -181,9 +181,7 @@ impl Sensor for ImageSensor<'_> {
             },
             rung_angle_rad: blade.rung_angle_rad.to_vec(),
         };
-        let none = Measurement {
-            differential_twist_rad: None,
-        };
+        let none = Measurement::NONE;
         if dropped {
             self.records.push(record);
             return none;
@@ -259,6 +257,7 @@ impl Sensor for ImageSensor<'_> {
         self.records.push(record);
         Measurement {
             differential_twist_rad: measured,
+            sigma_rad: result.as_ref().ok().map(|m| m.sigma_rad),
         }
     }
 }

@@ -66,6 +66,17 @@ impl BladeSnapshot<'_> {
 pub struct Measurement {
     /// The estimate (rad), or `None` when the sensor could not measure.
     pub differential_twist_rad: Option<f64>,
+    /// The measurement's own 1-sigma (rad), when the sensor reports one (the image pipeline does;
+    /// the ideal and quantised sensors do not).
+    pub sigma_rad: Option<f64>,
+}
+
+impl Measurement {
+    /// No measurement.
+    pub const NONE: Self = Self {
+        differential_twist_rad: None,
+        sigma_rad: None,
+    };
 }
 
 /// A sensor for the outer loop: receives the blade state and time, returns a measurement.

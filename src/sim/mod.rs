@@ -23,7 +23,8 @@
 //! A sensor is sampled at its own rate ([`crate::sensing::Sensor::sample_rate_hz`]; every step when it has none),
 //! its measurement delayed by [`RunOptions::delay_s`] (any value: a delivery inside a sub-step
 //! splits it into two exact parts) and held; an invalid measurement holds the last valid one and
-//! is counted.
+//! is counted. A frame law ([`RootLaw::Frame`]) takes each delivery instead, valid or not, into its
+//! filter ([`crate::control::frame::FrameFilter`]), and the continuous loop holds its command.
 
 pub mod compensator;
 pub mod damping;
@@ -37,7 +38,9 @@ use serde::Serialize;
 
 use crate::actuator::Actuator;
 use crate::blade::LadderModel;
-use crate::control::law::{RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_RATE, V_Y};
+use crate::control::frame::SampledLoop;
+use crate::control::law::{OuterLaw, RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_RATE, V_Y};
+use crate::control::plant::InnerLoopPlant;
 use crate::control::FrictionCompensation;
 pub use record::{Record, SimulationRecords};
 pub use stepper::{loop_is_linear, run, RunOptions, RunOutput};
@@ -90,6 +93,8 @@ pub struct SensorStats {
     pub samples: usize,
     /// Measurements that came back invalid (the last valid value was held).
     pub invalid: usize,
+    /// Valid measurements a frame law's innovation gate rejected (taken as lost).
+    pub frames_gated: usize,
 }
 
 impl ClosedLoop {
@@ -173,6 +178,40 @@ impl ClosedLoop {
         (a, b)
     }
 
+    /// The design plant of an inner loop of gain `ki` alone on this blade and actuator (no outer
+    /// loop): from theta_cmd to the differential twist, with the ladder's stiffness and inertias.
+    pub fn inner_loop_plant(&self, ki: f64) -> InnerLoopPlant {
+        let mut inner = self.clone();
+        inner.law = RootLaw::Position {
+            inner_gain_a_per_rad: ki,
+            outer: OuterLaw::off(),
+        };
+        let model = inner.linear_model();
+        let k = inner.ladder.stiffness();
+        InnerLoopPlant {
+            b: model.b.column(0).into_owned(),
+            a: model.a,
+            c: inner.differential_output(),
+            stiffness_diag_nm_per_rad: k.diag.clone(),
+            stiffness_off_nm_per_rad: k.off.clone(),
+            root_inertia_kg_m2: inner.root_inertia_kg_m2(),
+            rung_inertia_kg_m2: inner.ladder.rung_inertia_kg_m2.clone(),
+        }
+    }
+
+    /// A frame law's loop at its update instants on this blade, with the law's design latency
+    /// (None for a continuous law).
+    pub fn sampled_loop(&self) -> Option<SampledLoop> {
+        let RootLaw::Frame {
+            inner_gain_a_per_rad,
+            law,
+        } = &self.law
+        else {
+            return None;
+        };
+        Some(law.sampled_loop(&self.inner_loop_plant(*inner_gain_a_per_rad), law.delay_s))
+    }
+
     /// Row vector picking the differential twist theta_station - theta_1 from x.
     pub fn differential_output(&self) -> DVector<f64> {
         let mut c = DVector::zeros(self.states());
@@ -195,6 +234,9 @@ impl ClosedLoop {
     /// has one: its integrator holds the measured twist at zero, so the root pitches until the
     /// static twist it causes cancels the bias.
     pub fn root_offset_per_bias(&self) -> Option<f64> {
+        if let Some(sampled) = self.sampled_loop() {
+            return sampled.root_offset_per_bias();
+        }
         let a = self.ideal_closed_loop();
         let by: DVector<f64> = -self.linear_model().b.column(IN_Y);
         let lu = a.lu();
@@ -204,8 +246,12 @@ impl ClosedLoop {
         lu.solve(&by).map(|x| x[0]).filter(|v| v.is_finite())
     }
 
-    /// Eigenvalues of the ideal closed loop (rad/s), sorted by imaginary part.
+    /// Eigenvalues of the ideal closed loop (rad/s), sorted by imaginary part; for a frame law,
+    /// the sampled loop's equivalents `ln(z) / T` ([`SampledLoop::equivalent_eigenvalues`]).
     pub fn closed_loop_eigenvalues(&self) -> Vec<Complex<f64>> {
+        if let Some(sampled) = self.sampled_loop() {
+            return sampled.equivalent_eigenvalues();
+        }
         let mut e: Vec<Complex<f64>> = self
             .ideal_closed_loop()
             .complex_eigenvalues()
@@ -233,6 +279,13 @@ impl ClosedLoop {
     /// A real initial state that excites (almost only) the first closed-loop mode: the real part of
     /// its eigenvector (complex inverse iteration), scaled to `tip_amplitude_rad` at the tip.
     pub fn first_mode_state(&self, tip_amplitude_rad: f64) -> Result<DVector<f64>, SimError> {
+        if self.law.frame().is_some() {
+            // A frame law's loop is sampled: the blade's own first mode under the inner loop
+            // (the continuous part has no states of its own).
+            let mut inner = self.clone();
+            inner.law = self.law.without_outer_loop();
+            return inner.first_mode_state(tip_amplitude_rad);
+        }
         let lambda = self.first_mode().ok_or(SimError::NoOscillatoryMode)?;
         let a = self.ideal_closed_loop().map(|v| Complex::new(v, 0.0));
         let m = a.nrows();

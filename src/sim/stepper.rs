@@ -11,6 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use super::compensator::Compensator;
 use super::{ClosedLoop, Record, SensorStats, INPUTS, IN_CUR, IN_REF, IN_REF_RATE, IN_TAU, IN_Y};
 use crate::actuator::{Actuator, FrictionModel, FrictionState, RootMotion};
+use crate::control::frame::{Frame, FrameFilter};
 use crate::control::law::{LinearLaw, V_REF};
 use crate::control::{FrictionCompensation, Reference};
 use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
@@ -33,18 +34,7 @@ pub struct RunOutput {
     pub diverged_at_s: Option<f64>,
 }
 
-/// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `x+ = Phi x + Gamma w`.
-fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let (n, m) = (a.nrows(), b.ncols());
-    let mut aug = DMatrix::zeros(n + m, n + m);
-    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
-    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let e = aug.exp();
-    (
-        e.view((0, 0), (n, n)).into_owned(),
-        e.view((0, n), (n, m)).into_owned(),
-    )
-}
+use crate::control::frame::zoh as discretise;
 
 /// Sub-steps of a step in which the friction enters or leaves saturation.
 const FINE: usize = 16;
@@ -181,10 +171,16 @@ struct Stepper<'a> {
     w: DVector<f64>,
     friction: FrictionState,
     comp: Compensator,
-    /// Measurements taken and not yet delivered: (when due, the value or None for invalid).
-    pending: VecDeque<(f64, Option<f64>)>,
-    /// The measurement the law sees, held until the next valid one arrives.
+    /// Measurements taken and not yet delivered: (when due, the value or None for invalid, its
+    /// sigma).
+    pending: VecDeque<(f64, Option<f64>, Option<f64>)>,
+    /// The measurement the law sees, held until the next valid one arrives; for a frame law, the
+    /// command it set at the last frame.
     y_hold: f64,
+    /// The last valid measurement (for the record).
+    y_seen: f64,
+    /// A frame law's filter.
+    frame: Option<FrameFilter<'a>>,
     stats: SensorStats,
     rec: Record,
     /// Recorded instants at which the root was stuck.
@@ -253,8 +249,18 @@ impl<'a> Stepper<'a> {
             friction: act.initial_friction(x[n]),
             comp,
             pending: VecDeque::new(),
-            // The held measurement starts at the true value of the initial state.
-            y_hold: x[system.station_index] - x[0],
+            // The held measurement starts at the true value of the initial state; a frame law's
+            // command at zero.
+            y_hold: if system.law.frame().is_some() {
+                0.0
+            } else {
+                x[system.station_index] - x[0]
+            },
+            y_seen: x[system.station_index] - x[0],
+            frame: system
+                .law
+                .frame()
+                .map(|law| FrameFilter::new(law, reference)),
             stats: SensorStats::default(),
             rec: Record::default(),
             stuck: 0,
@@ -297,21 +303,43 @@ impl<'a> Stepper<'a> {
         let m = sensor.measure(t, &snapshot);
         self.stats.samples += 1;
         self.pending
-            .push_back((t + self.delay_s, m.differential_twist_rad));
+            .push_back((t + self.delay_s, m.differential_twist_rad, m.sigma_rad));
     }
 
     /// Deliver the measurements due by `t`: a valid one replaces the held value, an invalid one
-    /// is counted and the last valid value held.
+    /// is counted and the last valid value held. A frame law's filter takes each, valid or not,
+    /// and the held value is the command it sets.
     fn deliver_due(&mut self, t: f64) {
         while self
             .pending
             .front()
-            .is_some_and(|(due, _)| *due <= t + 1e-9)
+            .is_some_and(|(due, _, _)| *due <= t + 1e-9)
         {
-            if let Some((_, value)) = self.pending.pop_front() {
-                match value {
-                    Some(v) if v.is_finite() => self.y_hold = v,
-                    _ => self.stats.invalid += 1,
+            let Some((due, value, sigma)) = self.pending.pop_front() else {
+                break;
+            };
+            let valid = value.filter(|v| v.is_finite());
+            match valid {
+                Some(v) => self.y_seen = v,
+                None => self.stats.invalid += 1,
+            }
+            match self.frame.as_mut() {
+                Some(filter) => {
+                    let frame = match valid {
+                        Some(y_rad) => Frame::Measured {
+                            y_rad,
+                            sigma_rad: sigma,
+                        },
+                        None => Frame::Lost,
+                    };
+                    let update = filter.update(frame, due);
+                    self.stats.frames_gated += update.gated as usize;
+                    self.y_hold = update.u_rad;
+                }
+                None => {
+                    if let Some(v) = valid {
+                        self.y_hold = v;
+                    }
                 }
             }
         }
@@ -338,7 +366,7 @@ impl<'a> Stepper<'a> {
         rec.theta_station_rad.push(x[station]);
         rec.theta_tip_rad.push(x[n - 1]);
         rec.differential_twist_true_rad.push(x[station] - x[0]);
-        rec.differential_twist_measured_rad.push(self.y_hold);
+        rec.differential_twist_measured_rad.push(self.y_seen);
         rec.current_a.push(current);
         rec.voltage_v.push(voltage);
         rec.power_w.push(voltage * current);
@@ -385,7 +413,7 @@ impl<'a> Stepper<'a> {
     fn due_inside(&self, ts: f64) -> bool {
         self.pending
             .front()
-            .is_some_and(|(due, _)| *due > ts + 1e-9 && *due < ts + self.hs - 1e-9)
+            .is_some_and(|(due, _, _)| *due > ts + 1e-9 && *due < ts + self.hs - 1e-9)
     }
 
     /// The sub-step from `ts` in two exact parts around the delivery inside it: the held

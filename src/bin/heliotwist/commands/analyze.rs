@@ -31,6 +31,12 @@ impl Args {
             ))
             .into());
         }
+        if self.loop_kind == LoopKind::Outer && system.law.frame().is_some() {
+            return Err(UsageError(
+                "controller.kind = \"frame-lqg\" is sampled at the camera's frames: its margins are not a continuous loop's; its modes are in `simulate` and `export-state-space --loop frame`".into(),
+            )
+            .into());
+        }
         if self.loop_kind == LoopKind::Outer && !system.law.uses_sensor() {
             return Err(UsageError(
                 "the outer loop is off (controller.outer_gain is 0, or the design's gain is 0): there is no outer loop to analyse".into(),

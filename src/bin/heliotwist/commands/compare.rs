@@ -24,8 +24,10 @@ pub struct Args {
     /// changes) as PNG and SVG into this directory.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
-    /// Instead: the first-mode damping of every design over the robustness changes (material
-    /// damping, tip mass, spin rate, sensing rung, camera delay) with the scenario's friction.
+    /// Instead: modes 1-3 and the settling of every design over the robustness changes
+    /// (material damping, tip mass, spin rate, sensing rung, latency, frame loss, an outage, the
+    /// friction's parameters, the observer's model) with the scenario's friction, and each
+    /// design's worst case.
     #[arg(long)]
     robustness: bool,
     /// Image sensor: probability that a frame is lost (0 to 1).
@@ -78,14 +80,25 @@ impl Args {
             if self.json.json {
                 println!("{}", serde_json::json!({ "rows": rows }));
             } else {
+                let pct =
+                    |z: Option<f64>| z.map_or("n/a".into(), |z| format!("{:.3} %", 100.0 * z));
+                println!(
+                    "{:<16} {:<52} {:>6} {:>10} {:>10} {:>10} {:>8} {:>6}",
+                    "design", "change", "stable", "mode 1", "mode 2", "mode 3", "settle", "gated"
+                );
                 for r in &rows {
+                    let mode = |i: usize| pct(r.mode_damping_ratios.get(i).copied().flatten());
                     println!(
-                        "{:<16} {:<42} {:>6} {:>10}",
+                        "{:<16} {:<52} {:>6} {:>10} {:>10} {:>10} {:>8} {:>6}",
                         r.controller,
                         r.change,
                         r.stable,
-                        r.first_mode_damping_ratio
-                            .map_or("n/a".into(), |z| format!("{:.4} %", 100.0 * z))
+                        mode(0),
+                        mode(1),
+                        mode(2),
+                        r.settling_time_revs
+                            .map_or("never".into(), |t| format!("{t:.2} rev")),
+                        r.frames_gated
                     );
                 }
             }

@@ -1,13 +1,14 @@
 //! `heliotwist export-state-space`: A, B, C, D with named states, as JSON.
 
-use heliotwist::analysis::loops::{export_state_space, ExportKind};
+use heliotwist::analysis::loops::{export_frame_law, export_state_space, ExportKind};
 
-use super::Context;
+use super::{Context, UsageError};
 
 /// `export-state-space`'s flags.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Which system: plant (blade + actuator, current in), inner (theta_cmd in), outer (theta_ref in).
+    /// Which system: plant (blade + actuator, current in), inner (theta_cmd in), outer (theta_ref
+    /// in), frame (a frame-lqg law's discrete matrices and its sampled loop).
     #[arg(long = "loop", value_parser = super::named::<ExportKind>(), default_value = "plant")]
     loop_kind: ExportKind,
     /// JSON output (the only format; accepted for symmetry with the other commands).
@@ -18,9 +19,30 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
-        let system = ctx.scenario()?.closed_loop();
-        let exported = export_state_space(&system, self.loop_kind);
-        println!("{}", serde_json::to_string_pretty(&exported)?);
+        let scenario = ctx.scenario()?;
+        let system = scenario.closed_loop();
+        let sampled = system.law.frame().is_some();
+        match self.loop_kind {
+            ExportKind::Frame => {
+                let exported = export_frame_law(&system).ok_or_else(|| {
+                    UsageError(format!(
+                        "controller.kind = \"{}\" is a continuous design: --loop frame exports a frame-lqg law",
+                        scenario.controller.kind.name()
+                    ))
+                })?;
+                println!("{}", serde_json::to_string_pretty(&exported)?);
+            }
+            ExportKind::Outer if sampled => {
+                return Err(UsageError(
+                    "controller.kind = \"frame-lqg\" is sampled at the camera's frames: its loop has no continuous matrix; use --loop frame".into(),
+                )
+                .into());
+            }
+            kind => {
+                let exported = export_state_space(&system, kind);
+                println!("{}", serde_json::to_string_pretty(&exported)?);
+            }
+        }
         Ok(())
     }
 }

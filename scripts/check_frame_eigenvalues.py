@@ -1,0 +1,89 @@
+#!/usr/bin/env python3
+"""Check a frame-lqg law's sampled loop with an independent control toolbox (python-control).
+
+    pip install control==0.10.2 numpy scipy
+    python3 scripts/check_frame_eigenvalues.py [--config scenarios/damping.toml] [--bin target/release/heliotwist]
+
+From heliotwist it takes only the continuous inner-loop plant (`export-state-space --loop inner`)
+and the law's own matrices (`--loop frame`: F, g, h, k and the steady Kalman gain). It
+discretises the plant itself (python-control's zero-order hold), builds the frame chain of the
+latency itself, closes the loop, and compares its eigenvalues with the ones heliotwist reports;
+then prints each oscillatory mode's damping (s = ln z / T) below 0.2 Hz.
+"""
+import argparse
+import json
+import subprocess
+
+import control
+import numpy as np
+
+
+def export(binary, config, loop):
+    cmd = [binary] + (["--config", config] if config else []) + ["export-state-space", "--loop", loop]
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="scenarios/damping.toml")
+    ap.add_argument("--bin", default="target/release/heliotwist")
+    args = ap.parse_args()
+    inner = export(args.bin, args.config, "inner")
+    law = export(args.bin, args.config, "frame")
+    a, b = np.array(inner["a"]), np.array(inner["b"])
+    c = np.array(inner["c"])[inner["outputs"].index("differential_twist_rad")][None, :]
+    t, m, delta = law["period_s"], law["delay_frames"], law["delay_remainder_s"]
+    plant = control.ss(a, b, c, 0)
+    full = control.c2d(plant, t, "zoh")
+    phi, gam = np.array(full.A), np.array(full.B)
+    n = a.shape[0]
+    chain = m + 1 if delta > 0 else m
+    assert chain == law["chain"], (chain, law["chain"])
+    # The true plant with its frame chain (no bias).
+    ft = np.zeros((n + chain, n + chain))
+    gt = np.zeros((n + chain, 1))
+    ht = np.zeros((1, n + chain))
+    ft[:n, :n], gt[:n] = phi, gam
+    if chain:
+        if delta > 0:
+            part = control.c2d(plant, t - delta, "zoh")
+            ft[n, :n] = (c @ np.array(part.A))[0]
+            gt[n] = (c @ np.array(part.B))[0]
+        else:
+            ft[n, :n] = c[0]
+        for i in range(1, chain):
+            ft[n + i, n + i - 1] = 1.0
+        ht[0, n + chain - 1] = 1.0
+    else:
+        ht[0, :n] = c[0]
+    f, g = np.array(law["f"]), np.array(law["g"])[:, None]
+    h, k = np.array(law["h"])[None, :], np.array(law["k"])[None, :]
+    mg = np.array(law["gain"])[:, None]
+    ne = f.shape[0]
+    imh = np.eye(ne) - mg @ h
+    # u = -k (xi + M (y - h xi)), y = ht z
+    uz = -(k @ mg) * ht
+    ue = -(k @ imh)
+    top = np.hstack([ft + gt @ uz, gt @ ue])
+    bot = np.hstack([f @ mg @ ht + g @ uz, f @ imh + g @ ue])
+    acl = np.vstack([top, bot])
+    ours = np.sort_complex(np.linalg.eigvals(acl))
+    theirs = np.sort_complex(np.array([complex(*z) for z in law["closed_loop_eigenvalues_z"]]))
+    d_a = np.abs(acl - np.array(law["closed_loop"])).max()
+    gap = max(min(abs(z - w) for w in theirs) for z in ours)
+    print(f"closed-loop matrix: largest difference {d_a:.2e}; eigenvalues: largest distance {gap:.2e}")
+    print(f"spectral radius {max(abs(ours)):.6f} (python-control ZOH), {max(abs(theirs)):.6f} (heliotwist)")
+    spin = 2 * np.pi / 180.0
+    modes = []
+    for z in ours:
+        if abs(z) < 1e-12 or z.imag <= 1e-12:
+            continue
+        s = np.log(z) / t
+        if s.imag / (2 * np.pi) < 0.2:
+            modes.append((s.imag / spin, -s.real / abs(s)))
+    for freq, zeta in sorted(modes)[:12]:
+        print(f"  {freq:7.3f} /rev   damping {100 * zeta:8.3f} %")
+
+
+if __name__ == "__main__":
+    main()

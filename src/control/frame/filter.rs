@@ -1,0 +1,148 @@
+//! The running estimator and regulator of a [`FrameLaw`] (the module doc of [`super`]).
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use super::{FrameLaw, MAX_CONSECUTIVE_GATED};
+use crate::control::Reference;
+
+/// A frame as the filter receives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Frame {
+    /// A valid measurement (rad) with its own sigma (rad), or None for the design's.
+    Measured {
+        /// The measured differential twist (rad).
+        y_rad: f64,
+        /// Its reported 1-sigma (rad).
+        sigma_rad: Option<f64>,
+    },
+    /// No measurement: lost, invalid, or in an outage.
+    Lost,
+}
+
+/// What became of the frames a filter was given.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct FilterStats {
+    /// Updates (frames due, whatever came).
+    pub updates: usize,
+    /// Frames that did not come (predicted through).
+    pub lost: usize,
+    /// Valid frames rejected by the innovation gate (predicted through, as lost ones).
+    pub gated: usize,
+}
+
+/// The running estimator and regulator of a [`FrameLaw`].
+#[derive(Debug, Clone)]
+pub struct FrameFilter<'a> {
+    law: &'a FrameLaw,
+    reference: Reference,
+    /// A sine maneuver's forced response per unit amplitude (the phasor of xi).
+    phasor: Option<DVector<Complex<f64>>>,
+    /// The prior estimate of the next update.
+    xi: DVector<f64>,
+    /// Its covariance.
+    p: DMatrix<f64>,
+    consecutive_gated: usize,
+    /// The counters.
+    pub stats: FilterStats,
+}
+
+/// One update's outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Update {
+    /// The command to hold until the next update (rad of theta_cmd on top of theta_ref).
+    pub u_rad: f64,
+    /// The innovation (rad; 0 for a lost frame).
+    pub innovation_rad: f64,
+    /// Whether the frame was gated.
+    pub gated: bool,
+}
+
+impl<'a> FrameFilter<'a> {
+    /// A filter at rest with the steady-state covariance, for a run following `reference`.
+    pub fn new(law: &'a FrameLaw, reference: &Reference) -> Self {
+        Self {
+            law,
+            reference: *reference,
+            phasor: law.forced_phasor(reference),
+            xi: DVector::zeros(law.f.nrows()),
+            p: law.p_steady.clone(),
+            consecutive_gated: 0,
+            stats: FilterStats::default(),
+        }
+    }
+
+    /// The frame period the law was designed for (s).
+    pub fn period_s(&self) -> f64 {
+        self.law.period_s
+    }
+
+    /// The prior estimate (the model's state expected at the next update).
+    pub fn prior(&self) -> &DVector<f64> {
+        &self.xi
+    }
+
+    /// The prior's covariance.
+    pub fn prior_covariance(&self) -> &DMatrix<f64> {
+        &self.p
+    }
+
+    /// The model state the reference makes at `t_s` (module doc).
+    pub fn reference_state(&self, t_s: f64) -> DVector<f64> {
+        let r = &self.reference;
+        let quasi_static = &self.law.xi_eq * r.theta_ref(t_s);
+        match &self.phasor {
+            Some(p) => {
+                let e = Complex::from_polar(r.amplitude_rad, r.omega_rad_s * t_s + r.phase_rad);
+                let forced = p.map(|z| (z * e).im);
+                let s = (t_s / (0.25 * r.period_s())).clamp(0.0, 1.0);
+                let blend = s * s * (3.0 - 2.0 * s);
+                forced * blend + quasi_static * (1.0 - blend)
+            }
+            None => quasi_static,
+        }
+    }
+
+    /// Update with a frame at the update instant `t_s`, then predict to the next with the
+    /// reference's value in the middle of the coming interval.
+    pub fn update(&mut self, frame: Frame, t_s: f64) -> Update {
+        let law = self.law;
+        let ref_mean_rad = self.reference.theta_ref(t_s + 0.5 * law.period_s);
+        self.stats.updates += 1;
+        let mut innovation = 0.0;
+        let mut gated = false;
+        match frame {
+            Frame::Measured { y_rad, sigma_rad } if y_rad.is_finite() => {
+                let r = sigma_rad
+                    .filter(|s| s.is_finite() && *s > 0.0)
+                    .map_or(law.r_nominal, |s| s * s);
+                let ph = &self.p * &law.h;
+                let s = law.h.dot(&ph) + r;
+                innovation = y_rad - law.h.dot(&self.xi);
+                if innovation * innovation > law.gate_sigmas * law.gate_sigmas * s
+                    && self.consecutive_gated < MAX_CONSECUTIVE_GATED
+                {
+                    gated = true;
+                    self.consecutive_gated += 1;
+                    self.stats.gated += 1;
+                } else {
+                    self.consecutive_gated = 0;
+                    let kk = &ph / s;
+                    self.xi += &kk * innovation;
+                    // P - K S K' (= (I - K h') P for the optimal gain), kept symmetric.
+                    self.p -= &kk * kk.transpose() * s;
+                    self.p = (&self.p + self.p.transpose()) * 0.5;
+                }
+            }
+            _ => self.stats.lost += 1,
+        }
+        let u = -law.k.dot(&(&self.xi - self.reference_state(t_s)));
+        self.xi = &law.f * &self.xi + &law.g * (ref_mean_rad + u);
+        self.p = &law.f * &self.p * law.f.transpose() + &law.qd;
+        self.p = (&self.p + self.p.transpose()) * 0.5;
+        Update {
+            u_rad: u,
+            innovation_rad: innovation,
+            gated,
+        }
+    }
+}

@@ -1,0 +1,386 @@
+//! An outer loop designed in discrete time at the camera's frame rate, for the camera as it is: a
+//! latency, lost frames, a sigma per frame, and frames that are valid but wrong.
+//!
+//! The design model is the inner-loop-closed plant `x' = A x + B theta_cmd`, `y = C x`
+//! ([`InnerLoopPlant`]), sampled at the frame period T on the grid of the controller's updates.
+//! A frame exposed at `j T` arrives `d = m T + delta` later (`0 <= delta < T`); the controller
+//! updates when it arrives, at `t_k = k T + delta`, and holds its command until the next. Between
+//! updates the plant moves by the exact zero-order-hold step, and the frame in flight is a chain
+//! of scalar states:
+//!
+//! * `delta > 0`: the frame arriving at `t_{k+1+m}` was exposed at `t_{k+1} - delta`, when
+//!   `y = C Phi(T - delta) x_k + C Gamma(T - delta) v_k` (v the held command); `w_1` stores it and
+//!   m more states carry it to the update that reads it (a chain of m + 1);
+//! * `delta = 0`: `w_1 = C x_k`, carried m - 1 more (a chain of m; none when d = 0: `y_k = C x_k`).
+//!
+//! With an optional constant bias on the measurement (a random walk, so a mount that is slightly
+//! off is estimated, not fed back as twist), the model state is `xi = [x, w, b]`,
+//! `xi_{k+1} = F xi_k + g v_k`, `y_k = h . xi_k + noise`.
+//!
+//! * The regulator is the discrete LQR of `sum_k (x' Q x + u^2) T` (Q the blade's energy matrix
+//!   times a weight) on the plant's part: the delay chain and the bias carry no cost and take no
+//!   gain, so `u_k = -k . (xi_hat_k - xi_ref(t_k))`, `xi_ref` the model's own response to the
+//!   reference: for a sine maneuver its steady forced response (the phasor
+//!   `(e^{j w T} I - F)^-1 g e^{j w T / 2}`), for a held pitch the equilibrium `xi_eq theta_ref`.
+//!   A sine starts from a blade at rest, not on its forced response: the reference state blends
+//!   from the equilibrium into the forced response over the first quarter period (a smoothstep),
+//!   so the first frames do not kick the root by the forced response's whole rate.
+//!   The outer loop is silent when the blade does what the maneuver makes it do, and acts on
+//!   what is left: the waves.
+//! * The estimator is a time-varying Kalman filter ([`FrameFilter`]): a lost frame is a pure
+//!   prediction (no update, the covariance grows); a frame is weighted by its own sigma; a frame
+//!   whose innovation is beyond `gate_sigmas` of its predicted spread is gated (taken as lost and
+//!   counted), except after [`MAX_CONSECUTIVE_GATED`] gated frames in a row, when the next is
+//!   taken whatever it says (a filter that has lost the blade must not gate it for ever).
+//!
+//! Both Riccati equations are solved by the structure-preserving doubling algorithm (Chu, Fan,
+//! Lin and Wang 2004), quadratically convergent: `A_{k+1} = A_k W^-1 A_k`,
+//! `G_{k+1} = G_k + A_k W^-1 G_k A_k'`, `H_{k+1} = H_k + A_k' H_k W^-1 A_k`, `W = I + G_k H_k`.
+//!
+//! [`SampledLoop`] is the loop's exact linear model at the update instants (plant, frame chain,
+//! estimator with its steady-state gain), whose eigenvalues give each mode's damping.
+
+use nalgebra::{DMatrix, DVector};
+
+mod filter;
+mod sampled;
+
+pub use filter::{FilterStats, Frame, FrameFilter, Update};
+pub use sampled::SampledLoop;
+
+use super::plant::InnerLoopPlant;
+
+/// After this many gated frames in a row the next is taken whatever it says.
+pub const MAX_CONSECUTIVE_GATED: usize = 3;
+
+/// Why a frame design failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FrameError {
+    /// The doubling iteration met a singular matrix or did not converge.
+    #[error("the frame design's {which} Riccati equation has no stabilising solution: {why}")]
+    Riccati {
+        /// Which equation (regulator or filter).
+        which: &'static str,
+        /// What went wrong.
+        why: String,
+    },
+    /// The plant has no static equilibrium under a held command.
+    #[error("the inner-loop plant has no static equilibrium (its state matrix is singular)")]
+    NoEquilibrium,
+    /// A weight or timing out of range.
+    #[error("{field} = {value} is not allowed: {allowed}")]
+    Input {
+        /// The weight's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+}
+
+/// The frame design's weights and the camera it is made for (`[controller] frame_*`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameWeights {
+    /// Weight on the blade's twist energy, per J (per rad^2 of command).
+    pub energy_weight_per_j: f64,
+    /// A white torque's spectral density on every rung (N^2 m^2 s).
+    pub process_noise_nm2_s: f64,
+    /// The camera's 1-sigma noise per frame (rad), for frames that report no sigma of their own.
+    pub sensor_noise_rad: f64,
+    /// The frame period T (s).
+    pub period_s: f64,
+    /// The latency from exposure to the controller in the design model (s).
+    pub delay_s: f64,
+    /// The measurement bias's random walk per frame (rad, 1 sigma); 0: no bias state.
+    pub bias_walk_rad: f64,
+    /// The innovation gate (sigmas of the predicted spread).
+    pub gate_sigmas: f64,
+}
+
+/// A designed frame law: the model on the update grid, the regulator and the steady-state filter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameLaw {
+    /// The frame period T (s).
+    pub period_s: f64,
+    /// The design latency d (s).
+    pub delay_s: f64,
+    /// States of the plant's part (2 (N + 1)).
+    pub plant_states: usize,
+    /// Length of the frame chain.
+    pub chain: usize,
+    /// Whether the last state is the measurement's bias.
+    pub has_bias: bool,
+    /// The model's transition F.
+    pub f: DMatrix<f64>,
+    /// Its input column g (per rad of held theta_cmd).
+    pub g: DVector<f64>,
+    /// Its measurement row h.
+    pub h: DVector<f64>,
+    /// The regulator's gain (zero on the chain and the bias).
+    pub k: DVector<f64>,
+    /// The model's equilibrium per unit of held command.
+    pub xi_eq: DVector<f64>,
+    /// The process noise per frame.
+    pub qd: DMatrix<f64>,
+    /// The nominal measurement variance (rad^2).
+    pub r_nominal: f64,
+    /// The steady-state prior covariance of the filter (the filter's start).
+    pub p_steady: DMatrix<f64>,
+    /// The steady-state Kalman gain (for the sampled loop).
+    pub gain_steady: DVector<f64>,
+    /// The innovation gate (sigmas).
+    pub gate_sigmas: f64,
+}
+
+/// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `(Phi, Gamma)`.
+pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut aug = DMatrix::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    let e = aug.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+/// The covariance a white noise of intensity W on `xdot = A x` adds over `h` (Van Loan 1978):
+/// `exp([[-A, W], [0, A']] h) = [[., F12], [0, F22]]`, `Qd = F22' F12`.
+pub fn noise_over(a: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut m = DMatrix::zeros(2 * n, 2 * n);
+    m.view_mut((0, 0), (n, n)).copy_from(&(-a * h));
+    m.view_mut((0, n), (n, n)).copy_from(&(w * h));
+    m.view_mut((n, n), (n, n)).copy_from(&(a.transpose() * h));
+    let e = m.exp();
+    let q = e.view((n, n), (n, n)).transpose() * e.view((0, n), (n, n));
+    (&q + q.transpose()) * 0.5
+}
+
+/// The stabilising solution X of `X = A' X A - A' X B (R + B' X B)^-1 B' X A + Q` for
+/// `G = B R^-1 B'`, by the doubling algorithm.
+pub fn dare(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    which: &'static str,
+) -> Result<DMatrix<f64>, FrameError> {
+    let n = a.nrows();
+    let fail = |why: String| FrameError::Riccati { which, why };
+    let eye = DMatrix::<f64>::identity(n, n);
+    let (mut ak, mut gk, mut hk) = (a.clone(), g.clone(), q.clone());
+    for iter in 0..100 {
+        let w = &eye + &gk * &hk;
+        let lu = w.lu();
+        let wa = lu
+            .solve(&ak)
+            .ok_or_else(|| fail(format!("singular I + G H at step {iter}")))?;
+        let wg = lu
+            .solve(&gk)
+            .ok_or_else(|| fail(format!("singular I + G H at step {iter}")))?;
+        let h_next = &hk + ak.transpose() * &hk * &wa;
+        let g_next = &gk + &ak * &wg * ak.transpose();
+        let a_next = &ak * &wa;
+        let change = (&h_next - &hk).norm() / h_next.norm().max(f64::MIN_POSITIVE);
+        (ak, gk, hk) = (a_next, (&g_next + g_next.transpose()) * 0.5, h_next);
+        hk = (&hk + hk.transpose()) * 0.5;
+        if hk.iter().any(|v| !v.is_finite()) {
+            return Err(fail(format!("non-finite iterate at step {iter}")));
+        }
+        if change < 1e-13 {
+            return Ok(hk);
+        }
+    }
+    Err(fail("no convergence in 100 doublings".into()))
+}
+
+/// The frame chain's timing: (m, delta) with `d = m T + delta`, `0 <= delta < T` (a delta within
+/// 1e-9 T of 0 or T is taken as a whole number of frames).
+pub fn split_delay(delay_s: f64, period_s: f64) -> (usize, f64) {
+    let frames = delay_s / period_s;
+    let mut m = frames.floor();
+    let mut delta = delay_s - m * period_s;
+    if delta > period_s * (1.0 - 1e-9) {
+        m += 1.0;
+        delta = 0.0;
+    }
+    if delta < period_s * 1e-9 {
+        delta = 0.0;
+    }
+    (m.max(0.0) as usize, delta)
+}
+
+/// The sampled model of a plant with its frame chain (and a bias state): `(F, g, h, chain)`.
+pub fn frame_model(
+    plant: &InnerLoopPlant,
+    period_s: f64,
+    delay_s: f64,
+    with_bias: bool,
+) -> (DMatrix<f64>, DVector<f64>, DVector<f64>, usize) {
+    let np = plant.a.nrows();
+    let b = DMatrix::from_column_slice(np, 1, plant.b.as_slice());
+    let (phi, gamma) = zoh(&plant.a, &b, period_s);
+    let (m, delta) = split_delay(delay_s, period_s);
+    let chain = if delta > 0.0 { m + 1 } else { m };
+    let (ex, eu) = if delta > 0.0 {
+        let (p2, g2) = zoh(&plant.a, &b, period_s - delta);
+        ((p2.transpose() * &plant.c), plant.c.dot(&g2.column(0)))
+    } else {
+        (plant.c.clone(), 0.0)
+    };
+    let n = np + chain + with_bias as usize;
+    let mut f = DMatrix::zeros(n, n);
+    f.view_mut((0, 0), (np, np)).copy_from(&phi);
+    let mut g = DVector::zeros(n);
+    g.rows_mut(0, np).copy_from(&gamma.column(0));
+    let mut h = DVector::zeros(n);
+    if chain > 0 {
+        for j in 0..np {
+            f[(np, j)] = ex[j];
+        }
+        g[np] = eu;
+        for i in 1..chain {
+            f[(np + i, np + i - 1)] = 1.0;
+        }
+        h[np + chain - 1] = 1.0;
+    } else {
+        h.rows_mut(0, np).copy_from(&plant.c);
+    }
+    if with_bias {
+        f[(n - 1, n - 1)] = 1.0;
+        h[n - 1] = 1.0;
+    }
+    (f, g, h, chain)
+}
+
+/// The weights and timing in range.
+fn check(weights: &FrameWeights) -> Result<(), FrameError> {
+    let w = weights;
+    let checks: [(&'static str, f64, bool, &'static str); 7] = [
+        (
+            "energy_weight_per_j",
+            w.energy_weight_per_j,
+            w.energy_weight_per_j > 0.0,
+            "a positive weight",
+        ),
+        (
+            "process_noise_nm2_s",
+            w.process_noise_nm2_s,
+            w.process_noise_nm2_s > 0.0,
+            "a positive density",
+        ),
+        (
+            "sensor_noise",
+            w.sensor_noise_rad,
+            w.sensor_noise_rad > 0.0,
+            "a positive sigma",
+        ),
+        (
+            "period_s",
+            w.period_s,
+            w.period_s > 0.0,
+            "a positive period",
+        ),
+        (
+            "delay_s",
+            w.delay_s,
+            w.delay_s >= 0.0 && w.delay_s <= 20.0 * w.period_s,
+            "0 to 20 frame periods",
+        ),
+        (
+            "bias_walk",
+            w.bias_walk_rad,
+            w.bias_walk_rad >= 0.0,
+            "0 (no bias state) or more",
+        ),
+        (
+            "gate_sigmas",
+            w.gate_sigmas,
+            w.gate_sigmas > 1.0,
+            "more than 1 sigma",
+        ),
+    ];
+    for (field, value, ok, allowed) in checks {
+        if !(ok && value.is_finite()) {
+            return Err(FrameError::Input {
+                field,
+                value,
+                allowed,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Design the frame law on `plant` for `weights`.
+pub fn design(plant: &InnerLoopPlant, weights: &FrameWeights) -> Result<FrameLaw, FrameError> {
+    check(weights)?;
+    let w = weights;
+    let t = w.period_s;
+    let np = plant.a.nrows();
+    let with_bias = w.bias_walk_rad > 0.0;
+    let (f, g, h, chain) = frame_model(plant, t, w.delay_s, with_bias);
+    let n = f.nrows();
+    // Regulator on the plant's part.
+    let phi = f.view((0, 0), (np, np)).into_owned();
+    let gamma = g.rows(0, np).into_owned();
+    let q = plant.energy_matrix() * (w.energy_weight_per_j * t);
+    let r = t;
+    let gg = &gamma * gamma.transpose() / r;
+    let x = dare(&phi, &gg, &q, "regulator")?;
+    let denom = r + gamma.dot(&(&x * &gamma));
+    let kx: DVector<f64> = (phi.transpose() * (&x * &gamma)) / denom;
+    let mut k = DVector::zeros(n);
+    k.rows_mut(0, np).copy_from(&kx);
+    // Equilibrium per unit of held command: x = -A^-1 B, the chain holds its static y.
+    let x_eq = plant
+        .a
+        .clone()
+        .lu()
+        .solve(&plant.b)
+        .map(|v| -v)
+        .ok_or(FrameError::NoEquilibrium)?;
+    let mut xi_eq = DVector::zeros(n);
+    xi_eq.rows_mut(0, np).copy_from(&x_eq);
+    let y_eq = plant.c.dot(&x_eq);
+    for i in 0..chain {
+        xi_eq[np + i] = y_eq;
+    }
+    // Process noise: the rungs' torque over a frame; the chain's first state a small part of the
+    // measurement's (its exposure falls inside the interval); the bias's walk.
+    let mut qd = DMatrix::zeros(n, n);
+    let wc = plant.torque_noise_covariance(w.process_noise_nm2_s);
+    let qx = noise_over(&plant.a, &wc, t);
+    qd.view_mut((0, 0), (np, np)).copy_from(&qx);
+    let r_nominal = w.sensor_noise_rad * w.sensor_noise_rad;
+    for i in 0..chain {
+        qd[(np + i, np + i)] = 1e-6 * r_nominal;
+    }
+    if with_bias {
+        qd[(n - 1, n - 1)] = w.bias_walk_rad * w.bias_walk_rad;
+    }
+    // Filter: the prior covariance solves the dual equation.
+    let hh = &h * h.transpose() / r_nominal;
+    let p = dare(&f.transpose(), &hh, &qd, "filter")?;
+    let s = h.dot(&(&p * &h)) + r_nominal;
+    let gain_steady = &p * &h / s;
+    Ok(FrameLaw {
+        period_s: t,
+        delay_s: w.delay_s,
+        plant_states: np,
+        chain,
+        has_bias: with_bias,
+        f,
+        g,
+        h,
+        k,
+        xi_eq,
+        qd,
+        r_nominal,
+        p_steady: p,
+        gain_steady,
+        gate_sigmas: w.gate_sigmas,
+    })
+}
