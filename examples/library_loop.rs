@@ -79,6 +79,7 @@ fn main() {
             },
         ),
         station_index: 5,
+        extra_station_indices: Vec::new(),
         compensation: FrictionCompensation::None,
     };
     let reference = Reference::per_rev(

@@ -31,38 +31,47 @@ def main():
     inner = export(args.bin, args.config, "inner")
     law = export(args.bin, args.config, "frame")
     a, b = np.array(inner["a"]), np.array(inner["b"])
-    c = np.array(inner["c"])[inner["outputs"].index("differential_twist_rad")][None, :]
+    n = a.shape[0]
+    stations = law["station_indices"]
+    # The stations' differential twists theta_i - theta_1, built here from the state's layout.
+    c = np.zeros((len(stations), n))
+    for j, i in enumerate(stations):
+        c[j, i] += 1.0
+        c[j, 0] -= 1.0
     t, m, delta = law["period_s"], law["delay_frames"], law["delay_remainder_s"]
     plant = control.ss(a, b, c, 0)
     full = control.c2d(plant, t, "zoh")
     phi, gam = np.array(full.A), np.array(full.B)
-    n = a.shape[0]
     chain = m + 1 if delta > 0 else m
     assert chain == law["chain"], (chain, law["chain"])
-    # The true plant with its frame chain (no bias).
-    ft = np.zeros((n + chain, n + chain))
-    gt = np.zeros((n + chain, 1))
-    ht = np.zeros((1, n + chain))
+    # The true plant with each station's frame chain (no bias).
+    s = len(stations)
+    nt = n + s * chain
+    ft = np.zeros((nt, nt))
+    gt = np.zeros((nt, 1))
+    ht = np.zeros((s, nt))
     ft[:n, :n], gt[:n] = phi, gam
-    if chain:
-        if delta > 0:
-            part = control.c2d(plant, t - delta, "zoh")
-            ft[n, :n] = (c @ np.array(part.A))[0]
-            gt[n] = (c @ np.array(part.B))[0]
+    part = control.c2d(plant, t - delta, "zoh") if delta > 0 else None
+    for j in range(s):
+        first = n + j * chain
+        if chain:
+            if part is not None:
+                ft[first, :n] = (c[j] @ np.array(part.A))
+                gt[first] = (c[j] @ np.array(part.B))
+            else:
+                ft[first, :n] = c[j]
+            for i in range(1, chain):
+                ft[first + i, first + i - 1] = 1.0
+            ht[j, first + chain - 1] = 1.0
         else:
-            ft[n, :n] = c[0]
-        for i in range(1, chain):
-            ft[n + i, n + i - 1] = 1.0
-        ht[0, n + chain - 1] = 1.0
-    else:
-        ht[0, :n] = c[0]
+            ht[j, :n] = c[j]
     f, g = np.array(law["f"]), np.array(law["g"])[:, None]
-    h, k = np.array(law["h"])[None, :], np.array(law["k"])[None, :]
-    mg = np.array(law["gain"])[:, None]
+    h, k = np.array(law["h"]), np.array(law["k"])[None, :]
+    mg = np.array(law["gain"])
     ne = f.shape[0]
     imh = np.eye(ne) - mg @ h
-    # u = -k (xi + M (y - h xi)), y = ht z
-    uz = -(k @ mg) * ht
+    # u = -k (xi + M (y - H xi)), y = H_t z
+    uz = -(k @ mg) @ ht
     ue = -(k @ imh)
     top = np.hstack([ft + gt @ uz, gt @ ue])
     bot = np.hstack([f @ mg @ ht + g @ uz, f @ imh + g @ ue])

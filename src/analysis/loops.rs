@@ -372,7 +372,9 @@ pub struct ExportedFrameLaw {
     pub delay_remainder_s: f64,
     /// The plant's states (2 (N + 1)).
     pub plant_states: usize,
-    /// Length of the frame chain.
+    /// The stations read per frame, 0-based rungs (the differential twist theta_i - theta_1 of each).
+    pub station_indices: Vec<usize>,
+    /// Length of each station's frame chain.
     pub chain: usize,
     /// Whether the model's last state is the measurement bias.
     pub has_bias: bool,
@@ -380,12 +382,12 @@ pub struct ExportedFrameLaw {
     pub f: Vec<Vec<f64>>,
     /// Its input column g.
     pub g: Vec<f64>,
-    /// Its measurement row h.
-    pub h: Vec<f64>,
+    /// Its measurement rows H, one per station, row-major.
+    pub h: Vec<Vec<f64>>,
     /// The regulator's gain k (u = -k . xi_hat).
     pub k: Vec<f64>,
-    /// The steady-state Kalman gain M.
-    pub gain: Vec<f64>,
+    /// The steady-state Kalman gain M (states x stations), row-major.
+    pub gain: Vec<Vec<f64>>,
     /// The sampled loop's transition (plant and chain, then the estimator's prior), row-major.
     pub closed_loop: Vec<Vec<f64>>,
     /// Its eigenvalues z, [re, im].
@@ -404,13 +406,16 @@ pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedFrameLaw> {
         delay_frames: m,
         delay_remainder_s: delta,
         plant_states: law.plant_states,
+        station_indices: std::iter::once(system.station_index)
+            .chain(system.extra_station_indices.iter().copied())
+            .collect(),
         chain: law.chain,
         has_bias: law.has_bias,
         f: rows(&law.f),
         g: v(&law.g),
-        h: v(&law.h),
+        h: rows(&law.h),
         k: v(&law.k),
-        gain: v(&law.gain_steady),
+        gain: rows(&law.gain_steady),
         closed_loop: rows(&sampled.a),
         closed_loop_eigenvalues_z: sampled
             .eigenvalues_z()

@@ -210,9 +210,8 @@ pub struct Perturbation {
     /// A plant change (the design stays the nominal one: its law is kept); false for a design
     /// choice (the sensing rung), for which the design is made anew.
     pub plant: bool,
-    /// A change known in flight (spin rate, tip mass, and the camera's latency, which each
-    /// frame's exposure timestamp gives): a scheduled design (`frame-lqg`) is made anew on it,
-    /// the others keep their nominal law.
+    /// A plant change known in flight (spin rate, tip mass): a scheduled design (`frame-lqg`) is
+    /// made anew on it, the others keep their nominal law.
     pub known_in_flight: bool,
     /// The edit.
     pub apply: Box<dyn Fn(&mut Scenario) + Sync>,
@@ -223,9 +222,8 @@ pub fn perturbations() -> Vec<Perturbation> {
     let mut v: Vec<Perturbation> = Vec::new();
     let mut add = |label: String, f: Box<dyn Fn(&mut Scenario) + Sync>| {
         let plant = !label.starts_with("sensing.station_rung");
-        let known_in_flight = label.starts_with("blade.spin_rate_rpm")
-            || label.starts_with("blade.tip_mass_kg")
-            || label.starts_with("sensing.delay_s");
+        let known_in_flight =
+            label.starts_with("blade.spin_rate_rpm") || label.starts_with("blade.tip_mass_kg");
         v.push(Perturbation {
             label,
             plant,

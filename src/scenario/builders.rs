@@ -14,7 +14,7 @@ use crate::control::designs::{
     smith_thesis, BlomquistDual, ControllerKind, GuerrantPdFf, MacNealPassive, WaveAbsorbing,
 };
 use crate::control::frame::{self, FrameError, FrameWeights};
-use crate::control::law::{LinearLaw, RootLaw};
+use crate::control::law::{LinearLaw, OuterLaw, RootLaw};
 use crate::control::lqg::{self, LqgError, LqgWeights};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
@@ -217,7 +217,30 @@ impl Scenario {
                 full_frames: false,
             },
             measurer,
-        ))
+        )
+        .with_extra_stations(&self.extra_stations_m()))
+    }
+
+    /// The further stations a frame law reads (`sensing.extra_station_rungs`, 0-based rung
+    /// indices); none for the other designs, which read `station_rung` alone.
+    pub fn extra_station_indices(&self) -> Vec<usize> {
+        if self.controller.kind != ControllerKind::FrameLqg {
+            return Vec::new();
+        }
+        self.sensing
+            .extra_station_rungs
+            .iter()
+            .map(|r| r - 1)
+            .collect()
+    }
+
+    /// Their spans (m).
+    pub fn extra_stations_m(&self) -> Vec<f64> {
+        let b = &self.blade;
+        self.extra_station_indices()
+            .iter()
+            .map(|&i| i as f64 * b.span_m / b.elements as f64)
+            .collect()
     }
 
     /// `sensing.sample_rate_hz` as a sensor's rate: 0 means every integration step.
@@ -384,6 +407,7 @@ impl Scenario {
             actuator: self.actuator(),
             law,
             station_index: self.sensing.station_rung - 1,
+            extra_station_indices: self.extra_station_indices(),
             compensation: self.friction_compensation(),
         }
     }
@@ -504,7 +528,14 @@ impl Scenario {
     /// The `frame-lqg` design on this scenario's inner-loop plant ([`frame::design`]).
     pub fn frame_design(&self) -> Result<RootLaw, FrameError> {
         let ki = self.controller.frame_inner_gain_a_per_rad;
-        let law = frame::design(&self.inner_loop_plant(ki), &self.frame_weights())?;
+        let plant = self.inner_loop_plant(ki);
+        let extra: Vec<_> = self
+            .closed_loop_with_law(RootLaw::Position {
+                inner_gain_a_per_rad: ki,
+                outer: OuterLaw::off(),
+            })
+            .extra_station_outputs();
+        let law = frame::design(&plant, &extra, &self.frame_weights())?;
         Ok(RootLaw::Frame {
             inner_gain_a_per_rad: ki,
             law: Box::new(law),

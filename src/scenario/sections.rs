@@ -186,6 +186,10 @@ pub struct SensingSection {
     pub delay_s: f64,
     /// Frame rate of the image sensor (Hz): each frame is rendered and measured.
     pub camera_rate_hz: f64,
+    /// Further stations a frame law (`frame-lqg`) reads in each frame, 1-based rungs (2 to N + 1,
+    /// not `station_rung`, at most 8); the other designs read `station_rung` alone. Each is
+    /// rendered and measured in its own window of the frame by the image sensor.
+    pub extra_station_rungs: Vec<usize>,
     /// A constant bias on every measurement (deg), whatever the sensor: a camera mount slightly
     /// off. The report gives the root's static offset it causes (`root_offset_per_bias`).
     pub bias_deg: f64,
@@ -483,6 +487,7 @@ impl Default for SensingSection {
             sample_rate_hz: 0.0,
             delay_s: 0.0,
             camera_rate_hz: 1.0,
+            extra_station_rungs: Vec::new(),
             bias_deg: 0.0,
         }
     }

@@ -265,6 +265,25 @@ impl Scenario {
                 ),
             ));
         }
+        let extra = &self.sensing.extra_station_rungs;
+        for (i, &r) in extra.iter().enumerate() {
+            if r < 2 || r > rungs || r == s || extra[..i].contains(&r) {
+                return Err(InvalidValue::new(
+                    "sensing.extra_station_rungs",
+                    format!("{extra:?}"),
+                    format!(
+                        "distinct rungs from 2 to {rungs}, none of them sensing.station_rung = {s} (rung {r} is not)"
+                    ),
+                ));
+            }
+        }
+        if extra.len() > 8 {
+            return Err(InvalidValue::new(
+                "sensing.extra_station_rungs",
+                format!("{extra:?}"),
+                "at most 8 further stations",
+            ));
+        }
         check_positive(
             "sensing.quantizer_step_deg",
             self.sensing.quantizer_step_deg,

@@ -12,7 +12,7 @@
 
 use serde::Serialize;
 
-use super::{BladeSnapshot, Measurement, Sensor, SensorKind};
+use super::{BladeSnapshot, Measurement, Sensor, SensorKind, StationTwist};
 use crate::render::noise::Rng;
 use crate::validate::{check_finite, check_non_negative, check_range, InvalidValue};
 
@@ -184,9 +184,19 @@ impl<S: Sensor> Sensor for FaultyLink<S> {
         } else {
             0.0
         };
+        // A wrong frame is wrong at every station it reads; the bias is on every station.
+        let off = f.bias_rad + error;
         Measurement {
-            differential_twist_rad: Some(y + f.bias_rad + error),
+            differential_twist_rad: Some(y + off),
             sigma_rad: measured.sigma_rad,
+            extra: measured
+                .extra
+                .iter()
+                .map(|s| StationTwist {
+                    twist_rad: s.twist_rad.map(|y| y + off),
+                    sigma_rad: s.sigma_rad,
+                })
+                .collect(),
         }
     }
 }
@@ -205,6 +215,7 @@ mod tests {
             rung_rate_rad_s: &rates,
             rung_span_m: &spans,
             station_index: 1,
+            extra_station_indices: &[],
         };
         (0..n)
             .map(|k| {

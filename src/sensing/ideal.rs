@@ -1,6 +1,6 @@
 //! The sensors that read the simulation's own state: exact, or rounded to whole pixels.
 
-use super::{BladeSnapshot, Measurement, Sensor, SensorKind};
+use super::{BladeSnapshot, Measurement, Sensor, SensorKind, StationTwist};
 
 /// The true differential twist, sampled at `sample_rate_hz` (`None`: every step).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -20,6 +20,13 @@ impl Sensor for IdealSensor {
         Measurement {
             differential_twist_rad: Some(blade.true_differential_twist_rad()),
             sigma_rad: None,
+            extra: blade
+                .true_extra_twists_rad()
+                .map(|y| StationTwist {
+                    twist_rad: Some(y),
+                    sigma_rad: None,
+                })
+                .collect(),
         }
     }
 }
@@ -42,10 +49,19 @@ impl Sensor for QuantizedSensor {
     }
     fn measure(&mut self, _t_s: f64, blade: &BladeSnapshot<'_>) -> Measurement {
         let y = blade.true_differential_twist_rad();
+        // A uniform quantiser's error: step / sqrt(12).
+        let sigma = Some(self.step_rad / 12f64.sqrt());
+        let round = |y: f64| (y / self.step_rad).round() * self.step_rad;
         Measurement {
-            differential_twist_rad: Some((y / self.step_rad).round() * self.step_rad),
-            // A uniform quantiser's error: step / sqrt(12).
-            sigma_rad: Some(self.step_rad / 12f64.sqrt()),
+            differential_twist_rad: Some(round(y)),
+            sigma_rad: sigma,
+            extra: blade
+                .true_extra_twists_rad()
+                .map(|y| StationTwist {
+                    twist_rad: Some(round(y)),
+                    sigma_rad: sigma,
+                })
+                .collect(),
         }
     }
 }
@@ -65,6 +81,7 @@ mod tests {
             rung_rate_rad_s: &rates,
             rung_span_m: &spans,
             station_index: 2,
+            extra_station_indices: &[],
         };
         let mut q = QuantizedSensor {
             step_rad: 0.0124,

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{BladeSnapshot, Measurement, Sensor, SensorKind};
+use super::{BladeSnapshot, Measurement, Sensor, SensorKind, StationTwist};
 use crate::camera::{EdgePixels, Pixel};
 use crate::geometry::{BladeGeometry, DeformedBlade};
 use crate::measure::{MeasureResult, Measurer, Prior};
@@ -87,6 +87,8 @@ pub struct ImageSensor<'a> {
     hook: Option<FrameHook<'a>>,
     /// The hook sees frames whose index is a multiple of this (rendered whole).
     hook_every: u64,
+    /// Further stations measured in each frame: each its measurer and its prior.
+    extra: Vec<(Measurer, PriorTrack)>,
 }
 
 impl<'a> ImageSensor<'a> {
@@ -110,6 +112,101 @@ impl<'a> ImageSensor<'a> {
             times: StageTimes::default(),
             hook: None,
             hook_every: 1,
+            extra: Vec::new(),
+        }
+    }
+
+    /// Measure further stations in each frame too (span positions, m), for a frame law that
+    /// reads several: each has its own measurer and prior and reads its own window (rendered
+    /// into the same frame; the whole frame when it has no prior or its window will not do).
+    pub fn with_extra_stations(mut self, stations_m: &[f64]) -> Self {
+        self.extra = stations_m
+            .iter()
+            .map(|&station_m| {
+                (
+                    Measurer {
+                        station_m,
+                        ..self.measurer.clone()
+                    },
+                    PriorTrack::default(),
+                )
+            })
+            .collect();
+        self
+    }
+
+    /// The further stations' spans (m).
+    pub fn extra_stations_m(&self) -> Vec<f64> {
+        self.extra.iter().map(|(m, _)| m.station_m).collect()
+    }
+
+    /// Further station `k` in the frame of `index`: its window rendered and measured when it has
+    /// a prior, else (or when the window will not do) the whole frame, rendered once per frame
+    /// (`whole` says whether it is).
+    fn measure_extra(
+        &mut self,
+        k: usize,
+        index: u64,
+        shape: &DeformedBlade,
+        seed: u64,
+        whole: &mut bool,
+    ) -> StationTwist {
+        let prior = self.extra[k].1.prior_for(index);
+        // The scene's batten is the sensing station's, whichever station reads the frame.
+        let batten_m = self.measurer.station_m;
+        let mut windowed = None;
+        if let Some(prior) = prior.filter(|_| !*whole) {
+            if let Some(rects) = self.extra[k].0.read_rects(prior) {
+                let t0 = Instant::now();
+                self.renderer.render_window_into(
+                    &self.measurer.camera,
+                    shape,
+                    &self.config.scene,
+                    batten_m,
+                    seed,
+                    &rects,
+                    &mut self.frame,
+                );
+                let t1 = Instant::now();
+                windowed = self.extra[k].0.measure_within(&self.frame, prior, &rects);
+                self.times.render_s += (t1 - t0).as_secs_f64();
+                self.times.measure_s += t1.elapsed().as_secs_f64();
+            }
+        }
+        let result = match windowed {
+            Some(result) => result,
+            None => {
+                let t0 = Instant::now();
+                if !*whole {
+                    self.renderer.render_into(
+                        &self.measurer.camera,
+                        shape,
+                        &self.config.scene,
+                        batten_m,
+                        seed,
+                        &mut self.frame,
+                    );
+                    *whole = true;
+                }
+                let t1 = Instant::now();
+                let result = self.extra[k].0.measure(&self.frame, prior);
+                self.times.render_s += (t1 - t0).as_secs_f64();
+                self.times.measure_s += t1.elapsed().as_secs_f64();
+                result
+            }
+        };
+        match result {
+            Ok(m) => {
+                self.extra[k].1.update(index, m.as_prior());
+                StationTwist {
+                    twist_rad: Some(m.differential_twist_rad),
+                    sigma_rad: Some(m.sigma_rad),
+                }
+            }
+            Err(_) => StationTwist {
+                twist_rad: None,
+                sigma_rad: None,
+            },
         }
     }
 
@@ -123,6 +220,7 @@ impl<'a> ImageSensor<'a> {
             },
             self.measurer.clone(),
         )
+        .with_extra_stations(&self.extra_stations_m())
     }
 
     /// Render every frame whole (true) or only the measurement's window when it can (false).
@@ -223,6 +321,7 @@ impl Sensor for ImageSensor<'_> {
             self.times.measure_s += (t2 - t1).as_secs_f64();
             self.times.windowed_frames += windowed.is_some() as usize;
         }
+        let mut whole = windowed.is_none();
         let result = match windowed {
             Some(result) => result,
             None => {
@@ -255,9 +354,13 @@ impl Sensor for ImageSensor<'_> {
         }
         let measured = record.measured_differential_twist_rad;
         self.records.push(record);
+        let extra = (0..self.extra.len())
+            .map(|k| self.measure_extra(k, index, &shape, seed, &mut whole))
+            .collect();
         Measurement {
             differential_twist_rad: measured,
             sigma_rad: result.as_ref().ok().map(|m| m.sigma_rad),
+            extra,
         }
     }
 }

@@ -52,6 +52,8 @@ pub struct BladeSnapshot<'a> {
     pub rung_span_m: &'a [f64],
     /// Index (0-based) of the sensing rung.
     pub station_index: usize,
+    /// Indices (0-based) of further stations a frame law reads (empty for one station).
+    pub extra_station_indices: &'a [usize],
 }
 
 impl BladeSnapshot<'_> {
@@ -59,16 +61,34 @@ impl BladeSnapshot<'_> {
     pub fn true_differential_twist_rad(&self) -> f64 {
         self.rung_angle_rad[self.station_index] - self.rung_angle_rad[0]
     }
+
+    /// The true differential twist at each further station (rad).
+    pub fn true_extra_twists_rad(&self) -> impl Iterator<Item = f64> + '_ {
+        self.extra_station_indices
+            .iter()
+            .map(|&i| self.rung_angle_rad[i] - self.rung_angle_rad[0])
+    }
+}
+
+/// A further station's reading in a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StationTwist {
+    /// The differential twist there (rad), or `None` when it could not be measured.
+    pub twist_rad: Option<f64>,
+    /// Its 1-sigma (rad), when reported.
+    pub sigma_rad: Option<f64>,
 }
 
 /// One measurement of the differential twist.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Measurement {
     /// The estimate (rad), or `None` when the sensor could not measure.
     pub differential_twist_rad: Option<f64>,
     /// The measurement's own 1-sigma (rad), when the sensor reports one (the image pipeline does;
     /// the ideal and quantised sensors do not).
     pub sigma_rad: Option<f64>,
+    /// The further stations' readings, in the snapshot's order (empty when it has none).
+    pub extra: Vec<StationTwist>,
 }
 
 impl Measurement {
@@ -76,6 +96,7 @@ impl Measurement {
     pub const NONE: Self = Self {
         differential_twist_rad: None,
         sigma_rad: None,
+        extra: Vec::new(),
     };
 }
 

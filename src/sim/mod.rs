@@ -82,6 +82,8 @@ pub struct ClosedLoop {
     pub law: RootLaw,
     /// 0-based index of the sensing rung.
     pub station_index: usize,
+    /// 0-based indices of further stations a frame law reads in each frame (empty: one station).
+    pub extra_station_indices: Vec<usize>,
     /// Friction compensation in the inner loop.
     pub compensation: FrictionCompensation,
 }
@@ -209,7 +211,26 @@ impl ClosedLoop {
         else {
             return None;
         };
-        Some(law.sampled_loop(&self.inner_loop_plant(*inner_gain_a_per_rad), law.delay_s))
+        let mut outputs = vec![self.differential_output()];
+        outputs.extend(self.extra_station_outputs());
+        Some(law.sampled_loop(
+            &self.inner_loop_plant(*inner_gain_a_per_rad),
+            &outputs,
+            law.delay_s,
+        ))
+    }
+
+    /// Row vectors picking the differential twist at each further station from x.
+    pub fn extra_station_outputs(&self) -> Vec<DVector<f64>> {
+        self.extra_station_indices
+            .iter()
+            .map(|&i| {
+                let mut c = DVector::zeros(self.states());
+                c[i] += 1.0;
+                c[0] -= 1.0;
+                c
+            })
+            .collect()
     }
 
     /// Row vector picking the differential twist theta_station - theta_1 from x.

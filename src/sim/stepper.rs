@@ -14,7 +14,7 @@ use crate::actuator::{Actuator, FrictionModel, FrictionState, RootMotion};
 use crate::control::frame::{Frame, FrameFilter};
 use crate::control::law::{LinearLaw, V_REF};
 use crate::control::{FrictionCompensation, Reference};
-use crate::sensing::{BladeSnapshot, Sensor, SensorKind};
+use crate::sensing::{BladeSnapshot, Measurement, Sensor, SensorKind};
 
 /// A twist beyond this (rad) is no blade the linear model describes: the run has diverged.
 const DIVERGED_RAD: f64 = 100.0;
@@ -171,9 +171,8 @@ struct Stepper<'a> {
     w: DVector<f64>,
     friction: FrictionState,
     comp: Compensator,
-    /// Measurements taken and not yet delivered: (when due, the value or None for invalid, its
-    /// sigma).
-    pending: VecDeque<(f64, Option<f64>, Option<f64>)>,
+    /// Measurements taken and not yet delivered: (when due, the measurement).
+    pending: VecDeque<(f64, Measurement)>,
     /// The measurement the law sees, held until the next valid one arrives; for a frame law, the
     /// command it set at the last frame.
     y_hold: f64,
@@ -216,7 +215,8 @@ impl<'a> Stepper<'a> {
         };
         let coarse = Discrete::new(system, hs, saturation_limit.is_some());
         let fine = Discrete::new(system, hs / FINE as f64, saturation_limit.is_some());
-        let partial = delivery_offset_s(opts.delay_s, hs).map(|before| {
+        let delay_s = effective_delay_s(system, opts.delay_s);
+        let partial = delivery_offset_s(delay_s, hs).map(|before| {
             (
                 Discrete::new(system, before, saturation_limit.is_some()),
                 Discrete::new(system, hs - before, saturation_limit.is_some()),
@@ -232,7 +232,7 @@ impl<'a> Stepper<'a> {
             reference,
             law: system.law.linear(),
             inner_gain: system.law.inner_gain(),
-            delay_s: opts.delay_s,
+            delay_s,
             n,
             substeps,
             hs,
@@ -299,11 +299,11 @@ impl<'a> Stepper<'a> {
             rung_rate_rad_s: &x.as_slice()[n..2 * n],
             rung_span_m: &self.system.ladder.rung_span_m,
             station_index: self.system.station_index,
+            extra_station_indices: &self.system.extra_station_indices,
         };
         let m = sensor.measure(t, &snapshot);
         self.stats.samples += 1;
-        self.pending
-            .push_back((t + self.delay_s, m.differential_twist_rad, m.sigma_rad));
+        self.pending.push_back((t + self.delay_s, m));
     }
 
     /// Deliver the measurements due by `t`: a valid one replaces the held value, an invalid one
@@ -313,27 +313,26 @@ impl<'a> Stepper<'a> {
         while self
             .pending
             .front()
-            .is_some_and(|(due, _, _)| *due <= t + 1e-9)
+            .is_some_and(|(due, _)| *due <= t + 1e-9)
         {
-            let Some((due, value, sigma)) = self.pending.pop_front() else {
+            let Some((due, m)) = self.pending.pop_front() else {
                 break;
             };
-            let valid = value.filter(|v| v.is_finite());
+            let valid = m.differential_twist_rad.filter(|v| v.is_finite());
             match valid {
                 Some(v) => self.y_seen = v,
                 None => self.stats.invalid += 1,
             }
             match self.frame.as_mut() {
                 Some(filter) => {
-                    let frame = match valid {
-                        Some(y_rad) => Frame::Measured {
-                            y_rad,
-                            sigma_rad: sigma,
-                        },
-                        None => Frame::Lost,
+                    let reading = |y: Option<f64>, sigma_rad: Option<f64>| match y {
+                        Some(y_rad) if y_rad.is_finite() => Frame::Measured { y_rad, sigma_rad },
+                        _ => Frame::Lost,
                     };
-                    let update = filter.update(frame, due);
-                    self.stats.frames_gated += update.gated as usize;
+                    let mut frames = vec![reading(valid, m.sigma_rad)];
+                    frames.extend(m.extra.iter().map(|s| reading(s.twist_rad, s.sigma_rad)));
+                    let update = filter.update(&frames, due);
+                    self.stats.frames_gated += (update.gated > 0) as usize;
                     self.y_hold = update.u_rad;
                 }
                 None => {
@@ -413,7 +412,7 @@ impl<'a> Stepper<'a> {
     fn due_inside(&self, ts: f64) -> bool {
         self.pending
             .front()
-            .is_some_and(|(due, _, _)| *due > ts + 1e-9 && *due < ts + self.hs - 1e-9)
+            .is_some_and(|(due, _)| *due > ts + 1e-9 && *due < ts + self.hs - 1e-9)
     }
 
     /// The sub-step from `ts` in two exact parts around the delivery inside it: the held
@@ -490,6 +489,17 @@ impl<'a> Stepper<'a> {
     /// Whether the root or the tip has passed [`DIVERGED_RAD`] or become non-finite.
     fn diverged(&self) -> bool {
         !(self.x[0].abs() < DIVERGED_RAD && self.x[self.n - 1].abs() < DIVERGED_RAD)
+    }
+}
+
+/// When a measurement taken `delay_s` ago reaches the law: at once, or, for a frame law, at the
+/// latency it was designed for if it arrived earlier (each frame carries its exposure time, so a
+/// frame that comes early waits in a buffer until its slot: the design's latency holds for any
+/// pipeline at least as fast). A frame later than its slot is taken when it arrives.
+pub fn effective_delay_s(system: &ClosedLoop, delay_s: f64) -> f64 {
+    match system.law.frame() {
+        Some(law) => delay_s.max(law.delay_s),
+        None => delay_s,
     }
 }
 

@@ -3,6 +3,9 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 use super::{FrameLaw, MAX_CONSECUTIVE_GATED};
+
+/// Weight of the latest frame in the innovations' running scale (about the last 20 frames).
+const SCALE_WEIGHT: f64 = 0.05;
 use crate::control::Reference;
 
 /// A frame as the filter receives it.
@@ -24,9 +27,9 @@ pub enum Frame {
 pub struct FilterStats {
     /// Updates (frames due, whatever came).
     pub updates: usize,
-    /// Frames that did not come (predicted through).
+    /// Station readings that did not come (predicted through).
     pub lost: usize,
-    /// Valid frames rejected by the innovation gate (predicted through, as lost ones).
+    /// Valid station readings rejected by the innovation gate (predicted through, as lost ones).
     pub gated: usize,
 }
 
@@ -41,7 +44,12 @@ pub struct FrameFilter<'a> {
     xi: DVector<f64>,
     /// Its covariance.
     p: DMatrix<f64>,
-    consecutive_gated: usize,
+    /// Each station's gated readings in a row.
+    consecutive_gated: Vec<usize>,
+    /// Each station's recent innovations' mean of `nu^2 / S` (each clipped at the gate): the
+    /// gate widens by it (at least 1) when the model is off for many frames, so a systematic
+    /// mismatch is not gated away while a single wrong frame still is.
+    innovation_scale: Vec<f64>,
     /// The counters.
     pub stats: FilterStats,
 }
@@ -53,8 +61,8 @@ pub struct Update {
     pub u_rad: f64,
     /// The innovation (rad; 0 for a lost frame).
     pub innovation_rad: f64,
-    /// Whether the frame was gated.
-    pub gated: bool,
+    /// Readings gated (stations).
+    pub gated: usize,
 }
 
 impl<'a> FrameFilter<'a> {
@@ -66,7 +74,8 @@ impl<'a> FrameFilter<'a> {
             phasor: law.forced_phasor(reference),
             xi: DVector::zeros(law.f.nrows()),
             p: law.p_steady.clone(),
-            consecutive_gated: 0,
+            consecutive_gated: vec![0; law.stations],
+            innovation_scale: vec![1.0; law.stations],
             stats: FilterStats::default(),
         }
     }
@@ -102,38 +111,23 @@ impl<'a> FrameFilter<'a> {
         }
     }
 
-    /// Update with a frame at the update instant `t_s`, then predict to the next with the
-    /// reference's value in the middle of the coming interval.
-    pub fn update(&mut self, frame: Frame, t_s: f64) -> Update {
+    /// Update with a frame at the update instant `t_s` (one reading per station, in the law's
+    /// order; a station missing from `readings` is lost), then predict to the next with the
+    /// reference's value in the middle of the coming interval. The stations are taken one after
+    /// the other (their noises are independent, so the sequential update is the joint one), each
+    /// with its own gate.
+    pub fn update(&mut self, readings: &[Frame], t_s: f64) -> Update {
         let law = self.law;
         let ref_mean_rad = self.reference.theta_ref(t_s + 0.5 * law.period_s);
         self.stats.updates += 1;
         let mut innovation = 0.0;
-        let mut gated = false;
-        match frame {
-            Frame::Measured { y_rad, sigma_rad } if y_rad.is_finite() => {
-                let r = sigma_rad
-                    .filter(|s| s.is_finite() && *s > 0.0)
-                    .map_or(law.r_nominal, |s| s * s);
-                let ph = &self.p * &law.h;
-                let s = law.h.dot(&ph) + r;
-                innovation = y_rad - law.h.dot(&self.xi);
-                if innovation * innovation > law.gate_sigmas * law.gate_sigmas * s
-                    && self.consecutive_gated < MAX_CONSECUTIVE_GATED
-                {
-                    gated = true;
-                    self.consecutive_gated += 1;
-                    self.stats.gated += 1;
-                } else {
-                    self.consecutive_gated = 0;
-                    let kk = &ph / s;
-                    self.xi += &kk * innovation;
-                    // P - K S K' (= (I - K h') P for the optimal gain), kept symmetric.
-                    self.p -= &kk * kk.transpose() * s;
-                    self.p = (&self.p + self.p.transpose()) * 0.5;
-                }
+        let mut gated = 0;
+        for j in 0..law.stations {
+            let (nu, was_gated) = self.take(j, readings.get(j).copied().unwrap_or(Frame::Lost));
+            if j == 0 {
+                innovation = nu;
             }
-            _ => self.stats.lost += 1,
+            gated += was_gated as usize;
         }
         let u = -law.k.dot(&(&self.xi - self.reference_state(t_s)));
         self.xi = &law.f * &self.xi + &law.g * (ref_mean_rad + u);
@@ -144,5 +138,42 @@ impl<'a> FrameFilter<'a> {
             innovation_rad: innovation,
             gated,
         }
+    }
+
+    /// Station `j`'s reading into the estimate: its innovation (0 when lost) and whether it was
+    /// gated.
+    fn take(&mut self, j: usize, reading: Frame) -> (f64, bool) {
+        let law = self.law;
+        let Frame::Measured { y_rad, sigma_rad } = reading else {
+            self.stats.lost += 1;
+            return (0.0, false);
+        };
+        if !y_rad.is_finite() {
+            self.stats.lost += 1;
+            return (0.0, false);
+        }
+        let r = sigma_rad
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .map_or(law.r_nominal, |s| s * s);
+        let h = law.h.row(j).transpose();
+        let ph = &self.p * &h;
+        let s = h.dot(&ph) + r;
+        let innovation = y_rad - h.dot(&self.xi);
+        let g2 = law.gate_sigmas * law.gate_sigmas;
+        let z2 = innovation * innovation / s;
+        let widened = self.innovation_scale[j].max(1.0);
+        self.innovation_scale[j] += SCALE_WEIGHT * (z2.min(g2) - self.innovation_scale[j]);
+        if z2 > g2 * widened && self.consecutive_gated[j] < MAX_CONSECUTIVE_GATED {
+            self.consecutive_gated[j] += 1;
+            self.stats.gated += 1;
+            return (innovation, true);
+        }
+        self.consecutive_gated[j] = 0;
+        let kk = &ph / s;
+        self.xi += &kk * innovation;
+        // P - K S K' (= (I - K h') P for the optimal gain), kept symmetric.
+        self.p -= &kk * kk.transpose() * s;
+        self.p = (&self.p + self.p.transpose()) * 0.5;
+        (innovation, false)
     }
 }

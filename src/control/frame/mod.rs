@@ -13,9 +13,13 @@
 //!   m more states carry it to the update that reads it (a chain of m + 1);
 //! * `delta = 0`: `w_1 = C x_k`, carried m - 1 more (a chain of m; none when d = 0: `y_k = C x_k`).
 //!
-//! With an optional constant bias on the measurement (a random walk, so a mount that is slightly
-//! off is estimated, not fed back as twist), the model state is `xi = [x, w, b]`,
-//! `xi_{k+1} = F xi_k + g v_k`, `y_k = h . xi_k + noise`.
+//! Each frame may read several stations (the differential twist at each, the first the plant's
+//! own output), each with its chain. With an optional constant bias on each station's
+//! measurement (a random walk, so a mount that is slightly off is estimated, not fed back as
+//! twist), the model state is `xi = [x, w (every station's chain), b (every station's bias)]`,
+//! `xi_{k+1} = F xi_k + g v_k`, `y_k = H xi_k + noise` (one row of H per station). A station
+//! where a mode has a node does not see it: a second station where it has none makes every low
+//! mode observable (docs/validation.md).
 //!
 //! * The regulator is the discrete LQR of `sum_k (x' Q x + u^2) T` (Q the blade's energy matrix
 //!   times a weight) on the plant's part: the delay chain and the bias carry no cost and take no
@@ -107,16 +111,18 @@ pub struct FrameLaw {
     pub delay_s: f64,
     /// States of the plant's part (2 (N + 1)).
     pub plant_states: usize,
-    /// Length of the frame chain.
+    /// Stations read per frame (the first is the plant's own output).
+    pub stations: usize,
+    /// Length of each station's frame chain.
     pub chain: usize,
-    /// Whether the last state is the measurement's bias.
+    /// Whether the last `stations` states are the measurements' biases.
     pub has_bias: bool,
     /// The model's transition F.
     pub f: DMatrix<f64>,
     /// Its input column g (per rad of held theta_cmd).
     pub g: DVector<f64>,
-    /// Its measurement row h.
-    pub h: DVector<f64>,
+    /// Its measurement rows H, one per station.
+    pub h: DMatrix<f64>,
     /// The regulator's gain (zero on the chain and the bias).
     pub k: DVector<f64>,
     /// The model's equilibrium per unit of held command.
@@ -127,8 +133,8 @@ pub struct FrameLaw {
     pub r_nominal: f64,
     /// The steady-state prior covariance of the filter (the filter's start).
     pub p_steady: DMatrix<f64>,
-    /// The steady-state Kalman gain (for the sampled loop).
-    pub gain_steady: DVector<f64>,
+    /// The steady-state Kalman gain M (states x stations; for the sampled loop).
+    pub gain_steady: DMatrix<f64>,
     /// The innovation gate (sigmas).
     pub gate_sigmas: f64,
 }
@@ -212,45 +218,54 @@ pub fn split_delay(delay_s: f64, period_s: f64) -> (usize, f64) {
     (m.max(0.0) as usize, delta)
 }
 
-/// The sampled model of a plant with its frame chain (and a bias state): `(F, g, h, chain)`.
+/// The sampled model of a plant read at `outputs` (one row per station, each a differential
+/// twist), each with its frame chain (and a bias state each): `(F, g, H, chain)`, the states
+/// `[x, chain of station 1, .., chain of station s, biases]`.
 pub fn frame_model(
     plant: &InnerLoopPlant,
+    outputs: &[DVector<f64>],
     period_s: f64,
     delay_s: f64,
     with_bias: bool,
-) -> (DMatrix<f64>, DVector<f64>, DVector<f64>, usize) {
+) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>, usize) {
     let np = plant.a.nrows();
+    let stations = outputs.len();
     let b = DMatrix::from_column_slice(np, 1, plant.b.as_slice());
     let (phi, gamma) = zoh(&plant.a, &b, period_s);
     let (m, delta) = split_delay(delay_s, period_s);
     let chain = if delta > 0.0 { m + 1 } else { m };
-    let (ex, eu) = if delta > 0.0 {
-        let (p2, g2) = zoh(&plant.a, &b, period_s - delta);
-        ((p2.transpose() * &plant.c), plant.c.dot(&g2.column(0)))
-    } else {
-        (plant.c.clone(), 0.0)
-    };
-    let n = np + chain + with_bias as usize;
+    let partial = (delta > 0.0).then(|| zoh(&plant.a, &b, period_s - delta));
+    let n = np + stations * chain + if with_bias { stations } else { 0 };
     let mut f = DMatrix::zeros(n, n);
     f.view_mut((0, 0), (np, np)).copy_from(&phi);
     let mut g = DVector::zeros(n);
     g.rows_mut(0, np).copy_from(&gamma.column(0));
-    let mut h = DVector::zeros(n);
-    if chain > 0 {
-        for j in 0..np {
-            f[(np, j)] = ex[j];
+    let mut h = DMatrix::zeros(stations, n);
+    for (j, c) in outputs.iter().enumerate() {
+        let (ex, eu) = match &partial {
+            Some((p2, g2)) => (p2.transpose() * c, c.dot(&g2.column(0))),
+            None => (c.clone(), 0.0),
+        };
+        let first = np + j * chain;
+        if chain > 0 {
+            for i in 0..np {
+                f[(first, i)] = ex[i];
+            }
+            g[first] = eu;
+            for i in 1..chain {
+                f[(first + i, first + i - 1)] = 1.0;
+            }
+            h[(j, first + chain - 1)] = 1.0;
+        } else {
+            for i in 0..np {
+                h[(j, i)] = c[i];
+            }
         }
-        g[np] = eu;
-        for i in 1..chain {
-            f[(np + i, np + i - 1)] = 1.0;
+        if with_bias {
+            let bias = np + stations * chain + j;
+            f[(bias, bias)] = 1.0;
+            h[(j, bias)] = 1.0;
         }
-        h[np + chain - 1] = 1.0;
-    } else {
-        h.rows_mut(0, np).copy_from(&plant.c);
-    }
-    if with_bias {
-        f[(n - 1, n - 1)] = 1.0;
-        h[n - 1] = 1.0;
     }
     (f, g, h, chain)
 }
@@ -314,14 +329,23 @@ fn check(weights: &FrameWeights) -> Result<(), FrameError> {
     Ok(())
 }
 
-/// Design the frame law on `plant` for `weights`.
-pub fn design(plant: &InnerLoopPlant, weights: &FrameWeights) -> Result<FrameLaw, FrameError> {
+/// Design the frame law on `plant` for `weights`, reading the plant's own output (`plant.c`, the
+/// first station) and the differential twists `extra_outputs` (further stations, each a row on
+/// the plant's state).
+pub fn design(
+    plant: &InnerLoopPlant,
+    extra_outputs: &[DVector<f64>],
+    weights: &FrameWeights,
+) -> Result<FrameLaw, FrameError> {
     check(weights)?;
     let w = weights;
     let t = w.period_s;
     let np = plant.a.nrows();
     let with_bias = w.bias_walk_rad > 0.0;
-    let (f, g, h, chain) = frame_model(plant, t, w.delay_s, with_bias);
+    let mut outputs = vec![plant.c.clone()];
+    outputs.extend(extra_outputs.iter().cloned());
+    let stations = outputs.len();
+    let (f, g, h, chain) = frame_model(plant, &outputs, t, w.delay_s, with_bias);
     let n = f.nrows();
     // Regulator on the plant's part.
     let phi = f.view((0, 0), (np, np)).into_owned();
@@ -344,9 +368,11 @@ pub fn design(plant: &InnerLoopPlant, weights: &FrameWeights) -> Result<FrameLaw
         .ok_or(FrameError::NoEquilibrium)?;
     let mut xi_eq = DVector::zeros(n);
     xi_eq.rows_mut(0, np).copy_from(&x_eq);
-    let y_eq = plant.c.dot(&x_eq);
-    for i in 0..chain {
-        xi_eq[np + i] = y_eq;
+    for (j, c) in outputs.iter().enumerate() {
+        let y_eq = c.dot(&x_eq);
+        for i in 0..chain {
+            xi_eq[np + j * chain + i] = y_eq;
+        }
     }
     // Process noise: the rungs' torque over a frame; the chain's first state a small part of the
     // measurement's (its exposure falls inside the interval); the bias's walk.
@@ -355,21 +381,29 @@ pub fn design(plant: &InnerLoopPlant, weights: &FrameWeights) -> Result<FrameLaw
     let qx = noise_over(&plant.a, &wc, t);
     qd.view_mut((0, 0), (np, np)).copy_from(&qx);
     let r_nominal = w.sensor_noise_rad * w.sensor_noise_rad;
-    for i in 0..chain {
-        qd[(np + i, np + i)] = 1e-6 * r_nominal;
+    for i in np..np + stations * chain {
+        qd[(i, i)] = 1e-6 * r_nominal;
     }
     if with_bias {
-        qd[(n - 1, n - 1)] = w.bias_walk_rad * w.bias_walk_rad;
+        for i in np + stations * chain..n {
+            qd[(i, i)] = w.bias_walk_rad * w.bias_walk_rad;
+        }
     }
-    // Filter: the prior covariance solves the dual equation.
-    let hh = &h * h.transpose() / r_nominal;
+    // Filter: the prior covariance solves the dual equation; the steady gain
+    // M = P H' (H P H' + R)^-1.
+    let hh = h.transpose() * &h / r_nominal;
     let p = dare(&f.transpose(), &hh, &qd, "filter")?;
-    let s = h.dot(&(&p * &h)) + r_nominal;
-    let gain_steady = &p * &h / s;
+    let s = &h * &p * h.transpose() + DMatrix::<f64>::identity(stations, stations) * r_nominal;
+    let gain_steady = (&p * h.transpose())
+        * s.try_inverse().ok_or_else(|| FrameError::Riccati {
+            which: "filter",
+            why: "singular innovation covariance".into(),
+        })?;
     Ok(FrameLaw {
         period_s: t,
         delay_s: w.delay_s,
         plant_states: np,
+        stations,
         chain,
         has_bias: with_bias,
         f,

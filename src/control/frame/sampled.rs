@@ -40,17 +40,26 @@ impl FrameLaw {
             .filter(|x| x.iter().all(|z| z.is_finite()))
     }
 
-    /// The sampled loop of this law on `truth` (the plant the law runs on, perhaps not the one it
-    /// was designed on) with a camera of latency `truth_delay_s`.
-    pub fn sampled_loop(&self, truth: &InnerLoopPlant, truth_delay_s: f64) -> SampledLoop {
-        let (ft, gt, ht, _) = frame_model(truth, self.period_s, truth_delay_s, false);
+    /// The sampled loop of this law on `truth` read at `truth_outputs` (the stations' rows on
+    /// its state, the law's order; the plant the law runs on, perhaps not the one it was
+    /// designed on) with a camera of latency `truth_delay_s`.
+    pub fn sampled_loop(
+        &self,
+        truth: &InnerLoopPlant,
+        truth_outputs: &[DVector<f64>],
+        truth_delay_s: f64,
+    ) -> SampledLoop {
+        let (ft, gt, ht, _) =
+            frame_model(truth, truth_outputs, self.period_s, truth_delay_s, false);
         let (nt, ne) = (ft.nrows(), self.f.nrows());
         let m = &self.gain_steady;
-        // u_k = -k . (xi_hat + M (y - h . xi_hat)), y = ht . z_t + beta.
-        let imh = DMatrix::<f64>::identity(ne, ne) - m * self.h.transpose();
-        let u_z = -(ht.clone() * m.dot(&self.k)); // dU / dz_t
+        // u_k = -k . (xi_hat + M (y - H xi_hat)), y = H_t z_t + beta 1.
+        let imh = DMatrix::<f64>::identity(ne, ne) - m * &self.h;
+        let km: DVector<f64> = m.transpose() * &self.k; // k' M, per station
+        let u_z: DVector<f64> = -(ht.transpose() * &km); // dU / dz_t
         let u_e: DVector<f64> = -(imh.transpose() * &self.k); // dU / dxi_hat
-        let u_b = -m.dot(&self.k);
+        let u_b = -km.sum();
+        let ones = DVector::from_element(m.ncols(), 1.0);
         let mut a = DMatrix::zeros(nt + ne, nt + ne);
         a.view_mut((0, 0), (nt, nt))
             .copy_from(&(&ft + &gt * u_z.transpose()));
@@ -58,12 +67,14 @@ impl FrameLaw {
             .copy_from(&(&gt * u_e.transpose()));
         let fm = &self.f * m;
         a.view_mut((nt, 0), (ne, nt))
-            .copy_from(&(&fm * ht.transpose() + &self.g * u_z.transpose()));
+            .copy_from(&(&fm * &ht + &self.g * u_z.transpose()));
         a.view_mut((nt, nt), (ne, ne))
             .copy_from(&(&self.f * &imh + &self.g * u_e.transpose()));
         let mut b_bias = DVector::zeros(nt + ne);
         b_bias.rows_mut(0, nt).copy_from(&(&gt * u_b));
-        b_bias.rows_mut(nt, ne).copy_from(&(&fm + &self.g * u_b));
+        b_bias
+            .rows_mut(nt, ne)
+            .copy_from(&(&fm * ones + &self.g * u_b));
         SampledLoop {
             period_s: self.period_s,
             a,
