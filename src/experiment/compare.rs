@@ -269,6 +269,10 @@ pub fn perturbations() -> Vec<Perturbation> {
         );
     }
     add(
+        "faults.timestamp_jitter_s = 0.1".into(),
+        Box::new(|s| s.faults.timestamp_jitter_s = 0.1),
+    );
+    add(
         "faults: a 60 s outage mid-maneuver".into(),
         Box::new(|s| {
             s.faults.outage_start_s = 0.5 * s.simulation.duration_s;

@@ -460,6 +460,7 @@ impl Scenario {
             wrong_frame_probability: f.wrong_frame_probability,
             wrong_frame_error_rad: f.wrong_frame_error_deg.to_radians(),
             bias_rad: self.sensing.bias_deg.to_radians(),
+            timestamp_jitter_s: f.timestamp_jitter_s,
             seed: f.seed.wrapping_add(run),
         }
     }

@@ -214,6 +214,9 @@ pub struct FaultsSection {
     pub wrong_frame_probability: f64,
     /// How far off such a frame is (deg), with a random sign.
     pub wrong_frame_error_deg: f64,
+    /// Each frame's exposure is this far from its timestamp (s, 1 sigma, Gaussian), unknown to
+    /// the loop; 0 for none.
+    pub timestamp_jitter_s: f64,
     /// Seed of the faults' random stream (the free decay's is the next).
     pub seed: u64,
 }
@@ -505,6 +508,7 @@ impl Default for FaultsSection {
             outage_length_s: f.outage_length_s,
             wrong_frame_probability: f.wrong_frame_probability,
             wrong_frame_error_deg: 0.5,
+            timestamp_jitter_s: 0.0,
             seed: f.seed,
         }
     }

@@ -33,6 +33,11 @@ pub struct Faults {
     pub wrong_frame_error_rad: f64,
     /// A constant bias added to every measurement (rad).
     pub bias_rad: f64,
+    /// The frames' exposure-time jitter (s, 1 sigma, Gaussian): a frame is exposed that far
+    /// from its timestamp, which the loop does not know. Applied to first order, the twist
+    /// moved on by its rate times the offset (the frame period is 1 s; the twist's second
+    /// derivative times a 0.1 s offset squared is below 1e-5 deg on the goal's runs).
+    pub timestamp_jitter_s: f64,
     /// Seed of the faults' own random stream.
     pub seed: u64,
 }
@@ -48,6 +53,7 @@ impl Default for Faults {
             wrong_frame_probability: 0.0,
             wrong_frame_error_rad: 0.0,
             bias_rad: 0.0,
+            timestamp_jitter_s: 0.0,
             seed: 1,
         }
     }
@@ -60,6 +66,7 @@ impl Faults {
             && self.outage_length_s == 0.0
             && self.wrong_frame_probability == 0.0
             && self.bias_rad == 0.0
+            && self.timestamp_jitter_s == 0.0
     }
 
     /// Check the values, naming each key under `section` (e.g. `faults`).
@@ -89,6 +96,13 @@ impl Faults {
             "(a probability)",
         )?;
         check_finite(&key("wrong_frame_error_deg"), self.wrong_frame_error_rad)?;
+        check_range(
+            &key("timestamp_jitter_s"),
+            self.timestamp_jitter_s,
+            0.0,
+            1.0,
+            "(s, 1 sigma)",
+        )?;
         check_finite("sensing.bias_deg", self.bias_rad)
     }
 
@@ -120,6 +134,8 @@ pub struct FaultyLink<S> {
     pub inner: S,
     faults: Faults,
     rng: Rng,
+    /// The exposure jitter's own stream (so the other faults' frames do not move with it).
+    jitter_rng: Rng,
     /// Whether the last frame was lost (Gilbert's state).
     lost_last: bool,
     /// The counters so far.
@@ -132,6 +148,7 @@ impl<S: Sensor> FaultyLink<S> {
         Self {
             inner: sensor,
             rng: Rng::new(faults.seed ^ 0x9E37_79B9_7F4A_7C15),
+            jitter_rng: Rng::new(faults.seed ^ 0xC2B2_AE3D_27D4_EB4F),
             faults,
             lost_last: false,
             stats: FaultStats::default(),
@@ -184,16 +201,24 @@ impl<S: Sensor> Sensor for FaultyLink<S> {
         } else {
             0.0
         };
-        // A wrong frame is wrong at every station it reads; the bias is on every station.
+        // A wrong frame is wrong at every station it reads; the bias is on every station; a
+        // jittered exposure moves each station's twist by its rate times the offset.
         let off = f.bias_rad + error;
+        let dt = if f.timestamp_jitter_s > 0.0 {
+            f.timestamp_jitter_s * self.jitter_rng.normal()
+        } else {
+            0.0
+        };
+        let rate = |i: usize| blade.rung_rate_rad_s[i] - blade.rung_rate_rad_s[0];
         Measurement {
-            differential_twist_rad: Some(y + off),
+            differential_twist_rad: Some(y + off + dt * rate(blade.station_index)),
             sigma_rad: measured.sigma_rad,
             extra: measured
                 .extra
                 .iter()
-                .map(|s| StationTwist {
-                    twist_rad: s.twist_rad.map(|y| y + off),
+                .zip(blade.extra_station_indices)
+                .map(|(s, &i)| StationTwist {
+                    twist_rad: s.twist_rad.map(|y| y + off + dt * rate(i)),
                     sigma_rad: s.sigma_rad,
                 })
                 .collect(),
@@ -358,5 +383,44 @@ mod tests {
         }
         .validate("faults")
         .is_ok());
+    }
+
+    /// Exposure jitter of 0.2 s on a station twisting at 0.01 rad/s (root still), 8000 frames:
+    /// the measured twist is off by rate x offset, so its spread is 0.002 rad within 4 % (the
+    /// standard error of a standard deviation from 8000 samples is 0.8 %), its mean within 4
+    /// standard errors of zero; and the same frames without jitter are exact.
+    #[test]
+    fn a_jittered_exposure_moves_the_twist_by_its_rate() {
+        let angles = [0.0, 0.01, 0.02];
+        let (rates, spans) = ([0.0, 0.01, 0.03], [0.0, 52.63, 105.3]);
+        let snap = BladeSnapshot {
+            rung_angle_rad: &angles,
+            rung_rate_rad_s: &rates,
+            rung_span_m: &spans,
+            station_index: 1,
+            extra_station_indices: &[2],
+        };
+        let faults = Faults {
+            timestamp_jitter_s: 0.2,
+            ..Faults::default()
+        };
+        let mut link = FaultyLink::new(IdealSensor::default(), faults);
+        let n = 8000;
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for k in 0..n {
+            let m = link.measure(k as f64, &snap);
+            let e = m.differential_twist_rad.expect("valid") - 0.01;
+            let e2 = m.extra[0].twist_rad.expect("valid") - 0.02;
+            // Both stations see the same offset, each times its own rate.
+            assert!((e2 - 3.0 * e).abs() < 1e-15, "{e} {e2}");
+            sum += e;
+            sum2 += e * e;
+        }
+        let mean = sum / n as f64;
+        let sd = (sum2 / n as f64 - mean * mean).sqrt();
+        assert!((sd - 0.002).abs() < 0.04 * 0.002, "{sd}");
+        assert!(mean.abs() < 4.0 * 0.002 / (n as f64).sqrt(), "{mean}");
+        let mut clean = FaultyLink::new(IdealSensor::default(), Faults::default());
+        assert_eq!(clean.measure(0.0, &snap).differential_twist_rad, Some(0.01));
     }
 }
