@@ -110,6 +110,7 @@ impl SimulationReport {
     /// A readable summary.
     pub fn to_table(&self) -> String {
         let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.5} %", 100.0 * z));
+        let revs = |t: Option<f64>| t.map_or("n/a".to_string(), |t| format!("in {t:.2} rev"));
         let image = self.image.map_or(String::new(), |i| {
             format!(
                 "image sensing: {} frames, {} invalid ({} dropped), measurement RMS error {:.4} deg; per frame: render {:.2} ms, measure {:.2} ms, control {:.2} ms\n",
@@ -134,7 +135,8 @@ impl SimulationReport {
              root tracking error (steady amplitude of theta_ref - theta_1): {:.4} rad\n\
              first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\
              average power V I (net): {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
-             sensor samples {}, invalid {}\n",
+             sensor samples {}, invalid {}, gated {}\n\
+             modes 1-6 damping (ERA): {}; settled within 5 %: the held pitch {} (collective only), the free decay {}\n",
             self.sensor,
             if self.outer_loop { "inner + outer" } else { "inner only" },
             self.duration_s,
@@ -147,6 +149,14 @@ impl SimulationReport {
             self.summary.peak_root_torque_nm,
             self.sensor_stats.samples,
             self.sensor_stats.invalid,
+            self.sensor_stats.frames_gated,
+            self.mode_damping_ratios
+                .iter()
+                .map(|z| pct(*z))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            revs(self.settling_time_revs),
+            revs(self.free_decay_settling_time_revs),
         )
     }
 }
