@@ -834,9 +834,8 @@ fn calibrate_writes_a_fragment_that_measure_uses() {
 }
 
 /// `compare --json`: a row for every named controller with both friction laws (and the historical
-/// designs' idealised rows), each with the issue's keys; the wave law is stable there with at least
-/// 2 % in both friction laws (issue 12's bar), the frame law with the viscous friction (with LuGre
-/// stiction and no compensation its root sticks: docs/validation.md).
+/// designs' idealised rows), each with the issue's keys; the wave law and the frame law are stable
+/// there with at least 2 % in both friction laws (issue 12's bar).
 #[test]
 fn compare_json_has_every_controller_and_friction() {
     let out = heliotwist()
@@ -880,9 +879,7 @@ fn compare_json_has_every_controller_and_friction() {
                     "{controller} x {friction} lacks {key}"
                 );
             }
-            if controller == "wave-absorbing"
-                || (controller == "frame-lqg" && friction == "saturated-viscous")
-            {
+            if controller == "wave-absorbing" || controller == "frame-lqg" {
                 assert_eq!(row["stable"], true);
                 assert!(row["first_mode_damping_ratio"].as_f64().expect("number") >= 0.02);
             }

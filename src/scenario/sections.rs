@@ -187,7 +187,9 @@ pub struct SensingSection {
     /// Frame rate of the image sensor (Hz): each frame is rendered and measured.
     pub camera_rate_hz: f64,
     /// Further stations a frame law (`frame-lqg`) reads in each frame, 1-based rungs (2 to N + 1,
-    /// not `station_rung`, at most 8); the other designs read `station_rung` alone. Each is
+    /// not `station_rung`, at most 8; checked for frame-lqg only); the other designs read
+    /// `station_rung` alone. The default, rung 12, is where the thesis's blade has no node of its
+    /// low modes that rung 6 misses (docs/validation.md). Each is
     /// rendered and measured in its own window of the frame by the image sensor.
     pub extra_station_rungs: Vec<usize>,
     /// A constant bias on every measurement (deg), whatever the sensor: a camera mount slightly
@@ -460,7 +462,7 @@ impl Default for ControllerSection {
             lqg_sensor_noise_deg: 0.006,
             lqg_model_delay_s: 0.0,
             frame_inner_gain_a_per_rad: 30.0,
-            frame_energy_weight_per_j: 1e4,
+            frame_energy_weight_per_j: 5e4,
             frame_process_noise_nm2_s: 1e-14,
             frame_sensor_noise_deg: 0.006,
             frame_model_delay_s: -1.0,
@@ -490,7 +492,7 @@ impl Default for SensingSection {
             sample_rate_hz: 0.0,
             delay_s: 0.0,
             camera_rate_hz: 1.0,
-            extra_station_rungs: Vec::new(),
+            extra_station_rungs: vec![12],
             bias_deg: 0.0,
         }
     }

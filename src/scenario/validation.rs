@@ -265,7 +265,12 @@ impl Scenario {
                 ),
             ));
         }
-        let extra = &self.sensing.extra_station_rungs;
+        let extra: &[usize] =
+            if self.controller.kind == crate::control::designs::ControllerKind::FrameLqg {
+                &self.sensing.extra_station_rungs
+            } else {
+                &[]
+            };
         for (i, &r) in extra.iter().enumerate() {
             if r < 2 || r > rungs || r == s || extra[..i].contains(&r) {
                 return Err(InvalidValue::new(
