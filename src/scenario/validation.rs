@@ -272,15 +272,22 @@ impl Scenario {
                 &[]
             };
         for (i, &r) in extra.iter().enumerate() {
-            if r < 2 || r > rungs || r == s || extra[..i].contains(&r) {
-                return Err(InvalidValue::new(
-                    "sensing.extra_station_rungs",
-                    format!("{extra:?}"),
-                    format!(
-                        "distinct rungs from 2 to {rungs}, none of them sensing.station_rung = {s} (rung {r} is not)"
-                    ),
-                ));
-            }
+            let why = if r < 2 || r > rungs {
+                "is off the blade"
+            } else if r == s {
+                "is sensing.station_rung"
+            } else if extra[..i].contains(&r) {
+                "is given twice"
+            } else {
+                continue;
+            };
+            return Err(InvalidValue::new(
+                "sensing.extra_station_rungs",
+                format!("{extra:?}"),
+                format!(
+                    "distinct rungs from 2 to {rungs}, none of them sensing.station_rung = {s} (rung {r} {why})"
+                ),
+            ));
         }
         if extra.len() > 8 {
             return Err(InvalidValue::new(
