@@ -295,6 +295,26 @@ mod tests {
     }
 
     #[test]
+    fn extra_stations_are_checked_for_the_frame_law() {
+        let frame = "[controller]\nkind = \"frame-lqg\"\n[sensing]\n";
+        for (rungs, why) in [
+            ("[6]", "is sensing.station_rung"),
+            ("[21]", "is off the blade"),
+            ("[12, 12]", "is given twice"),
+        ] {
+            let e = err_of(&format!("{frame}extra_station_rungs = {rungs}\n"));
+            assert!(
+                e.contains("sensing.extra_station_rungs") && e.contains(why),
+                "{e}"
+            );
+        }
+        // The other designs do not read them: a station_rung equal to the default extra is fine.
+        assert!(Scenario::from_toml_str("[sensing]\nstation_rung = 12\n")
+            .and_then(|s| s.validate().map(|_| s).map_err(Into::into))
+            .is_ok());
+    }
+
+    #[test]
     fn station_must_be_on_the_blade() {
         let e = err_of("[sensing]\nstation_rung = 21\n");
         assert!(
