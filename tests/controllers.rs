@@ -3,23 +3,14 @@
 //! against the linear loop's eigenvalues; a stuck root's damping against the clamped blade's; the
 //! wave speed against the hand calculation; the static twist against a long simulation.
 
+mod common;
+
+use common::{damping_scenario, ideal_report};
 use heliotwist::actuator::StictionKind;
 use heliotwist::control::designs::ControllerKind;
 use heliotwist::experiment::compare::{case, static_tip_per_root_pitch};
-use heliotwist::experiment::simulate::{simulate, SensorChoice, SimulationReport};
+use heliotwist::experiment::simulate::{simulate, SensorChoice};
 use heliotwist::scenario::{FreeDecayStart, Scenario};
-
-fn damping_scenario() -> Scenario {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/damping.toml");
-    Scenario::load(&path).expect("scenarios/damping.toml is valid")
-}
-
-fn report(s: &Scenario) -> SimulationReport {
-    s.validate().expect("valid scenario");
-    simulate(s, SensorChoice::Ideal, None, &mut |_| {})
-        .expect("runs")
-        .report
-}
 
 /// The bar: at least 2 % first-mode damping with LuGre stiction (ideal sensor), and with
 /// d = 2e-7 and 2e-5 and tip mass 0 and 0.2 kg. (The image-sensed run is in docs/validation.md:
@@ -40,7 +31,7 @@ fn recommended_design_reaches_two_percent_with_stiction() {
         cases.push(("tip mass", s));
     }
     for (name, s) in cases {
-        let r = report(&s);
+        let r = ideal_report(&s);
         assert!(r.stable, "{name}: {:?}", r.warnings);
         let z = r.first_mode_damping_ratio.expect("identified");
         assert!(z >= 0.02, "{name}: first-mode damping {z}");
@@ -57,7 +48,7 @@ fn era_agrees_with_eigenvalues_on_a_linear_loop() {
         ControllerKind::WaveAbsorbing,
         StictionKind::Off,
     );
-    let r = report(&s);
+    let r = ideal_report(&s);
     let system = s.closed_loop();
     let mut eig: Vec<(f64, f64)> = system
         .closed_loop_eigenvalues()
@@ -96,7 +87,7 @@ fn a_stuck_root_leaves_the_clamped_blade_damping() {
         ControllerKind::GuerrantPdFf,
         StictionKind::Lugre,
     );
-    let r = report(&s);
+    let r = ideal_report(&s);
     let clamped = s.ladder().clamped_root_modes(1).expect("modes")[0].damping_ratio;
     let z = r.first_mode_damping_ratio.expect("identified");
     assert!(

@@ -4,19 +4,16 @@
 //! continuous plant; the innovation gate on an injected error and a clean frame; the simulation
 //! against the sampled loop's own transition matrix; the goals with latency and loss.
 
+mod common;
+
+use common::{damping_scenario, ideal_report};
 use heliotwist::control::frame::{self, Frame, FrameFilter, FrameWeights, MAX_CONSECUTIVE_GATED};
 use heliotwist::control::lqg;
 use heliotwist::control::plant::InnerLoopPlant;
 use heliotwist::control::{ManeuverKind, Reference};
-use heliotwist::experiment::simulate::{simulate, SensorChoice, SimulationReport};
 use heliotwist::scenario::Scenario;
 use heliotwist::sim::{run, RunOptions};
 use nalgebra::{DMatrix, DVector};
-
-fn damping_scenario() -> Scenario {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/damping.toml");
-    Scenario::load(&path).expect("scenarios/damping.toml is valid")
-}
 
 fn plant() -> InnerLoopPlant {
     let s = damping_scenario();
@@ -254,13 +251,6 @@ fn the_simulation_follows_the_sampled_loop() {
     assert!(sampled.spectral_radius() < 1.0);
 }
 
-fn report(s: &Scenario) -> SimulationReport {
-    s.validate().expect("valid scenario");
-    simulate(s, SensorChoice::Ideal, None, &mut |_| {})
-        .expect("runs")
-        .report
-}
-
 /// The goal on `scenarios/damping.toml` (LuGre stiction and the observer, 1 s latency, a
 /// quarter of the frames lost; ideal sensor here, the camera's run is in docs/validation.md):
 /// stable, modes 1-3 each at least 10 %, the free decay settled within 3 revolutions, half-p
@@ -268,7 +258,7 @@ fn report(s: &Scenario) -> SimulationReport {
 /// offset per degree of bias at most 1 deg/deg.
 #[test]
 fn the_recommended_design_meets_the_goal_with_latency_and_loss() {
-    let r = report(&damping_scenario());
+    let r = ideal_report(&damping_scenario());
     assert!(r.stable, "{:?}", r.warnings);
     for (i, z) in r.mode_damping_ratios.iter().take(3).enumerate() {
         let z = z.expect("identified");
@@ -287,11 +277,11 @@ fn the_recommended_design_meets_the_goal_with_latency_and_loss() {
 /// within 10 % of the clean run's.
 #[test]
 fn wrong_frames_are_gated_and_leave_the_damping() {
-    let clean = report(&damping_scenario());
+    let clean = ideal_report(&damping_scenario());
     let mut s = damping_scenario();
     s.faults.wrong_frame_probability = 0.01;
     s.faults.wrong_frame_error_deg = 0.5;
-    let r = report(&s);
+    let r = ideal_report(&s);
     assert!(r.stable, "{:?}", r.warnings);
     let wrong = r.faults.frames_wrong as f64;
     assert!(wrong > 20.0, "{wrong} wrong frames");
@@ -341,9 +331,9 @@ fn an_early_frame_waits_for_its_slot() {
     s.simulation.duration_s = 600.0;
     s.simulation.free_decay_duration_s = 300.0;
     s.controller.frame_model_delay_s = 1.0;
-    let slot = report(&s);
+    let slot = ideal_report(&s);
     s.sensing.delay_s = 0.3;
-    let early = report(&s);
+    let early = ideal_report(&s);
     assert_eq!(
         slot.summary.root_tracking_error_rad,
         early.summary.root_tracking_error_rad
