@@ -55,6 +55,18 @@ pub enum ControllerKind {
     FrameLqg,
 }
 
+impl crate::validate::Named for ControllerKind {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("macneal-passive", Self::MacnealPassive),
+        ("guerrant-pd-ff", Self::GuerrantPdFf),
+        ("blomquist-dual", Self::BlomquistDual),
+        ("smith-thesis", Self::SmithThesis),
+        ("wave-absorbing", Self::WaveAbsorbing),
+        ("lqg", Self::Lqg),
+        ("frame-lqg", Self::FrameLqg),
+    ];
+}
+
 impl ControllerKind {
     /// Every design, in the comparison's order.
     pub const ALL: [Self; 7] = [

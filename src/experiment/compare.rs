@@ -406,8 +406,18 @@ pub fn robustness(
     choice: SensorChoice,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<RobustnessRow>, ExperimentError> {
+    robustness_of(base, &ControllerKind::ALL, choice, progress)
+}
+
+/// [`robustness`] for the designs `kinds` only.
+pub fn robustness_of(
+    base: &Scenario,
+    kinds: &[ControllerKind],
+    choice: SensorChoice,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<RobustnessRow>, ExperimentError> {
     let changes = perturbations();
-    let kinds: Vec<ControllerKind> = ControllerKind::ALL.into_iter().collect();
+    let kinds: Vec<ControllerKind> = kinds.to_vec();
     let total = kinds.len() * changes.len();
     let mut out = Vec::new();
     for kind in kinds {

@@ -2,7 +2,8 @@
 
 use std::path::PathBuf;
 
-use heliotwist::experiment::compare::{compare, robustness, to_table};
+use heliotwist::control::designs::ControllerKind;
+use heliotwist::experiment::compare::{compare, robustness_of, to_table};
 use heliotwist::experiment::progress_bar;
 use heliotwist::experiment::simulate::SensorChoice;
 use heliotwist::sensing::SensorKind;
@@ -30,6 +31,9 @@ pub struct Args {
     /// design's worst case.
     #[arg(long)]
     robustness: bool,
+    /// With --robustness: only these designs (comma-separated, e.g. frame-lqg,wave-absorbing).
+    #[arg(long, value_name = "KINDS", value_delimiter = ',', requires = "robustness", value_parser = super::named::<ControllerKind>())]
+    design: Vec<ControllerKind>,
     /// Image sensor: probability that a frame is lost (0 to 1).
     #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = parse_probability)]
     drop_frames: f64,
@@ -54,7 +58,12 @@ impl Args {
             bar.set_position(done as u64);
         };
         if self.robustness {
-            let rows = robustness(&scenario, choice, &mut progress)?;
+            let kinds = if self.design.is_empty() {
+                ControllerKind::ALL.to_vec()
+            } else {
+                self.design.clone()
+            };
+            let rows = robustness_of(&scenario, &kinds, choice, &mut progress)?;
             bar.finish_and_clear();
             if let Some(dir) = &self.plot {
                 create_dir(dir)?;
