@@ -887,3 +887,21 @@ fn compare_json_has_every_controller_and_friction() {
     }
     assert_eq!(rows.len(), 17);
 }
+
+/// `compare --design` names designs for `--robustness` only: alone it is a usage error (status 2)
+/// naming the flag it needs; an unknown design is one too, listing the names.
+#[test]
+fn compare_design_needs_robustness_and_a_known_name() {
+    let out = heliotwist()
+        .args(["compare", "--design", "lqg"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--robustness"));
+    let out = heliotwist()
+        .args(["compare", "--robustness", "--design", "pid"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("frame-lqg"));
+}
