@@ -417,10 +417,9 @@ pub fn robustness_of(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<RobustnessRow>, ExperimentError> {
     let changes = perturbations();
-    let kinds: Vec<ControllerKind> = kinds.to_vec();
     let total = kinds.len() * changes.len();
     let mut out = Vec::new();
-    for kind in kinds {
+    for &kind in kinds {
         let nominal = case(base, kind, base.actuator.stiction);
         nominal
             .validate()

@@ -14,7 +14,7 @@ use crate::control::designs::{
     smith_thesis, BlomquistDual, ControllerKind, GuerrantPdFf, MacNealPassive, WaveAbsorbing,
 };
 use crate::control::frame::{self, FrameError, FrameWeights};
-use crate::control::law::{LinearLaw, OuterLaw, RootLaw};
+use crate::control::law::{OuterLaw, RootLaw};
 use crate::control::lqg::{self, LqgError, LqgWeights};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
@@ -50,7 +50,7 @@ impl Scenario {
     pub fn rung_stations(&self) -> Vec<(usize, f64)> {
         let b = &self.blade;
         (2..=b.elements + 1)
-            .map(|rung| (rung, (rung - 1) as f64 * b.span_m / b.elements as f64))
+            .map(|rung| (rung, self.rung_span_m(rung - 1)))
             .collect()
     }
 
@@ -236,10 +236,9 @@ impl Scenario {
 
     /// Their spans (m).
     pub fn extra_stations_m(&self) -> Vec<f64> {
-        let b = &self.blade;
         self.extra_station_indices()
-            .iter()
-            .map(|&i| i as f64 * b.span_m / b.elements as f64)
+            .into_iter()
+            .map(|i| self.rung_span_m(i))
             .collect()
     }
 
@@ -328,8 +327,15 @@ impl Scenario {
     /// actuator from theta_cmd to the differential twist, with the ladder's stiffness and
     /// inertias ([`InnerLoopPlant`]).
     pub fn inner_loop_plant(&self, ki: f64) -> InnerLoopPlant {
-        self.closed_loop_with_law(RootLaw::General(LinearLaw::static_gain([0.0; 5])))
-            .inner_loop_plant(ki)
+        self.inner_loop(ki).inner_loop_plant(ki)
+    }
+
+    /// This scenario's loop with an inner loop of gain `ki` alone.
+    fn inner_loop(&self, ki: f64) -> ClosedLoop {
+        self.closed_loop_with_law(RootLaw::Position {
+            inner_gain_a_per_rad: ki,
+            outer: OuterLaw::off(),
+        })
     }
 
     /// c / L: the root's twist-wave speed over the sensing station's span (1/s), the gain of a
@@ -529,14 +535,12 @@ impl Scenario {
     /// The `frame-lqg` design on this scenario's inner-loop plant ([`frame::design`]).
     pub fn frame_design(&self) -> Result<RootLaw, FrameError> {
         let ki = self.controller.frame_inner_gain_a_per_rad;
-        let plant = self.inner_loop_plant(ki);
-        let extra: Vec<_> = self
-            .closed_loop_with_law(RootLaw::Position {
-                inner_gain_a_per_rad: ki,
-                outer: OuterLaw::off(),
-            })
-            .extra_station_outputs();
-        let law = frame::design(&plant, &extra, &self.frame_weights())?;
+        let inner = self.inner_loop(ki);
+        let law = frame::design(
+            &inner.inner_loop_plant(ki),
+            &inner.extra_station_outputs(),
+            &self.frame_weights(),
+        )?;
         Ok(RootLaw::Frame {
             inner_gain_a_per_rad: ki,
             law: Box::new(law),

@@ -166,7 +166,12 @@ impl Scenario {
 
     /// Span position of the sensing rung (m).
     pub fn station_m(&self) -> f64 {
-        (self.sensing.station_rung - 1) as f64 * self.blade.span_m / self.blade.elements as f64
+        self.rung_span_m(self.sensing.station_rung - 1)
+    }
+
+    /// Span position of rung `index` (0-based: the root is 0) (m).
+    pub fn rung_span_m(&self, index: usize) -> f64 {
+        index as f64 * self.blade.span_m / self.blade.elements as f64
     }
 
     /// Switch the design's outer loop off, leaving the inner loop alone: `outer_gain = 0` for

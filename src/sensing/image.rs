@@ -8,7 +8,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::{BladeSnapshot, Measurement, Sensor, SensorKind, StationTwist};
-use crate::camera::{EdgePixels, Pixel};
+use crate::camera::{EdgePixels, MountedCamera, Pixel};
 use crate::geometry::{BladeGeometry, DeformedBlade};
 use crate::measure::{MeasureResult, Measurer, Prior};
 use crate::render::noise::Rng;
@@ -140,76 +140,6 @@ impl<'a> ImageSensor<'a> {
         self.extra.iter().map(|(m, _)| m.station_m).collect()
     }
 
-    /// Further station `k` in the frame of `index`: its window rendered and measured when it has
-    /// a prior, else (or when the window will not do) the whole frame, rendered once per frame
-    /// (`whole` says whether it is).
-    fn measure_extra(
-        &mut self,
-        k: usize,
-        index: u64,
-        shape: &DeformedBlade,
-        seed: u64,
-        whole: &mut bool,
-    ) -> StationTwist {
-        let prior = self.extra[k].1.prior_for(index);
-        // The scene's batten is the sensing station's, whichever station reads the frame.
-        let batten_m = self.measurer.station_m;
-        let mut windowed = None;
-        if let Some(prior) = prior.filter(|_| !*whole) {
-            if let Some(rects) = self.extra[k].0.read_rects(prior) {
-                let t0 = Instant::now();
-                self.renderer.render_window_into(
-                    &self.measurer.camera,
-                    shape,
-                    &self.config.scene,
-                    batten_m,
-                    seed,
-                    &rects,
-                    &mut self.frame,
-                );
-                let t1 = Instant::now();
-                windowed = self.extra[k].0.measure_within(&self.frame, prior, &rects);
-                self.times.render_s += (t1 - t0).as_secs_f64();
-                self.times.measure_s += t1.elapsed().as_secs_f64();
-            }
-        }
-        let result = match windowed {
-            Some(result) => result,
-            None => {
-                let t0 = Instant::now();
-                if !*whole {
-                    self.renderer.render_into(
-                        &self.measurer.camera,
-                        shape,
-                        &self.config.scene,
-                        batten_m,
-                        seed,
-                        &mut self.frame,
-                    );
-                    *whole = true;
-                }
-                let t1 = Instant::now();
-                let result = self.extra[k].0.measure(&self.frame, prior);
-                self.times.render_s += (t1 - t0).as_secs_f64();
-                self.times.measure_s += t1.elapsed().as_secs_f64();
-                result
-            }
-        };
-        match result {
-            Ok(m) => {
-                self.extra[k].1.update(index, m.as_prior());
-                StationTwist {
-                    twist_rad: Some(m.differential_twist_rad),
-                    sigma_rad: Some(m.sigma_rad),
-                }
-            }
-            Err(_) => StationTwist {
-                twist_rad: None,
-                sigma_rad: None,
-            },
-        }
-    }
-
     /// A fresh sensor of the same configuration whose frame 0 has seed `seed` (no hook, no
     /// records): the free-decay run's, after the maneuver's frames.
     pub fn fresh(&self, seed: u64) -> ImageSensor<'static> {
@@ -296,53 +226,21 @@ impl Sensor for ImageSensor<'_> {
         let seed = self.config.seed + index;
         let hooked = self.hook.is_some() && index.is_multiple_of(self.hook_every);
         let prior = self.track.prior_for(index);
-        let window = match prior {
-            Some(prior) if !self.config.full_frames && !hooked => {
-                self.measurer.read_rects(prior).map(|rects| (prior, rects))
-            }
-            _ => None,
+        let mut job = FrameJob {
+            renderer: &mut self.renderer,
+            frame: &mut self.frame,
+            times: &mut self.times,
+            camera: &self.measurer.camera,
+            shape: &shape,
+            scene: &self.config.scene,
+            batten_m: station_m,
+            seed,
+            whole: false,
         };
-        let mut windowed = None;
-        if let Some((prior, rects)) = window {
-            let t0 = Instant::now();
-            self.renderer.render_window_into(
-                &self.measurer.camera,
-                &shape,
-                &self.config.scene,
-                station_m,
-                seed,
-                &rects,
-                &mut self.frame,
-            );
-            let t1 = Instant::now();
-            windowed = self.measurer.measure_within(&self.frame, prior, &rects);
-            let t2 = Instant::now();
-            self.times.render_s += (t1 - t0).as_secs_f64();
-            self.times.measure_s += (t2 - t1).as_secs_f64();
-            self.times.windowed_frames += windowed.is_some() as usize;
-        }
-        let mut whole = windowed.is_none();
-        let result = match windowed {
-            Some(result) => result,
-            None => {
-                // The whole frame: no prior, a recording, or a measurement that needs more.
-                let t0 = Instant::now();
-                self.renderer.render_into(
-                    &self.measurer.camera,
-                    &shape,
-                    &self.config.scene,
-                    station_m,
-                    seed,
-                    &mut self.frame,
-                );
-                let t1 = Instant::now();
-                let result = self.measurer.measure(&self.frame, prior);
-                let t2 = Instant::now();
-                self.times.render_s += (t1 - t0).as_secs_f64();
-                self.times.measure_s += (t2 - t1).as_secs_f64();
-                result
-            }
-        };
+        let window_ok = !self.config.full_frames && !hooked;
+        let (result, windowed) = job.measure(&self.measurer, prior, window_ok);
+        let whole = job.whole;
+        self.times.windowed_frames += windowed as usize;
         if let Ok(m) = &result {
             self.track.update(index, m.as_prior());
             record.measured_differential_twist_rad = Some(m.differential_twist_rad);
@@ -354,14 +252,114 @@ impl Sensor for ImageSensor<'_> {
         }
         let measured = record.measured_differential_twist_rad;
         self.records.push(record);
-        let extra = (0..self.extra.len())
-            .map(|k| self.measure_extra(k, index, &shape, seed, &mut whole))
+        // The further stations read the same frame: each its own window, or the whole frame
+        // (rendered once) when it has no prior or its window will not do.
+        let mut job = FrameJob {
+            renderer: &mut self.renderer,
+            frame: &mut self.frame,
+            times: &mut self.times,
+            camera: &self.measurer.camera,
+            shape: &shape,
+            scene: &self.config.scene,
+            batten_m: station_m,
+            seed,
+            whole,
+        };
+        let extra = self
+            .extra
+            .iter_mut()
+            .map(|(measurer, track)| {
+                let (result, _) = job.measure(measurer, track.prior_for(index), true);
+                match result {
+                    Ok(m) => {
+                        track.update(index, m.as_prior());
+                        StationTwist {
+                            twist_rad: Some(m.differential_twist_rad),
+                            sigma_rad: Some(m.sigma_rad),
+                        }
+                    }
+                    Err(_) => StationTwist {
+                        twist_rad: None,
+                        sigma_rad: None,
+                    },
+                }
+            })
             .collect();
         Measurement {
             differential_twist_rad: measured,
             sigma_rad: result.as_ref().ok().map(|m| m.sigma_rad),
             extra,
         }
+    }
+}
+
+/// What one station's measurement of a frame needs from the sensor: its renderer, frame buffer
+/// and clocks, and the frame's blade, scene and seed. The scene's batten is the sensing
+/// station's, whichever station reads the frame.
+struct FrameJob<'s> {
+    renderer: &'s mut Renderer,
+    frame: &'s mut Frame,
+    times: &'s mut StageTimes,
+    camera: &'s MountedCamera,
+    shape: &'s DeformedBlade,
+    scene: &'s Scene,
+    batten_m: f64,
+    seed: u64,
+    /// Whether `frame` holds this frame whole.
+    whole: bool,
+}
+
+impl FrameJob<'_> {
+    /// `measurer`'s measurement of the frame from `prior`: when `window_ok`, the frame is not
+    /// whole yet and there is a prior, only the window it reads is rendered and measured;
+    /// otherwise, or when the window will not do, the whole frame (rendered once per frame).
+    /// Second value: whether the window sufficed.
+    fn measure(
+        &mut self,
+        measurer: &Measurer,
+        prior: Option<Prior>,
+        window_ok: bool,
+    ) -> (MeasureResult, bool) {
+        let window = prior
+            .filter(|_| window_ok && !self.whole)
+            .and_then(|p| measurer.read_rects(p).map(|rects| (p, rects)));
+        if let Some((prior, rects)) = window {
+            let t0 = Instant::now();
+            self.renderer.render_window_into(
+                self.camera,
+                self.shape,
+                self.scene,
+                self.batten_m,
+                self.seed,
+                &rects,
+                self.frame,
+            );
+            let t1 = Instant::now();
+            let windowed = measurer.measure_within(self.frame, prior, &rects);
+            self.times.render_s += (t1 - t0).as_secs_f64();
+            self.times.measure_s += t1.elapsed().as_secs_f64();
+            if let Some(result) = windowed {
+                return (result, true);
+            }
+        }
+        // The whole frame: no prior, a recording, or a measurement that needs more.
+        let t0 = Instant::now();
+        if !self.whole {
+            self.renderer.render_into(
+                self.camera,
+                self.shape,
+                self.scene,
+                self.batten_m,
+                self.seed,
+                self.frame,
+            );
+            self.whole = true;
+        }
+        let t1 = Instant::now();
+        let result = measurer.measure(self.frame, prior);
+        self.times.render_s += (t1 - t0).as_secs_f64();
+        self.times.measure_s += t1.elapsed().as_secs_f64();
+        (result, false)
     }
 }
 

@@ -224,19 +224,19 @@ impl ClosedLoop {
     pub fn extra_station_outputs(&self) -> Vec<DVector<f64>> {
         self.extra_station_indices
             .iter()
-            .map(|&i| {
-                let mut c = DVector::zeros(self.states());
-                c[i] += 1.0;
-                c[0] -= 1.0;
-                c
-            })
+            .map(|&i| self.differential_output_at(i))
             .collect()
     }
 
     /// Row vector picking the differential twist theta_station - theta_1 from x.
     pub fn differential_output(&self) -> DVector<f64> {
+        self.differential_output_at(self.station_index)
+    }
+
+    /// Row vector picking theta_i - theta_1 (rung index i, 0-based) from x.
+    fn differential_output_at(&self, i: usize) -> DVector<f64> {
         let mut c = DVector::zeros(self.states());
-        c[self.station_index] += 1.0;
+        c[i] += 1.0;
         c[0] -= 1.0;
         c
     }
