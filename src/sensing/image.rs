@@ -239,8 +239,7 @@ impl Sensor for ImageSensor<'_> {
         };
         let window_ok = !self.config.full_frames && !hooked;
         let (result, windowed) = job.measure(&self.measurer, prior, window_ok);
-        let whole = job.whole;
-        self.times.windowed_frames += windowed as usize;
+        job.times.windowed_frames += windowed as usize;
         if let Ok(m) = &result {
             self.track.update(index, m.as_prior());
             record.measured_differential_twist_rad = Some(m.differential_twist_rad);
@@ -248,23 +247,12 @@ impl Sensor for ImageSensor<'_> {
         }
         record.true_edges = self.measurer.camera.edge_pixels(&shape.edges_at(station_m));
         if let Some(hook) = self.hook.as_mut().filter(|_| hooked) {
-            hook(&record, &self.frame, &result);
+            hook(&record, job.frame, &result);
         }
         let measured = record.measured_differential_twist_rad;
         self.records.push(record);
         // The further stations read the same frame: each its own window, or the whole frame
         // (rendered once) when it has no prior or its window will not do.
-        let mut job = FrameJob {
-            renderer: &mut self.renderer,
-            frame: &mut self.frame,
-            times: &mut self.times,
-            camera: &self.measurer.camera,
-            shape: &shape,
-            scene: &self.config.scene,
-            batten_m: station_m,
-            seed,
-            whole,
-        };
         let extra = self
             .extra
             .iter_mut()
