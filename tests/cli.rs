@@ -820,7 +820,19 @@ fn calibrate_writes_a_fragment_that_measure_uses() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    assert!(v["error_deg"].as_f64().expect("error").abs() < 0.02, "{v}");
+    let error = v["error_deg"].as_f64().expect("error");
+    assert!(error.abs() < 0.02, "{v}");
+    // The fragment carries the fit's sigmas (and the principal point absorbed): the model's
+    // share falls from the uncalibrated mount's ~0.9 deg to the calibration's, which still
+    // covers the error.
+    let text = std::fs::read_to_string(&cal).expect("fragment");
+    assert!(text.contains("yaw_sigma_deg") && text.contains("principal_point_sigma_px = 0.0"));
+    let total = v["total_sigma_deg"].as_f64().expect("total sigma");
+    assert!(total < 0.02 && error.abs() <= 3.0 * total, "{v}");
+    assert!(
+        v["systematic_sigma_deg"].as_f64().expect("model share") > 0.0,
+        "{v}"
+    );
     let blank = dir.path().join("blank.png");
     image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(2048, 1536, image::Luma([20]))
         .save(&blank)

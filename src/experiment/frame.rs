@@ -6,9 +6,11 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::geometry::{DeformedBlade, TwistProfile};
+use crate::render::filtered::{render_filtered, FilteredError, PixelFilter};
 use crate::render::truth::FrameTruth;
 use crate::render::{render_frame, Frame, Scene};
 use crate::scenario::{Scenario, ScenarioError};
+use crate::validate::Named;
 
 /// Where the frame's twist comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,6 +25,8 @@ pub enum TwistSource {
     /// Absolute rung angles of the dynamics model, one per rung of `blade.elements + 1`: a JSON
     /// file `{"rung_angle_rad": [...]}`.
     StateFile(PathBuf),
+    /// Absolute rung angles (rad), one per rung of `blade.elements + 1`, given directly.
+    RungAngles(Vec<f64>),
 }
 
 /// Why a frame could not be rendered.
@@ -31,6 +35,15 @@ pub enum RenderFrameError {
     /// The scenario (or its camera file) cannot be used.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// The rung angles given directly do not fit the blade.
+    #[error("rung angles: {message}")]
+    RungAngles {
+        /// What is wrong with them.
+        message: String,
+    },
+    /// The pixel filter's sub-pixels are out of range.
+    #[error(transparent)]
+    Filtered(#[from] FilteredError),
     /// The state file cannot be read or does not fit the blade.
     #[error("state file {path}: {message}")]
     StateFile {
@@ -67,6 +80,20 @@ pub fn render_scenario_frame(
     noise: bool,
     image_name: &str,
 ) -> Result<RenderedFrame, RenderFrameError> {
+    render_scenario_frame_with(scenario, source, seed, noise, image_name, None)
+}
+
+/// [`render_scenario_frame`], or with `filter` = (a path tracer's pixel filter, sub-pixels per
+/// side) the frame [`crate::render::filtered`] makes instead (recorded in the truth's
+/// description).
+pub fn render_scenario_frame_with(
+    scenario: &Scenario,
+    source: &TwistSource,
+    seed: u64,
+    noise: bool,
+    image_name: &str,
+    filter: Option<(PixelFilter, usize)>,
+) -> Result<RenderedFrame, RenderFrameError> {
     let camera = scenario.mounted_camera()?;
     let geometry = scenario.blade_geometry();
     let (blade, description) = match source {
@@ -84,10 +111,42 @@ pub fn render_scenario_frame(
                 .map_err(|e| state_error(path, e.to_string()))?;
             (blade, "state".to_string())
         }
+        TwistSource::RungAngles(angles) => {
+            let rungs = scenario.blade.elements + 1;
+            let bad = |message: String| RenderFrameError::RungAngles { message };
+            if angles.len() != rungs {
+                return Err(bad(format!(
+                    "{} rung angles; the scenario's blade has {rungs} rungs (blade.elements + 1)",
+                    angles.len()
+                )));
+            }
+            if let Some(i) = angles.iter().position(|a| !a.is_finite()) {
+                return Err(bad(format!(
+                    "angle {i} is {}: every angle must be a finite number of rad",
+                    angles[i]
+                )));
+            }
+            let ladder = scenario.ladder();
+            let blade = DeformedBlade::from_rung_angles(&geometry, &ladder.rung_span_m, angles)
+                .map_err(|e| bad(e.to_string()))?;
+            (blade, "state".to_string())
+        }
     };
     let scene = scenario.scene(camera.model.max_dn(), noise);
     let station = scenario.station_m();
-    let frame = render_frame(&camera, &blade, &scene, station, seed);
+    let (frame, description) = match filter {
+        None => (
+            render_frame(&camera, &blade, &scene, station, seed),
+            description,
+        ),
+        Some((f, n)) => (
+            render_filtered(&camera, &blade, &scene, station, seed, f, n)?,
+            format!(
+                "{description}; pixel filter {}, {n}x{n} sub-pixels",
+                f.word()
+            ),
+        ),
+    };
     let truth = FrameTruth::new(
         &camera,
         &blade,

@@ -1,7 +1,7 @@
 //! What a measurement returns: a [`TwistMeasurement`] or a [`Rejection`] that says why not, never
 //! a number beside a `valid: false`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::camera::Pixel;
 
@@ -164,6 +164,13 @@ pub struct TwistMeasurement {
     /// degree on clean frames, more beside a glint or at the far stations: docs/validation.md,
     /// "Honest uncertainty") is not in it.
     pub sigma_rad: f64,
+    /// The model's share of the error (rad, one standard deviation): what the pixels' noise does
+    /// not explain, from the mount's and the lens's uncertainty and the measurement's own pixel
+    /// model (see [`Systematic`]). Independent of the noise: the total is their root sum square
+    /// ([`TwistMeasurement::total_sigma_rad`]).
+    pub systematic_sigma_rad: f64,
+    /// Its parts.
+    pub systematic: Systematic,
     /// Twist gradient along the span at the station (rad/m).
     pub twist_gradient_rad_per_m: f64,
     /// Twist curvature along the span at the station (rad/m^2).
@@ -182,6 +189,12 @@ pub struct TwistMeasurement {
 }
 
 impl TwistMeasurement {
+    /// The twist's whole standard error (rad): the noise's and the model's shares in root sum
+    /// square.
+    pub fn total_sigma_rad(&self) -> f64 {
+        self.sigma_rad.hypot(self.systematic_sigma_rad)
+    }
+
     /// The prior for the next frame.
     /// The next frame's prior: this estimate, its twist shape included.
     pub fn as_prior(&self) -> Prior {
@@ -224,8 +237,12 @@ pub struct StationReport {
     pub station_m: f64,
     /// Differential twist theta_rung - theta_1 (deg); null when invalid.
     pub differential_twist_deg: Option<f64>,
-    /// Its standard error (deg); null when invalid.
+    /// Its standard error from the noise (deg); null when invalid.
     pub sigma_deg: Option<f64>,
+    /// The model's share (deg; `measure::systematic`); null when invalid.
+    pub systematic_sigma_deg: Option<f64>,
+    /// Both in root sum square (deg); null when invalid.
+    pub total_sigma_deg: Option<f64>,
     /// Whether it was measured.
     pub valid: bool,
     /// Why not.
@@ -235,6 +252,7 @@ pub struct StationReport {
 impl StationReport {
     /// The report of one station's result.
     pub fn new(rung: usize, station_m: f64, result: &MeasureResult) -> Self {
+        let ok = result.as_ref().ok();
         Self {
             rung,
             station_m,
@@ -243,6 +261,8 @@ impl StationReport {
                 .ok()
                 .map(|m| m.differential_twist_rad.to_degrees()),
             sigma_deg: result.as_ref().ok().map(|m| m.sigma_rad.to_degrees()),
+            systematic_sigma_deg: ok.map(|m| m.systematic_sigma_rad.to_degrees()),
+            total_sigma_deg: ok.map(|m| m.total_sigma_rad().to_degrees()),
             valid: result.is_ok(),
             reason: result.as_ref().err().map(|r| r.reason.to_string()),
         }
@@ -256,8 +276,14 @@ pub struct MeasureReport {
     pub valid: bool,
     /// The differential twist (deg); null when invalid.
     pub differential_twist_deg: Option<f64>,
-    /// Its standard error (deg); null when invalid.
+    /// Its standard error from the sensor's noise (deg); null when invalid.
     pub sigma_deg: Option<f64>,
+    /// The model's share of the error (deg): the mount's and the lens's uncertainty and the
+    /// pixel model (`measure::systematic`); null when invalid.
+    pub systematic_sigma_deg: Option<f64>,
+    /// Both in root sum square (deg): the error to expect on a real camera's frame; null when
+    /// invalid.
+    pub total_sigma_deg: Option<f64>,
     /// Span position of the station (m).
     pub station_m: f64,
     /// The truth file's differential twist (deg), when one was given.
@@ -292,6 +318,14 @@ impl MeasureReport {
             valid: result.is_ok(),
             differential_twist_deg: deg,
             sigma_deg: result.as_ref().ok().map(|m| m.sigma_rad.to_degrees()),
+            systematic_sigma_deg: result
+                .as_ref()
+                .ok()
+                .map(|m| m.systematic_sigma_rad.to_degrees()),
+            total_sigma_deg: result
+                .as_ref()
+                .ok()
+                .map(|m| m.total_sigma_rad().to_degrees()),
             station_m,
             true_differential_twist_deg: true_deg,
             error_deg: deg.zip(true_deg).map(|(a, b)| a - b),
@@ -305,24 +339,109 @@ impl MeasureReport {
     pub fn to_text(&self, result: &MeasureResult) -> String {
         let mut out = match result {
             Ok(m) => format!(
-                "differential twist at {:.2} m: {:.4} +/- {:.4} deg ({} edge points, residual {:.3} px, contrast {:.0} DN{})\n",
+                "differential twist at {:.2} m: {:.4} +/- {:.4} deg from the noise ({} edge points, residual {:.3} px, contrast {:.0} DN{})\n\
+                 model share +/- {:.4} deg (mount and lens {:.4}, pixel model {:.4}): total +/- {:.4} deg\n",
                 self.station_m,
                 m.differential_twist_rad.to_degrees(),
                 m.sigma_rad.to_degrees(),
                 m.quality.edge_points,
                 m.quality.fit_residual_px,
                 m.quality.contrast_dn,
-                if m.quality.fallback_used { ", after a full search" } else { "" }
+                if m.quality.fallback_used { ", after a full search" } else { "" },
+                m.systematic_sigma_rad.to_degrees(),
+                m.systematic.mount_rad.to_degrees(),
+                m.systematic.pixel_model_rad.to_degrees(),
+                m.total_sigma_rad().to_degrees(),
             ),
             Err(r) => format!("invalid: {}\n", r.reason),
         };
         if let (Some(t), Some(e)) = (self.true_differential_twist_deg, self.error_deg) {
             let z = result
                 .as_ref()
-                .map(|m| format!(" ({:+.1} sigma)", e / m.sigma_rad.to_degrees()))
+                .map(|m| {
+                    format!(
+                        " ({:+.1} noise sigma, {:+.1} total sigma)",
+                        e / m.sigma_rad.to_degrees(),
+                        e / m.total_sigma_rad().to_degrees()
+                    )
+                })
                 .unwrap_or_default();
             out += &format!("truth {t:.4} deg, error {e:+.4} deg{z}\n");
         }
         out
     }
+}
+
+/// The model's share of the error, by part (rad, one standard deviation each).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Systematic {
+    /// The mount's and the lens's share: roll, yaw, tilt and the principal point.
+    pub mount_rad: f64,
+    /// The measurement's pixel model (the locking correction's uncertainty).
+    pub pixel_model_rad: f64,
+    /// The twist's sensitivity to the mount and the lens on this frame (the budget per unit).
+    pub mount: MountSensitivity,
+}
+
+impl Systematic {
+    /// What a frame whose shares could not be formed reports: not a number.
+    pub const UNKNOWN: Self = Self {
+        mount_rad: f64::NAN,
+        pixel_model_rad: f64::NAN,
+        mount: MountSensitivity {
+            per_roll: f64::NAN,
+            per_yaw: f64::NAN,
+            per_tilt: f64::NAN,
+            per_cx_px: f64::NAN,
+            per_cy_px: f64::NAN,
+        },
+    };
+
+    /// The parts in root sum square (rad).
+    pub fn total_rad(&self) -> f64 {
+        self.mount_rad.hypot(self.pixel_model_rad)
+    }
+}
+
+/// What is known of the mount and the lens's principal point: one standard deviation of each,
+/// independent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MountUncertainty {
+    /// Roll about the optical axis (rad).
+    pub roll_rad: f64,
+    /// Yaw about the camera's vertical axis (rad).
+    pub yaw_rad: f64,
+    /// Tilt of the optical axis toward the blade (rad).
+    pub tilt_rad: f64,
+    /// The principal point, along each image axis (px).
+    pub principal_point_px: f64,
+}
+
+impl Default for MountUncertainty {
+    /// Nothing known beyond the camera file (every share zero).
+    fn default() -> Self {
+        Self {
+            roll_rad: 0.0,
+            yaw_rad: 0.0,
+            tilt_rad: 0.0,
+            principal_point_px: 0.0,
+        }
+    }
+}
+
+/// The measurement's error for each mount and lens parameter by which the real camera differs
+/// from the model, on one frame's points (the same convention as docs/validation.md's budget: a
+/// camera yawed by +1 arcsec reads about +0.022 deg).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct MountSensitivity {
+    /// rad of twist error per rad of roll.
+    pub per_roll: f64,
+    /// rad of twist error per rad of yaw.
+    pub per_yaw: f64,
+    /// rad of twist error per rad of tilt.
+    pub per_tilt: f64,
+    /// rad of twist error per px of the principal point's x.
+    pub per_cx_px: f64,
+    /// rad of twist error per px of the principal point's y.
+    pub per_cy_px: f64,
 }

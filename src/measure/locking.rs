@@ -34,10 +34,22 @@ impl Measurer {
         influence: &[f64],
         blur_px: f64,
     ) -> Option<f64> {
+        self.locking_correction_for(edges, influence, blur_px, PixelModel::Box)
+    }
+
+    /// [`Measurer::locking_correction`] for pixels of the given model.
+    pub(super) fn locking_correction_for(
+        &self,
+        edges: &[SampledEdge<'_>; 2],
+        influence: &[f64],
+        blur_px: f64,
+        pixel: PixelModel,
+    ) -> Option<f64> {
         if influence.len() != edges[0].points.len() + edges[1].points.len() {
             return None;
         }
-        let lens = lens_for_blur(self.config.profile_half_px, blur_px)?;
+        let footprint = pixel.footprint();
+        let lens = lens_for_blur_with(self.config.profile_half_px, blur_px, footprint)?;
         let mut shares = influence.iter();
         let mut correction = 0.0;
         for edge in edges {
@@ -47,7 +59,7 @@ impl Measurer {
             let (first, last) = (edge.points.first()?, edge.points.last()?);
             let run = last - first;
             let side = Vector2::new(-run.y, run.x).dot(&edge.normal).signum();
-            let step = StepTable::new(edge.normal, lens);
+            let step = StepTable::new(edge.normal * footprint, lens);
             for p in edge.points {
                 let influence = *shares.next()?;
                 let bias = self.point_bias(edge.origin, edge.normal, p, &step)?;
@@ -95,6 +107,28 @@ impl Measurer {
         }
         let offset = gaussian_peak(&grad, |i| grad[i].ln(), H + 1, H)?;
         Some(start + PROFILE_STEP_PX * ((H + 1) as f64 + offset) - along)
+    }
+}
+
+/// What a pixel integrates: the measurement's model is a box (the pixel's square, as the
+/// renderer's exact coverage); a point (all the blur in a Gaussian response: a path tracer's
+/// Gaussian-like reconstruction filter, a sensor's charge diffusion) is the other end of what a
+/// pixel can be, which `measure::systematic` compares it with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PixelModel {
+    /// The pixel's square.
+    Box,
+    /// A point: the response is the Gaussian alone.
+    Point,
+}
+
+impl PixelModel {
+    /// The pixel's side (px) in [`pixel_fraction`]'s footprint.
+    fn footprint(self) -> f64 {
+        match self {
+            Self::Box => 1.0,
+            Self::Point => 0.0,
+        }
     }
 }
 
@@ -158,6 +192,10 @@ impl StepTable {
 /// wide (a trapezoid). In closed form through the second antiderivative of `Q`.
 pub fn pixel_fraction(d: f64, footprint_x: f64, footprint_y: f64, sigma: f64) -> f64 {
     let (a, b) = (footprint_x.max(footprint_y), footprint_x.min(footprint_y));
+    if a < 1e-9 {
+        // A point pixel: the blurred step itself.
+        return normal_parts(d / sigma).0;
+    }
     if b < 1e-6 {
         // One box: the edge runs along the pixel grid.
         return (antiderivative(d + 0.5 * a, sigma) - antiderivative(d - 0.5 * a, sigma)) / a;
@@ -197,6 +235,12 @@ fn second_antiderivative(x: f64, sigma: f64) -> f64 {
 /// width / 1.349, `Quality::blur_sigma_px`): bisection over 0.05-3 px to 5e-5 px. None when the blur is not
 /// finite or no lens in the range gives it.
 pub fn lens_for_blur(half_px: f64, blur_px: f64) -> Option<f64> {
+    lens_for_blur_with(half_px, blur_px, 1.0)
+}
+
+/// [`lens_for_blur`] for square pixels of side `footprint` px (0: a point pixel, where the lens
+/// alone gives the blur).
+pub fn lens_for_blur_with(half_px: f64, blur_px: f64, footprint: f64) -> Option<f64> {
     if !blur_px.is_finite() {
         return None;
     }
@@ -207,7 +251,7 @@ pub fn lens_for_blur(half_px: f64, blur_px: f64) -> Option<f64> {
     let pixels = (half_px * 2.0).ceil() as usize + 3;
     let width = |lens: f64| {
         let values: Vec<f64> = (0..pixels)
-            .map(|k| pixel_fraction(first + k as f64 - edge, 1.0, 0.0, lens))
+            .map(|k| pixel_fraction(first + k as f64 - edge, footprint, 0.0, lens))
             .collect();
         let profile: Vec<f64> = (0..n)
             .map(|i| {

@@ -61,6 +61,7 @@ pub mod occlusion;
 mod scallop;
 pub mod search;
 pub mod sigma;
+pub mod systematic;
 // The pipeline that runs the stages in order, and the windowed measurement built on it.
 pub mod pipeline;
 pub mod window;

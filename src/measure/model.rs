@@ -6,6 +6,7 @@
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
+use super::estimate::MountUncertainty;
 use super::estimate::Prior;
 use super::types::{Edge, Params, SigmaMethod, MAX_SCALLOP_Z, PRESSURE_SCALE};
 use crate::camera::{BladeProjector, MountedCamera};
@@ -50,6 +51,11 @@ pub struct MeasureConfig {
     /// Take the edge locator's predicted pixel-phase bias out of the twist (`measure::locking`,
     /// ~0.35 ms a frame): on by default, off for the closed loop's measurer.
     pub correct_locking: bool,
+    /// Form the model's share of the error (`measure::systematic`): on by default, off for the
+    /// closed loop's measurer (its filter estimates a mount's bias as a state).
+    pub systematic: bool,
+    /// What is known of the mount and the principal point, for the model's share.
+    pub mount_uncertainty: MountUncertainty,
 }
 
 impl Default for MeasureConfig {
@@ -69,6 +75,8 @@ impl Default for MeasureConfig {
             sensor: crate::render::Scene::thesis(1023).sensor,
             sigma: SigmaMethod::FromPixels,
             correct_locking: true,
+            systematic: true,
+            mount_uncertainty: MountUncertainty::default(),
         }
     }
 }

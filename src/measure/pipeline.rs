@@ -45,7 +45,8 @@ use nalgebra::Point2;
 
 use super::edges::{reject_outliers, EdgeLine, EdgePoints};
 use super::estimate::{
-    InvalidReason, MeasureResult, Prior, Quality, Rejection, StationReport, TwistMeasurement,
+    InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,
+    TwistMeasurement,
 };
 use super::fit::RobustFit;
 use super::lm::LmResult;
@@ -69,6 +70,21 @@ impl Measurer {
                 StationReport::new(rung, span_m, &at.measure(frame, None))
             })
             .collect()
+    }
+
+    /// `measure --json`'s report of a frame measured with no prior, against the true twist (rad)
+    /// when known, with every station of `stations` when given (`--all-stations`), and the
+    /// measurement itself: what the CLI prints and the Python module returns.
+    pub fn report(
+        &self,
+        frame: &Frame,
+        true_twist_rad: Option<f64>,
+        stations: Option<&[(usize, f64)]>,
+    ) -> (MeasureResult, MeasureReport) {
+        let result = self.measure(frame, None);
+        let mut report = MeasureReport::new(&result, self.station_m, true_twist_rad);
+        report.stations = stations.map(|s| self.measure_stations(frame, s));
+        (result, report)
     }
 
     /// Measure a frame. `prior` is the last valid estimate (None: the defaults).
@@ -340,10 +356,12 @@ impl Measurer {
             normal: line.normal,
         };
         let edges = [sampled(&le[..], &lines[0]), sampled(&te[..], &lines[1])];
-        let (sigma, locking) = self.sigma_and_locking(frame, &edges, &fit, quality.blur_sigma_px);
+        let shares = self.sigma_and_locking(frame, &edges, &fit, &spans, quality.blur_sigma_px);
         Ok(TwistMeasurement {
-            differential_twist_rad: params.theta + locking,
-            sigma_rad: sigma,
+            differential_twist_rad: params.theta + shares.locking,
+            sigma_rad: shares.sigma,
+            systematic_sigma_rad: shares.systematic.total_rad(),
+            systematic: shares.systematic,
             twist_gradient_rad_per_m: params.gradient,
             twist_curvature_rad_per_m2: params.curvature,
             twist_third_derivative_rad_per_m3: params.third,

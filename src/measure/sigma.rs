@@ -17,6 +17,7 @@
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
 use super::edges::{peak_window, PEAK_HALF_SAMPLES};
+use super::estimate::Systematic;
 use super::lm::LmResult;
 use super::model::Measurer;
 use super::sample::{inside_frame, sample_profile};
@@ -74,8 +75,18 @@ impl PeakSamples {
     }
 }
 
+/// The twist's uncertainty and correction from one set of the points' shares.
+pub(super) struct Shares {
+    /// The noise's standard error (rad).
+    pub(super) sigma: f64,
+    /// The change that removes the locator's phase bias (rad).
+    pub(super) locking: f64,
+    /// The model's share (rad), zero when the config leaves it out.
+    pub(super) systematic: Systematic,
+}
+
 impl Measurer {
-    /// The twist's standard error (rad) and the change (rad) that takes the locator's pixel-phase
+    /// The twist's standard error (rad), its model share and the change (rad) that takes the locator's pixel-phase
     /// bias out of it, as the config asks: the sigma propagated from the pixels' noise
     /// ([`SigmaMethod::FromPixels`]) or the textbook covariance from the residuals' scatter (asked
     /// for, or where the propagation cannot be formed); the correction from `measure::locking`,
@@ -85,11 +96,13 @@ impl Measurer {
         frame: &Frame,
         edges: &[SampledEdge<'_>; 2],
         fit: &LmResult<Params>,
+        spans: &[Vec<f64>; 2],
         blur_px: f64,
-    ) -> (f64, f64) {
+    ) -> Shares {
         let from_pixels = self.config.sigma == SigmaMethod::FromPixels;
         let correct = self.config.correct_locking;
-        let influence = (from_pixels || correct)
+        let systematic = self.config.systematic;
+        let influence = (from_pixels || correct || systematic)
             .then(|| twist_influence(fit))
             .flatten();
         let propagated = influence
@@ -103,9 +116,20 @@ impl Measurer {
         let locking = influence
             .as_deref()
             .filter(|_| correct)
-            .and_then(|u| self.locking_correction(edges, u, blur_px))
-            .unwrap_or(0.0);
-        (sigma, locking)
+            .and_then(|u| self.locking_correction(edges, u, blur_px));
+        let systematic = influence
+            .as_deref()
+            .filter(|_| systematic)
+            .map_or(Some(Systematic::default()), |u| {
+                self.systematic(edges, fit, spans, u, blur_px, locking)
+            })
+            .unwrap_or(Systematic::UNKNOWN);
+        let locking = locking.unwrap_or(0.0);
+        Shares {
+            sigma,
+            locking,
+            systematic,
+        }
     }
 
     /// The standard error (rad) of the fit's twist from the pixels' noise, for the points of

@@ -28,6 +28,7 @@
 //! rendered in full; the rest of the frame is sky, drawn from a table.
 
 pub mod encoding;
+pub mod filtered;
 pub mod frame;
 pub mod noise;
 mod pattern;

@@ -19,6 +19,7 @@ use crate::control::lqg::{self, LqgError, LqgWeights};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
+use crate::measure::systematic::MountUncertainty;
 use crate::measure::{Measurer, SigmaMethod};
 use crate::render::noise::SensorNoise;
 use crate::render::scene::{ColorFilter, FixedPattern};
@@ -170,6 +171,13 @@ impl Scenario {
         m.config.edge_scallop_m = self.render.edge_scallop_m;
         m.config.rung_spacing_m = self.blade.span_m / self.blade.elements as f64;
         m.config.sensor = self.scene(m.max_dn, true).sensor;
+        let c = &self.camera;
+        m.config.mount_uncertainty = MountUncertainty {
+            roll_rad: c.roll_sigma_deg.to_radians(),
+            yaw_rad: c.yaw_sigma_deg.to_radians(),
+            tilt_rad: c.tilt_sigma_deg.to_radians(),
+            principal_point_px: c.principal_point_sigma_px,
+        };
         m
     }
 
@@ -185,6 +193,7 @@ impl Scenario {
         let mut m = self.measurer()?;
         m.config.sigma = SigmaMethod::FromResiduals;
         m.config.correct_locking = false;
+        m.config.systematic = false;
         Ok(m)
     }
 

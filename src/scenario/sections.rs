@@ -243,6 +243,30 @@ pub struct CameraSection {
     /// a yaw of atan(d / fx) to first order.
     #[serde(default)]
     pub yaw_deg: f64,
+    /// What is known of the roll (deg, one standard deviation): the measurement's model share
+    /// (`systematic_sigma_deg`) counts it. `heliotwist calibrate` writes its own.
+    #[serde(default = "uncalibrated_mount_sigma_deg")]
+    pub roll_sigma_deg: f64,
+    /// What is known of the yaw (deg, one standard deviation).
+    #[serde(default = "uncalibrated_mount_sigma_deg")]
+    pub yaw_sigma_deg: f64,
+    /// What is known of the tilt (deg, one standard deviation).
+    #[serde(default = "uncalibrated_mount_sigma_deg")]
+    pub tilt_sigma_deg: f64,
+    /// What is known of the lens's principal point (px, one standard deviation, each axis); after
+    /// a mount calibration 0 (the fitted yaw and tilt absorb it).
+    #[serde(default = "uncalibrated_principal_point_sigma_px")]
+    pub principal_point_sigma_px: f64,
+}
+
+/// An uncalibrated mount's angles: aligned to 0.01 deg (36 arcsec), one standard deviation.
+pub fn uncalibrated_mount_sigma_deg() -> f64 {
+    0.01
+}
+
+/// A lens calibrated as people calibrate lenses: its principal point to 1 px.
+pub fn uncalibrated_principal_point_sigma_px() -> f64 {
+    1.0
 }
 
 /// `[render]`: the radiometric scene and the sensor model of synthetic frames.
@@ -524,6 +548,10 @@ impl Default for CameraSection {
             tilt_deg: -2.35,
             roll_deg: 0.0,
             yaw_deg: 0.0,
+            roll_sigma_deg: uncalibrated_mount_sigma_deg(),
+            yaw_sigma_deg: uncalibrated_mount_sigma_deg(),
+            tilt_sigma_deg: uncalibrated_mount_sigma_deg(),
+            principal_point_sigma_px: uncalibrated_principal_point_sigma_px(),
         }
     }
 }

@@ -336,6 +336,17 @@ impl Scenario {
         }
         check_range("camera.roll_deg", self.camera.roll_deg, -10.0, 10.0, "deg")?;
         check_range("camera.yaw_deg", self.camera.yaw_deg, -10.0, 10.0, "deg")?;
+        let c = &self.camera;
+        check_range("camera.roll_sigma_deg", c.roll_sigma_deg, 0.0, 10.0, "deg")?;
+        check_range("camera.yaw_sigma_deg", c.yaw_sigma_deg, 0.0, 10.0, "deg")?;
+        check_range("camera.tilt_sigma_deg", c.tilt_sigma_deg, 0.0, 10.0, "deg")?;
+        check_range(
+            "camera.principal_point_sigma_px",
+            c.principal_point_sigma_px,
+            0.0,
+            100.0,
+            "px",
+        )?;
         let g = &self.geometry;
         if g.elements < 1 || g.elements > hi {
             return Err(InvalidValue::new(

@@ -104,11 +104,25 @@ impl Args {
             return Err(UsageError("no frame to calibrate from".into()).into());
         };
         if let Some(path) = &self.out {
+            // What is known of each angle after the fit: its sigma, or the scenario's own where
+            // it was held; the principal point is absorbed by the yaw and the tilt when both are
+            // fitted.
+            let c = &s.camera;
+            let known =
+                |p: &str, fitted: f64, scenario: f64| if held(p) { scenario } else { fitted };
+            let principal_point = if held("yaw") || held("tilt") {
+                c.principal_point_sigma_px
+            } else {
+                0.0
+            };
             let text = format!(
                 "# Written by `heliotwist calibrate` from {} frame(s) of a reference blade ({} deg {:?}):\n\
                  # the camera's mount, roll {:.5} +/- {:.5}, yaw {:.5} +/- {:.5}, tilt {:.5} +/- {:.5} deg.\n\
-                 # Pass with --config (other keys keep their defaults).\n\
-                 [camera]\nroll_deg = {:.7}\nyaw_deg = {:.7}\ntilt_deg = {:.7}\n",
+                 # Pass with --config (other keys keep their defaults). The sigmas feed the\n\
+                 # measurement's systematic_sigma_deg; the principal point is absorbed by the yaw and the tilt.\n\
+                 [camera]\nroll_deg = {:.7}\nyaw_deg = {:.7}\ntilt_deg = {:.7}\n\
+                 roll_sigma_deg = {:.3e}\nyaw_sigma_deg = {:.3e}\ntilt_sigma_deg = {:.3e}\n\
+                 principal_point_sigma_px = {:?}\n",
                 frames.len(),
                 self.reference_twist_deg,
                 self.reference_profile,
@@ -120,7 +134,11 @@ impl Args {
                 tilt.sigma_deg,
                 roll.value_deg,
                 yaw.value_deg,
-                tilt.value_deg
+                tilt.value_deg,
+                known("roll", roll.sigma_deg, c.roll_sigma_deg),
+                known("yaw", yaw.sigma_deg, c.yaw_sigma_deg),
+                known("tilt", tilt.sigma_deg, c.tilt_sigma_deg),
+                principal_point,
             );
             std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         }

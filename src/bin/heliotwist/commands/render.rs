@@ -3,9 +3,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
-use heliotwist::experiment::frame::{render_scenario_frame, TwistSource};
+use heliotwist::experiment::frame::{render_scenario_frame_with, TwistSource};
 use heliotwist::geometry::TwistProfile;
 use heliotwist::render::encoding::FrameEncoding;
+use heliotwist::render::filtered::PixelFilter;
 use heliotwist::render::render_calibration_frame;
 use heliotwist::render::truth::{write_encoded_frame, write_encoded_image, Encoded};
 
@@ -48,6 +49,15 @@ pub struct Args {
     /// the fixed pattern (`[render] prnu_percent`, `hot_pixels`); no truth file.
     #[arg(long, value_name = "DN", conflicts_with = "state")]
     flat_dn: Option<f64>,
+    /// Make the frame as a path tracer would instead: the blade on a grid of sub-pixels, blurred
+    /// there by the PSF, each pixel reconstructed by this filter (box, blackman-harris: 1.5 px
+    /// wide, mitchell: B = C = 1/3 over 2 px, gaussian: sigma 0.5 px over 1.5 px). A frame the
+    /// measurement's pixel model did not assume, for checking its sigma (no stars, no fixed pattern).
+    #[arg(long, value_parser = super::named::<PixelFilter>(), conflicts_with_all = ["dark", "flat_dn"])]
+    pixel_filter: Option<PixelFilter>,
+    /// Sub-pixels per pixel side for --pixel-filter (1 to 16).
+    #[arg(long, value_name = "N", default_value_t = 4, requires = "pixel_filter")]
+    supersample: usize,
     /// Also write an 8-bit preview PNG.
     #[arg(long, value_name = "FILE.png")]
     preview: Option<PathBuf>,
@@ -123,9 +133,15 @@ impl Args {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let rendered =
-            render_scenario_frame(&scenario, &source, self.seed, !self.no_noise, &image_name)
-                .map_err(|e| UsageError(e.to_string()))?;
+        let rendered = render_scenario_frame_with(
+            &scenario,
+            &source,
+            self.seed,
+            !self.no_noise,
+            &image_name,
+            self.pixel_filter.map(|f| (f, self.supersample)),
+        )
+        .map_err(|e| UsageError(e.to_string()))?;
         let encoded = encoded(rendered.scene.sensor.max_dn);
         write_encoded_frame(&rendered.frame, &rendered.truth, out, &truth_path, &encoded)
             .map_err(|e| UsageError(e.to_string()))?;
