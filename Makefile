@@ -5,7 +5,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: setup demo test lint bench doc slurm-test
+.PHONY: setup demo test lint bench doc slurm-test python python-test
 
 setup:
 	@bash scripts/setup.sh
@@ -19,10 +19,25 @@ demo: setup
 
 lint: setup
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
 test: lint
 	$(CARGO) test --release
+	$(MAKE) python-test
+
+# The Python package (python/): a virtual environment in $(VENV) with maturin, numpy and pytest from
+# the package index, and the extension module built into it from the same crate, profile and
+# target/ as everything else (the wheel adds the PyO3 glue, not a second build of the world).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+
+python: setup
+	@test -x $(PY) || python3 -m venv $(VENV) || { apt-get install -y python3-venv && python3 -m venv $(VENV); }
+	$(PY) -m pip install -q "maturin[patchelf]>=1.5,<2" "numpy>=1.21" pytest pillow
+	cd python && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --release --quiet
+
+python-test: python
+	$(PY) -m pytest -q python/tests
 
 bench: setup
 	$(CARGO) bench

@@ -34,6 +34,14 @@ fn measure(c: &mut Criterion) {
     c.bench_function("measure_without_prior_search", |b| {
         b.iter(|| black_box(m.measure(&frame, None)))
     });
+    // What `measure --json` and the Python module's `measure` do after reading the frame: the
+    // measurement and its report as JSON text (python/: the same call, plus the frame's copy).
+    c.bench_function("measure_report_json", |b| {
+        b.iter(|| {
+            let (_, report) = m.report(&frame, None, None);
+            black_box(serde_json::to_string(&report).expect("JSON"))
+        })
+    });
 }
 
 criterion_group!(benches, measure);

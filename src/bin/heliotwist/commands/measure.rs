@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use heliotwist::measure::mosaic::{to_mono, MosaicMethod};
-use heliotwist::measure::{read_camera_frame, MeasureReport};
+use heliotwist::measure::read_camera_frame;
 use heliotwist::render::truth::FrameTruth;
 use heliotwist::viz::rerun_adapter::Recorder;
 
@@ -87,23 +87,20 @@ impl Args {
             }
             None => None,
         };
-        let result = measurer.measure(&frame, None);
+        let stations = scenario.rung_stations();
+        let (result, report) = measurer.report(
+            &frame,
+            truth
+                .as_ref()
+                .map(|t| t.station.true_differential_twist_rad),
+            self.all_stations.then_some(&stations[..]),
+        );
         if let Some(path) = &self.rrd {
             let rec = Recorder::to_file(path)?;
             rec.log_camera(&measurer.camera)?;
             rec.log_frame(0.0, &frame, measurer.max_dn)?;
             rec.log_estimate(0.0, &result, truth.as_ref().map(|t| &t.station.edges))?;
             rec.finish()?;
-        }
-        let mut report = MeasureReport::new(
-            &result,
-            measurer.station_m,
-            truth
-                .as_ref()
-                .map(|t| t.station.true_differential_twist_rad),
-        );
-        if self.all_stations {
-            report.stations = Some(measurer.measure_stations(&frame, &scenario.rung_stations()));
         }
         if self.json.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
