@@ -8,11 +8,13 @@
 //! `RuntimeError`.
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 use heliotwist::analysis::loops::{export_state_space, ExportKind};
 use heliotwist::experiment::frame::{render_scenario_frame_with, TwistSource};
 use heliotwist::experiment::simulate::{simulate, SensorChoice};
 use heliotwist::geometry::TwistProfile;
+use heliotwist::measure::Measurer;
 use heliotwist::render::encoding::from_8bit;
 use heliotwist::render::filtered::PixelFilter;
 use heliotwist::render::Frame;
@@ -25,6 +27,10 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString};
+
+/// The module's Rust allocations (python/Cargo.toml says why).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// A library error as the Python exception its kind calls for.
 fn raise(kind: ErrorKind, message: impl ToString) -> PyErr {
@@ -48,6 +54,28 @@ fn word<T: Named>(argument: &str, value: &str) -> PyResult<T> {
 #[derive(Clone)]
 struct PyScenario {
     inner: Scenario,
+    /// Its measurement pipeline, made at the first `measure` (the camera file read once) and
+    /// dropped when a value changes.
+    measurer: OnceLock<Measurer>,
+}
+
+impl From<Scenario> for PyScenario {
+    fn from(inner: Scenario) -> Self {
+        Self {
+            inner,
+            measurer: OnceLock::new(),
+        }
+    }
+}
+
+impl PyScenario {
+    fn measurer(&self) -> PyResult<&Measurer> {
+        if let Some(m) = self.measurer.get() {
+            return Ok(m);
+        }
+        let m = self.inner.measurer().map_err(|e| raise(e.kind(), e))?;
+        Ok(self.measurer.get_or_init(|| m))
+    }
 }
 
 /// A TOML value as a Python object.
@@ -159,16 +187,14 @@ impl PyScenario {
     /// The thesis's scenario (every key at its default).
     #[staticmethod]
     fn default() -> Self {
-        Self {
-            inner: Scenario::default(),
-        }
+        Scenario::default().into()
     }
 
     /// Read, parse and validate a scenario file (TOML); paths inside it resolve against its folder.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         Scenario::load(&path)
-            .map(|inner| Self { inner })
+            .map(Self::from)
             .map_err(|e| raise(e.kind(), e))
     }
 
@@ -176,7 +202,7 @@ impl PyScenario {
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
         Scenario::from_toml_str(text)
-            .map(|inner| Self { inner })
+            .map(Self::from)
             .map_err(|e| raise(e.kind(), e))
     }
 
@@ -243,7 +269,7 @@ impl PyScenario {
         let text = toml::to_string(&tree).map_err(|e| user(format!("{key}: {e}")))?;
         let mut parsed = Scenario::from_toml_str(&text).map_err(|e| raise(e.kind(), e))?;
         parsed.base_dir = self.inner.base_dir.clone();
-        self.inner = parsed;
+        *self = parsed.into();
         Ok(())
     }
 
@@ -357,21 +383,21 @@ fn frame_of(frame: &Bound<'_, PyAny>, max_dn: u16) -> PyResult<Frame> {
 fn measure(
     py: Python<'_>,
     frame: &Bound<'_, PyAny>,
-    scenario: Option<PyScenario>,
+    scenario: Option<PyRef<'_, PyScenario>>,
     all_stations: bool,
     true_twist_rad: Option<f64>,
 ) -> PyResult<String> {
-    let s = scenario_or_default(scenario.as_ref());
-    let measurer = s.measurer().map_err(|e| raise(e.kind(), e))?;
+    static DEFAULT: OnceLock<PyScenario> = OnceLock::new();
+    let s: &PyScenario = match &scenario {
+        Some(s) => s,
+        None => DEFAULT.get_or_init(PyScenario::default),
+    };
+    let measurer = s.measurer()?;
     let frame = frame_of(frame, measurer.max_dn)?;
-    let stations = s.rung_stations();
+    let stations = all_stations.then(|| s.inner.rung_stations());
     let report = py.detach(|| {
         measurer
-            .report(
-                &frame,
-                true_twist_rad,
-                all_stations.then_some(&stations[..]),
-            )
+            .report(&frame, true_twist_rad, stations.as_deref())
             .1
     });
     serde_json::to_string(&report).map_err(|e| PyRuntimeError::new_err(e.to_string()))
