@@ -27,16 +27,20 @@ test: lint
 
 # The Python package (python/): a virtual environment in $(VENV) with maturin, numpy and pytest from
 # the package index, and the extension module built into it from the same crate, profile and
-# target/ as everything else (the wheel adds the PyO3 glue, not a second build of the world).
+# target/ as everything else (its first build compiles PyO3 and the library once more for the
+# module's features, about 6 minutes here; later builds about 20 s: docs/performance.md).
 VENV ?= .venv
 PY := $(VENV)/bin/python
 
 python: setup
-	@test -x $(PY) || python3 -m venv $(VENV) || { apt-get install -y python3-venv && python3 -m venv $(VENV); }
+	@$(PY) -m pip --version >/dev/null 2>&1 || { rm -rf $(VENV); python3 -m venv $(VENV) 2>/dev/null; } || \
+		{ apt-get update -qq && apt-get install -y -qq python3 python3-venv && rm -rf $(VENV) && python3 -m venv $(VENV); }
 	$(PY) -m pip install -q "maturin[patchelf]>=1.5,<2" "numpy>=1.21" pytest pillow
 	cd python && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --release --quiet
 
+# The tests compare the module with the CLI, so the binary is built first.
 python-test: python
+	$(CARGO) build --release --bin heliotwist
 	$(PY) -m pytest -q python/tests
 
 bench: setup
