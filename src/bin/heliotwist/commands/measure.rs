@@ -107,9 +107,9 @@ impl Args {
         } else {
             print!("{}", report.to_text(&result));
             for s in report.stations.iter().flatten() {
-                match (s.differential_twist_deg, s.sigma_deg) {
-                    (Some(d), Some(sd)) => println!(
-                        "  rung {:>3} at {:>7.2} m: {d:>9.4} +/- {sd:.4} deg",
+                match (s.differential_twist_deg, s.sigma_deg, s.total_sigma_deg) {
+                    (Some(d), Some(sd), Some(total)) => println!(
+                        "  rung {:>3} at {:>7.2} m: {d:>9.4} +/- {sd:.4} deg (total +/- {total:.4})",
                         s.rung, s.station_m
                     ),
                     _ => println!(
