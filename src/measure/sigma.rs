@@ -86,8 +86,8 @@ pub(super) struct Shares {
 }
 
 impl Measurer {
-    /// The twist's standard error (rad), its model share and the change (rad) that takes the locator's pixel-phase
-    /// bias out of it, as the config asks: the sigma propagated from the pixels' noise
+    /// The twist's standard error (rad), its model share and the change (rad) that takes the
+    /// locator's pixel-phase bias out of it, as the config asks: the sigma propagated from the pixels' noise
     /// ([`SigmaMethod::FromPixels`]) or the textbook covariance from the residuals' scatter (asked
     /// for, or where the propagation cannot be formed); the correction from `measure::locking`,
     /// or none. Both from the points' shares of the twist, computed once.

@@ -13,9 +13,11 @@
 //!   `heliotwist calibrate` writes the mount's from its covariance).
 //! * **The pixel model.** The edge locator's phase-bias correction ([`super::locking`]) assumes a
 //!   box pixel under a Gaussian lens. A camera's pixel is not a box (its microlenses, its
-//!   charge diffusion; a path tracer's frames have a reconstruction filter instead), so the
-//!   correction is known only to its order: its share is the correction's own size times
-//!   [`PIXEL_MODEL_FRACTION`], with a floor per point for the phase bias's residual.
+//!   charge diffusion; a path tracer's frames have a reconstruction filter instead): its share
+//!   is the difference between that correction and the one made with a point pixel (the whole
+//!   measured blur in a Gaussian response, [`super::locking::PixelModel::Point`]), the two ends of
+//!   what a pixel can be. At the scenario's 0.5 px lens they agree to 1e-4 deg; on an edge as
+//!   sharp as a Blackman-Harris filter without a lens they part by 0.001-0.004 deg.
 //!
 //! The shares are independent and add in root sum square.
 
