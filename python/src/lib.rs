@@ -10,7 +10,7 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use heliotwist::analysis::loops::{export_state_space, ExportKind};
+use heliotwist::analysis::loops::{export_continuous, ExportKind};
 use heliotwist::experiment::frame::{render_scenario_frame_with, TwistSource};
 use heliotwist::experiment::simulate::{simulate, SensorChoice};
 use heliotwist::geometry::TwistProfile;
@@ -494,22 +494,7 @@ fn export_state_space_of<'py>(
 )> {
     let s = scenario_or_default(scenario.as_ref());
     let kind: ExportKind = word("loop", loop_kind)?;
-    let system = s.closed_loop();
-    let sampled = system.law.frame().is_some();
-    match kind {
-        ExportKind::Frame => {
-            return Err(user(
-                "loop = \"frame\": a frame law is sampled; its matrices are export-state-space --loop frame's JSON, not (A, B, C, D)",
-            ))
-        }
-        ExportKind::Outer if sampled => {
-            return Err(user(
-                "loop = \"outer\": controller.kind = \"frame-lqg\" is sampled at the camera's frames; its loop has no continuous matrix",
-            ))
-        }
-        _ => {}
-    }
-    let e = export_state_space(&system, kind);
+    let e = export_continuous(&s.closed_loop(), kind).map_err(user)?;
     let matrix = |m: &Vec<Vec<f64>>| {
         let (r, c) = (m.len(), m.first().map_or(0, Vec::len));
         let flat: Vec<f64> = m.iter().flatten().copied().collect();

@@ -17,6 +17,7 @@ use serde::Serialize;
 
 use crate::control::law::OuterLaw;
 use crate::sim::ClosedLoop;
+use crate::validate::InvalidValue;
 
 /// Which loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -445,6 +446,26 @@ impl crate::validate::Named for ExportKind {
         ("outer", Self::Outer),
         ("frame", Self::Frame),
     ];
+}
+
+/// [`export_state_space`] where the system has those matrices: `Frame` is
+/// [`export_frame_law`]'s, and a frame law's loop is sampled at the camera's frames, so it has no
+/// continuous outer-loop matrix. The error names `loop`, the value and what is allowed.
+pub fn export_continuous(
+    system: &ClosedLoop,
+    kind: ExportKind,
+) -> Result<ExportedStateSpace, InvalidValue> {
+    use crate::validate::Named as _;
+    let refuse = |allowed: &str| Err(InvalidValue::new("loop", kind.word(), allowed));
+    match kind {
+        ExportKind::Frame => refuse(
+            "plant, inner or outer for (A, B, C, D): a frame law's discrete matrices and sampled loop are --loop frame's JSON",
+        ),
+        ExportKind::Outer if system.law.frame().is_some() => refuse(
+            "plant or inner for controller.kind = \"frame-lqg\": it is sampled at the camera's frames and its loop has no continuous matrix (--loop frame exports it)",
+        ),
+        _ => Ok(export_state_space(system, kind)),
+    }
 }
 
 /// Export a system's matrices with named states, inputs and outputs. Outputs are theta_1,

@@ -1,6 +1,6 @@
 //! `heliotwist export-state-space`: A, B, C, D with named states, as JSON.
 
-use heliotwist::analysis::loops::{export_frame_law, export_state_space, ExportKind};
+use heliotwist::analysis::loops::{export_continuous, export_frame_law, ExportKind};
 
 use super::{Context, UsageError};
 
@@ -21,27 +21,18 @@ impl Args {
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
         let system = scenario.closed_loop();
-        let sampled = system.law.frame().is_some();
-        match self.loop_kind {
-            ExportKind::Frame => {
-                let exported = export_frame_law(&system).ok_or_else(|| {
-                    UsageError(format!(
-                        "controller.kind = \"{}\" is a continuous design: --loop frame exports a frame-lqg law",
-                        scenario.controller.kind.name()
-                    ))
-                })?;
-                println!("{}", serde_json::to_string_pretty(&exported)?);
-            }
-            ExportKind::Outer if sampled => {
-                return Err(UsageError(
-                    "controller.kind = \"frame-lqg\" is sampled at the camera's frames: its loop has no continuous matrix; use --loop frame".into(),
-                )
-                .into());
-            }
-            kind => {
-                let exported = export_state_space(&system, kind);
-                println!("{}", serde_json::to_string_pretty(&exported)?);
-            }
+        if self.loop_kind == ExportKind::Frame {
+            let exported = export_frame_law(&system).ok_or_else(|| {
+                UsageError(format!(
+                    "controller.kind = \"{}\" is a continuous design: --loop frame exports a frame-lqg law",
+                    scenario.controller.kind.name()
+                ))
+            })?;
+            println!("{}", serde_json::to_string_pretty(&exported)?);
+        } else {
+            let exported = export_continuous(&system, self.loop_kind)
+                .map_err(|e| super::flag_error("--loop", e))?;
+            println!("{}", serde_json::to_string_pretty(&exported)?);
         }
         Ok(())
     }
