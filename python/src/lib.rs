@@ -303,11 +303,6 @@ fn render<'py>(
     supersample: usize,
 ) -> PyResult<(Bound<'py, PyArray2<u16>>, String)> {
     let s = scenario_or_default(scenario.as_ref());
-    if !twist_deg.is_finite() || twist_deg.abs() > 90.0 {
-        return Err(user(format!(
-            "twist_deg = {twist_deg}: allowed -90 to 90 deg"
-        )));
-    }
     let profile: TwistProfile = word("profile", profile)?;
     let filter = pixel_filter
         .map(|f| word::<PixelFilter>("pixel_filter", f).map(|f| (f, supersample)))

@@ -10,7 +10,7 @@ use crate::render::filtered::{render_filtered, FilteredError, PixelFilter};
 use crate::render::truth::FrameTruth;
 use crate::render::{render_frame, Frame, Scene};
 use crate::scenario::{Scenario, ScenarioError};
-use crate::validate::Named;
+use crate::validate::{check_range, InvalidValue, Named};
 
 /// Where the frame's twist comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,6 +41,9 @@ pub enum RenderFrameError {
         /// What is wrong with them.
         message: String,
     },
+    /// The profile's amplitude is out of range.
+    #[error(transparent)]
+    Amplitude(#[from] InvalidValue),
     /// The pixel filter's sub-pixels are out of range.
     #[error(transparent)]
     Filtered(#[from] FilteredError),
@@ -100,10 +103,13 @@ pub fn render_scenario_frame_with(
         TwistSource::Profile {
             profile,
             amplitude_deg,
-        } => (
-            DeformedBlade::from_profile(&geometry, *profile, amplitude_deg.to_radians()),
-            format!("profile:{profile:?}:{amplitude_deg}").to_lowercase(),
-        ),
+        } => {
+            check_range("twist_deg", *amplitude_deg, -90.0, 90.0, "deg")?;
+            (
+                DeformedBlade::from_profile(&geometry, *profile, amplitude_deg.to_radians()),
+                format!("profile:{profile:?}:{amplitude_deg}").to_lowercase(),
+            )
+        }
         TwistSource::StateFile(path) => {
             let angles = read_state_file(path, scenario.blade.elements + 1)?;
             let ladder = scenario.ladder();
