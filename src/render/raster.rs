@@ -95,8 +95,10 @@ impl Coverage {
         }
     }
 
-    /// Deposit one edge. Clamping x into [0, width] keeps the coverage of pixels inside the window
-    /// exact (the clamped part runs along the window's side, outside every pixel).
+    /// Deposit one edge. Its parts beyond the window's sides are moved onto them (x clamped into
+    /// [0, width]), each row's piece split where it crosses a side, which keeps the coverage of
+    /// the pixels inside the window exact (until 2026-12-19 a row's piece crossing a side was
+    /// clamped whole, which spread a shallow edge's area wrongly over the columns near the side).
     fn line(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, weight: f64) {
         if (y0 - y1).abs() < 1e-12
             || !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite())
@@ -117,52 +119,74 @@ impl Coverage {
         let ye = y1.min(h);
         let mut x = x0 + (ys - y0) * dxdy;
         let w = self.width as f64;
-        let stride = self.width + 2;
         let mut row = ys.floor() as usize;
         let mut ycur = ys;
         while ycur < ye && row < self.height {
             let ynext = ((row + 1) as f64).min(ye);
             let dy = ynext - ycur;
             let xnext = x + dxdy * dy;
+            // The row's piece, split where it crosses the window's sides: a part beyond a side
+            // runs along it (all its area on the side's far column), the rest is deposited as is.
             let d = dy * dir * weight;
-            let (xa, xb) = (x.clamp(0.0, w), xnext.clamp(0.0, w));
-            let (lo, hi) = if xa < xb { (xa, xb) } else { (xb, xa) };
-            let base = row * stride;
-            let lo_floor = lo.floor();
-            let li = lo_floor as usize;
-            let hi_ceil = hi.ceil();
-            let hi_i = hi_ceil as usize;
-            let span = &mut self.spans[row];
-            span.0 = span.0.min(li);
-            span.1 = span.1.max(hi_i.max(li + 1) + 1).min(stride);
-            if hi_i <= li + 1 {
-                // Within one pixel column: split by the mean x.
-                let xm = 0.5 * (xa + xb) - lo_floor;
-                self.acc[base + li] += d * (1.0 - xm);
-                self.acc[base + li + 1] += d * xm;
-            } else {
-                let s = 1.0 / (hi - lo);
-                let f0 = lo - lo_floor;
-                let a0 = 0.5 * s * (1.0 - f0) * (1.0 - f0);
-                let f1 = hi - hi_ceil + 1.0;
-                let am = 0.5 * s * f1 * f1;
-                self.acc[base + li] += d * a0;
-                if hi_i == li + 2 {
-                    self.acc[base + li + 1] += d * (1.0 - a0 - am);
-                } else {
-                    let a1 = s * (1.5 - f0);
-                    self.acc[base + li + 1] += d * (a1 - a0);
-                    for k in li + 2..hi_i - 1 {
-                        self.acc[base + k] += d * s;
-                    }
-                    let a2 = a1 + (hi_i - li - 3) as f64 * s;
-                    self.acc[base + hi_i - 1] += d * (1.0 - a2 - am);
+            let mut cuts = [0.0, 1.0, 1.0, 1.0];
+            let mut n = 1;
+            for side in [0.0, w] {
+                let t = (side - x) / (xnext - x);
+                if t > 0.0 && t < 1.0 {
+                    cuts[n] = t;
+                    n += 1;
                 }
-                self.acc[base + hi_i] += d * am;
+            }
+            cuts[..=n].sort_by(f64::total_cmp);
+            for k in 0..n {
+                let (ta, tb) = (cuts[k], cuts[k + 1]);
+                let (xa, xb) = (x + (xnext - x) * ta, x + (xnext - x) * tb);
+                self.deposit(row, xa.clamp(0.0, w), xb.clamp(0.0, w), d * (tb - ta));
             }
             x = xnext;
             ycur = ynext;
             row += 1;
+        }
+    }
+
+    /// Deposit `d` (the piece's height times its sign and weight) of an edge piece crossing row
+    /// `row` from x = `xa` to `xb` (both within [0, width]): each column gets the part of the
+    /// piece's area to its right that falls in it.
+    fn deposit(&mut self, row: usize, xa: f64, xb: f64, d: f64) {
+        let stride = self.width + 2;
+        let (lo, hi) = if xa < xb { (xa, xb) } else { (xb, xa) };
+        let base = row * stride;
+        let lo_floor = lo.floor();
+        let li = lo_floor as usize;
+        let hi_ceil = hi.ceil();
+        let hi_i = hi_ceil as usize;
+        let span = &mut self.spans[row];
+        span.0 = span.0.min(li);
+        span.1 = span.1.max(hi_i.max(li + 1) + 1).min(stride);
+        if hi_i <= li + 1 {
+            // Within one pixel column: split by the mean x.
+            let xm = 0.5 * (xa + xb) - lo_floor;
+            self.acc[base + li] += d * (1.0 - xm);
+            self.acc[base + li + 1] += d * xm;
+        } else {
+            let s = 1.0 / (hi - lo);
+            let f0 = lo - lo_floor;
+            let a0 = 0.5 * s * (1.0 - f0) * (1.0 - f0);
+            let f1 = hi - hi_ceil + 1.0;
+            let am = 0.5 * s * f1 * f1;
+            self.acc[base + li] += d * a0;
+            if hi_i == li + 2 {
+                self.acc[base + li + 1] += d * (1.0 - a0 - am);
+            } else {
+                let a1 = s * (1.5 - f0);
+                self.acc[base + li + 1] += d * (a1 - a0);
+                for k in li + 2..hi_i - 1 {
+                    self.acc[base + k] += d * s;
+                }
+                let a2 = a1 + (hi_i - li - 3) as f64 * s;
+                self.acc[base + hi_i - 1] += d * (1.0 - a2 - am);
+            }
+            self.acc[base + hi_i] += d * am;
         }
     }
 
@@ -308,5 +332,38 @@ mod tests {
             Point2::new(-80.0, 250.0),
         ]);
         assert!(c.resolve().iter().all(|v| (v - 1.0).abs() < 1e-9));
+    }
+
+    /// A window's pixels are covered as the same pixels of a larger window, where a shallow
+    /// edge (a batten's side, nearly along the rows) crosses the window's left and right sides
+    /// within one row: the coverage is the polygon's, not the window's (2026-12-19: clamping
+    /// each row's piece whole into the window put up to 1 % of a pixel's area in the wrong
+    /// columns there, 6 DN of a batten's signal).
+    #[test]
+    fn a_window_covers_its_pixels_as_a_larger_one() {
+        let sliver = [
+            Point2::new(-3.3, 10.2),
+            Point2::new(46.1, 13.9),
+            Point2::new(45.7, 15.1),
+            Point2::new(-3.6, 11.0),
+        ];
+        let mut whole = Coverage::new(-10, 0, 70, 30);
+        whole.add_polygon(&sliver);
+        let whole_cov = whole.resolve();
+        for (x0, width) in [(0, 20), (5, 12), (17, 40), (30, 5)] {
+            let mut part = Coverage::new(x0, 0, width, 30);
+            part.add_polygon(&sliver);
+            let cov = part.resolve();
+            for r in 0..30 {
+                for c in 0..width {
+                    let big = whole_cov[r * 70 + (c as i64 + x0 + 10) as usize];
+                    let small = cov[r * width + c];
+                    assert!(
+                        (big - small).abs() < 1e-12,
+                        "window at {x0}, row {r}, column {c}: {small} against {big}"
+                    );
+                }
+            }
+        }
     }
 }
