@@ -114,7 +114,7 @@ pub struct BladeGeometry {
 
 impl BladeGeometry {
     /// The geometry rungs' span positions (m), root to tip.
-    fn rung_span_m(&self) -> Vec<f64> {
+    pub fn rung_span_m(&self) -> Vec<f64> {
         let span = self.coning.span_m;
         (0..=self.elements)
             .map(|i| span * i as f64 / self.elements as f64)

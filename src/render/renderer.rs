@@ -2,9 +2,9 @@
 
 use super::frame::Frame;
 use super::noise::{counter_bits, normal_from_bits, Rng, SensorNoise};
-use super::polygons::{grow_bounds, polygons, EMPTY_BOUNDS};
-use super::psf::{blur_sparse, Sparse};
-use super::raster::Coverage;
+use super::outline::BladeBuffers;
+use super::psf::psf_radius;
+pub use super::rect::Rect;
 use super::scene::{ColorFilter, Scene, SignalWindow};
 use crate::camera::MountedCamera;
 use crate::geometry::DeformedBlade;
@@ -12,28 +12,16 @@ use crate::geometry::DeformedBlade;
 /// Renders frames, keeping its scratch buffers between calls (the closed loop renders thousands).
 #[derive(Debug)]
 pub struct Renderer {
-    coverage: Coverage,
-    signal: Sparse,
-    tmp: Sparse,
-    out: Sparse,
+    /// The blade's outline and signal buffers.
+    blade: BladeBuffers,
     sky: Option<(SensorNoise, Vec<u16>)>,
-    spans: Vec<(usize, usize)>,
-    window: Option<Window>,
-    /// The blade's whole window (before any clipping), for the stars.
-    blade_box: Option<Window>,
 }
 
 impl Default for Renderer {
     fn default() -> Self {
         Self {
-            coverage: Coverage::new(0, 0, 0, 0),
-            signal: Sparse::default(),
-            tmp: Sparse::default(),
-            out: Sparse::default(),
+            blade: BladeBuffers::default(),
             sky: None,
-            spans: Vec::new(),
-            window: None,
-            blade_box: None,
         }
     }
 }
@@ -52,16 +40,16 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
     ) -> Option<SignalWindow> {
-        let outline = self.outline(camera, blade, scene, station_m, None)?;
-        self.signal_in(scene, &outline, None)?;
-        let win = self.window?;
+        let outline = self.blade.outline(camera, blade, scene, station_m, None)?;
+        self.blade.signal_in(scene, &outline, None)?;
+        let win = self.blade.window?;
         let mut signal = vec![0.0; win.width * win.height];
         let src = if scene.psf_sigma_px > 0.0 {
-            &self.out
+            &self.blade.out
         } else {
-            &self.signal
+            &self.blade.signal
         };
-        for (r, &(a, b)) in self.spans.iter().enumerate() {
+        for (r, &(a, b)) in self.blade.spans.iter().enumerate() {
             for c in a..b.max(a) {
                 signal[r * win.width + c] = src.get(r, c);
             }
@@ -72,7 +60,7 @@ impl Renderer {
             width: win.width,
             height: win.height,
             signal,
-            spans: self.spans.iter().map(|&(a, b)| a..b.max(a)).collect(),
+            spans: self.blade.spans.iter().map(|&(a, b)| a..b.max(a)).collect(),
         })
     }
 
@@ -146,10 +134,35 @@ impl Renderer {
         let put = |data: &mut [u16], u: usize, v: usize, signal: f64| {
             put_signal(scene, seed, w, data, u, v, signal)
         };
-        // The blade: one outline (sampled finely over the rows the clips need, with the PSF's
-        // reach), then each clip's signal.
+        self.blade_into(
+            camera,
+            blade,
+            scene,
+            station_m,
+            &clips,
+            rects.is_some(),
+            |u, v, s| put(data, u, v, s),
+        );
+        self.stars_into(scene, seed, &clips, (w, h), data);
+        super::pattern::fixed_pattern_into(scene, &clips, w, data);
+    }
+
+    /// The blade's blurred signal (DN above dark) at every pixel of `clips` it reaches, each
+    /// handed to `put(u, v, signal)`: one outline (sampled finely over the rows the clips need,
+    /// with the PSF's reach, when `windowed`; the whole blade otherwise), then each clip's signal.
+    #[allow(clippy::too_many_arguments)]
+    fn blade_into(
+        &mut self,
+        camera: &MountedCamera,
+        blade: &DeformedBlade,
+        scene: &Scene,
+        station_m: f64,
+        clips: &[Rect],
+        windowed: bool,
+        mut put: impl FnMut(usize, usize, f64),
+    ) {
         let margin = psf_radius(scene) as i64 + 1;
-        let rows = rects.map(|_| {
+        let rows = windowed.then(|| {
             let top = clips.iter().map(|c| c.y0 as i64).min().unwrap_or(0);
             let bottom = clips
                 .iter()
@@ -158,21 +171,23 @@ impl Renderer {
                 .unwrap_or(0);
             ((top - margin) as f64 - 0.5, (bottom + margin) as f64 - 0.5)
         });
-        if let Some(outline) = self.outline(camera, blade, scene, station_m, rows) {
-            for clip in &clips {
-                let restrict = rects.map(|_| *clip);
-                if self.signal_in(scene, &outline, restrict).is_none() {
+        if let Some(outline) = self.blade.outline(camera, blade, scene, station_m, rows) {
+            for clip in clips {
+                let restrict = windowed.then_some(*clip);
+                if self.blade.signal_in(scene, &outline, restrict).is_none() {
                     continue;
                 }
-                let Some(win) = self.window else { continue };
+                let Some(win) = self.blade.window else {
+                    continue;
+                };
                 let (rx0, ry0) = (clip.x0 as usize, clip.y0 as usize);
                 let (rx1, ry1) = (rx0 + clip.width as usize, ry0 + clip.height as usize);
                 let src = if scene.psf_sigma_px > 0.0 {
-                    &self.out
+                    &self.blade.out
                 } else {
-                    &self.signal
+                    &self.blade.signal
                 };
-                for (row, &(a, b)) in self.spans.iter().enumerate() {
+                for (row, &(a, b)) in self.blade.spans.iter().enumerate() {
                     let v = win.y0 as usize + row;
                     if v < ry0 || v >= ry1 {
                         continue;
@@ -182,13 +197,54 @@ impl Renderer {
                         b.min(rx1.saturating_sub(win.x0 as usize)),
                     );
                     for c in c0..c1.max(c0) {
-                        put(data, win.x0 as usize + c, v, src.get(row, c));
+                        put(win.x0 as usize + c, v, src.get(row, c));
                     }
                 }
             }
         }
-        self.stars_into(scene, seed, &clips, (w, h), data);
-        super::pattern::fixed_pattern_into(scene, &clips, w, data);
+    }
+
+    /// The noiseless blurred signal (DN above dark) of every pixel of `rects` (each clipped to
+    /// the frame), rectangle after rectangle, row-major, 0 where the blade is not: the mean of
+    /// those pixels of [`Renderer::render_window_into`] less the dark offset, without the stars
+    /// and the fixed pattern. What a fit of the pixels' intensities compares with the frame.
+    pub fn signal_within(
+        &mut self,
+        camera: &MountedCamera,
+        blade: &DeformedBlade,
+        scene: &Scene,
+        station_m: f64,
+        rects: &[Rect],
+        out: &mut Vec<f64>,
+    ) {
+        let (fw, fh) = (camera.model.width_px, camera.model.height_px);
+        let clips: Vec<Rect> = rects.iter().map(|r| r.clipped(fw, fh)).collect();
+        // Where each clip's pixels start in `out`.
+        let mut starts = Vec::with_capacity(clips.len());
+        let mut total = 0;
+        for c in &clips {
+            starts.push(total);
+            total += (c.width * c.height) as usize;
+        }
+        out.clear();
+        out.resize(total, 0.0);
+        let live: Vec<Rect> = clips
+            .iter()
+            .copied()
+            .filter(|r| r.width > 0 && r.height > 0)
+            .collect();
+        if live.is_empty() {
+            return;
+        }
+        self.blade_into(camera, blade, scene, station_m, &live, true, |u, v, s| {
+            // The first clip holding the pixel (a pixel in two clips is the same signal in both).
+            for (c, start) in clips.iter().zip(&starts) {
+                let (x, y) = (u as i64 - c.x0 as i64, v as i64 - c.y0 as i64);
+                if x >= 0 && y >= 0 && (x as u32) < c.width && (y as u32) < c.height {
+                    out[start + y as usize * c.width as usize + x as usize] = s;
+                }
+            }
+        });
     }
 
     /// Stars: PSF-shaped points at seeded positions, outside the blade's (whole) window, into
@@ -203,7 +259,7 @@ impl Renderer {
     ) {
         let sigma = scene.psf_sigma_px.max(0.3);
         let mut rng = Rng::new(counter_bits(seed, STREAM_STARS, 0));
-        let blade_box = self.blade_box;
+        let blade_box = self.blade.blade_box;
         for _ in 0..scene.stars {
             let (su, sv) = (
                 rng.uniform() * (w as f64 - 1.0),
@@ -300,201 +356,10 @@ impl Renderer {
     }
 }
 
-/// The PSF's truncation radius (px): 3 sigma, none without a PSF.
-fn psf_radius(scene: &Scene) -> usize {
-    if scene.psf_sigma_px > 0.0 {
-        (3.0 * scene.psf_sigma_px).ceil() as usize
-    } else {
-        0
-    }
-}
-
 /// The noise streams of a frame (see [`counter_bits`]).
 const STREAM_SKY: u64 = 1;
 const STREAM_SIGNAL: u64 = 2;
 const STREAM_STARS: u64 = 3;
-
-/// A rectangle of pixels: columns `x0 .. x0 + width`, rows `y0 .. y0 + height`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-pub struct Rect {
-    /// First column.
-    pub x0: u32,
-    /// First row.
-    pub y0: u32,
-    /// Columns.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-}
-
-impl Rect {
-    /// The part inside a `w` x `h` frame.
-    pub fn clipped(&self, w: u32, h: u32) -> Self {
-        let x0 = self.x0.min(w);
-        let y0 = self.y0.min(h);
-        Self {
-            x0,
-            y0,
-            width: self.width.min(w - x0),
-            height: self.height.min(h - y0),
-        }
-    }
-
-    /// Whether the point (u, v) lies inside.
-    pub fn contains(&self, u: f64, v: f64) -> bool {
-        u >= self.x0 as f64
-            && v >= self.y0 as f64
-            && u <= (self.x0 + self.width) as f64 - 1.0
-            && v <= (self.y0 + self.height) as f64 - 1.0
-    }
-}
-
-/// Where the last window is, for the renderer's internal use.
-#[derive(Debug, Clone, Copy)]
-struct Window {
-    x0: i64,
-    y0: i64,
-    width: usize,
-    height: usize,
-}
-
-/// The blade's outline for one frame: its polygons, the pixel box they cover (with the PSF's
-/// margin) and the PSF's radius.
-struct Outline {
-    polys: super::polygons::Polygons,
-    /// Columns x0..x1, rows y0..y1 (clamped to the frame).
-    x0: i64,
-    y0: i64,
-    x1: i64,
-    y1: i64,
-    radius: usize,
-}
-
-impl Outline {
-    fn margin(&self) -> i64 {
-        self.radius as i64 + 1
-    }
-}
-
-impl Renderer {
-    /// The blade's outline, sampled finely where it may cross `rows` (all of it without), and
-    /// the stars' exclusion box into `blade_box`. None when nothing of the blade is in the frame.
-    fn outline(
-        &mut self,
-        camera: &MountedCamera,
-        blade: &DeformedBlade,
-        scene: &Scene,
-        station_m: f64,
-        rows: Option<(f64, f64)>,
-    ) -> Option<Outline> {
-        self.blade_box = None;
-        let radius = psf_radius(scene);
-        let margin = radius as i64 + 1;
-        let polys = polygons(camera, blade, scene, station_m, rows)?;
-        let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
-        // The pixels within the PSF's reach of a box (xmin, ymin, xmax, ymax), clamped to the
-        // frame: columns x0..x1, rows y0..y1; None when empty.
-        let pixels = |[xmin, ymin, xmax, ymax]: [f64; 4]| {
-            let (x0, x1) = (
-                ((xmin.floor() as i64) - margin).clamp(0, w),
-                ((xmax.ceil() as i64) + margin + 1).clamp(0, w),
-            );
-            let (y0, y1) = (
-                ((ymin.floor() as i64) - margin).clamp(0, h),
-                ((ymax.ceil() as i64) + margin + 1).clamp(0, h),
-            );
-            (x1 > x0 && y1 > y0).then_some((x0, y0, x1, y1))
-        };
-        let bounds = polys
-            .body
-            .iter()
-            .chain(polys.tapes.iter().flatten())
-            .fold(EMPTY_BOUNDS, grow_bounds);
-        let (x0, y0, x1, y1) = pixels(bounds)?;
-        // The stars' exclusion box, from the coarse samples (the same for a window and the whole
-        // frame, so a window's stars are the whole frame's).
-        self.blade_box = pixels(polys.coarse_bounds).map(|(bx0, by0, bx1, by1)| Window {
-            x0: bx0,
-            y0: by0,
-            width: (bx1 - bx0) as usize,
-            height: (by1 - by0) as usize,
-        });
-        Some(Outline {
-            polys,
-            x0,
-            y0,
-            x1,
-            y1,
-            radius,
-        })
-    }
-
-    /// Compute the signal of the outline's pixels inside `clip` (and the PSF's reach around it;
-    /// all of them without) into the scratch buffers (`signal`, blurred into `out`) and `window`.
-    /// None when the clip holds none of the blade's pixels.
-    fn signal_in(&mut self, scene: &Scene, outline: &Outline, clip: Option<Rect>) -> Option<()> {
-        self.window = None;
-        let (mut x0, mut y0, mut x1, mut y1) = (outline.x0, outline.y0, outline.x1, outline.y1);
-        let (radius, margin) = (outline.radius, outline.margin());
-        if let Some(r) = clip {
-            // Only what the rectangle's pixels need: the rectangle and the PSF's reach around it
-            // (the coverage is exact in any window, so those pixels come out the same).
-            x0 = x0.max(r.x0 as i64 - margin);
-            y0 = y0.max(r.y0 as i64 - margin);
-            x1 = x1.min((r.x0 + r.width) as i64 + margin);
-            y1 = y1.min((r.y0 + r.height) as i64 + margin);
-            if x1 <= x0 || y1 <= y0 {
-                return None;
-            }
-        }
-        let polys = &outline.polys;
-        let (ww, wh) = ((x1 - x0) as usize, (y1 - y0) as usize);
-        let (mem, tape_dn) = (scene.membrane_dn(), scene.tape_dn());
-        // All polygons in one accumulation, weighted by their signal: body and tapes are disjoint,
-        // the batten lies on the body and adds the tape-minus-membrane difference.
-        self.coverage.reset(x0, y0, ww, wh);
-        self.coverage.add_polygon_weighted(&polys.body, mem);
-        for t in &polys.tapes {
-            self.coverage.add_polygon_weighted(t, tape_dn);
-        }
-        if let Some(b) = &polys.batten {
-            self.coverage.add_polygon_weighted(b, tape_dn - mem);
-        }
-        self.signal.prepare(ww, wh);
-        self.spans.clear();
-        self.spans.resize(wh, (0, 0));
-        for r in 0..wh {
-            if let Some((c0, deposits)) = self.coverage.row_deposits(r) {
-                let dst = self.signal.row(r, c0, c0 + deposits.len());
-                let mut acc = 0.0;
-                for (d, a) in dst.iter_mut().zip(deposits) {
-                    acc += a;
-                    *d = acc;
-                }
-                self.spans[r] = (c0, c0 + deposits.len());
-            }
-        }
-        if radius > 0 {
-            blur_sparse(
-                &self.signal,
-                &mut self.tmp,
-                &mut self.out,
-                ww,
-                wh,
-                scene.psf_sigma_px,
-                radius,
-                &mut self.spans,
-            );
-        }
-        self.window = Some(Window {
-            x0,
-            y0,
-            width: ww,
-            height: wh,
-        });
-        Some(())
-    }
-}
 
 /// The noiseless blurred signal of the blade. None when the blade is entirely outside the frame
 /// or behind the camera.
