@@ -201,11 +201,11 @@ pub fn twist_bound(
     );
     let station = scenario.station_m();
     let prior = Prior::new(blade.twist_at(station), blade.coning.solar_pressure_pa);
-    let Some(rects) = measurer.read_rects(prior) else {
+    let Some(band) = measurer.read_band(prior) else {
         return Ok(None);
     };
     let scene = scenario.scene(camera.model.max_dn(), true);
     Ok(crate::measure::crlb::twist_bound(
-        &camera, &blade, &scene, station, &rects,
+        &camera, &blade, &scene, station, &band,
     ))
 }

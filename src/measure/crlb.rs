@@ -1,8 +1,8 @@
 //! The resolution limit (issue 25, item 6): the Cramer-Rao lower bound of the differential twist
 //! at the station from the frame's own signal, blur and noise model.
 //!
-//! The noiseless, blurred signal `S_p(theta)` of every pixel p the measurement reads (its two edge
-//! windows, [`super::model::Measurer::read_rects`]) is rendered at the parameters the measurement
+//! The noiseless, blurred signal `S_p(theta)` of every pixel p the measurement reads (within 6 px
+//! of either edge over the edge fit's span, [`super::model::Measurer::read_band`]) is rendered at the parameters the measurement
 //! fits - the station's twist, its span gradient, curvature and third derivative, and the coning's
 //! solar pressure - and at each parameter stepped either way; central differences give the
 //! Jacobian `J_pk = dS_p / dtheta_k`. With the sensor's noise model (Gaussian, variance
@@ -14,10 +14,11 @@
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+use super::reads::ReadBand;
 use super::types::twist_basis;
 use crate::camera::MountedCamera;
 use crate::geometry::DeformedBlade;
-use crate::render::{render_signal, Rect, Scene, SignalWindow};
+use crate::render::{Renderer, Scene};
 
 /// The bound.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -36,34 +37,29 @@ pub struct TwistBound {
 const STEPS: [f64; 5] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
 
 /// The bound for `blade` seen by `camera` in `scene` (its sensor's noise model), over the pixels
-/// of `rects`; `None` when the blade leaves the windows dark or the information is singular.
+/// `band` reads; `None` when the blade leaves them dark or the information is singular.
 pub fn twist_bound(
     camera: &MountedCamera,
     blade: &DeformedBlade,
     scene: &Scene,
     station_m: f64,
-    rects: &[Rect],
+    band: &ReadBand,
 ) -> Option<TwistBound> {
-    let pixels: Vec<(i64, i64)> = rects
-        .iter()
-        .flat_map(|r| {
-            (r.y0 as i64..(r.y0 + r.height) as i64)
-                .flat_map(move |v| (r.x0 as i64..(r.x0 + r.width) as i64).map(move |u| (u, v)))
-        })
-        .collect();
-    if pixels.is_empty() {
+    let pixels = band.count();
+    if pixels == 0 {
         return None;
     }
-    let at = |w: &Option<SignalWindow>, (u, v): (i64, i64)| -> f64 {
-        let Some(w) = w else { return 0.0 };
-        let (c, r) = (u - w.x0, v - w.y0);
-        if c < 0 || r < 0 || c as usize >= w.width || r as usize >= w.height {
-            return 0.0;
-        }
-        w.signal[r as usize * w.width + c as usize]
+    let mut renderer = Renderer::new();
+    let mut render = |b: &DeformedBlade| {
+        let mut out = Vec::new();
+        renderer.signal_within(camera, b, scene, station_m, &band.rects, &mut out);
+        out.into_iter()
+            .zip(&band.read)
+            .filter_map(|(s, &read)| read.then_some(s))
+            .collect::<Vec<f64>>()
     };
-    let base = render_signal(camera, blade, scene, station_m);
-    let perturbed = |k: usize, h: f64| {
+    let base = render(blade);
+    let mut perturbed = |k: usize, h: f64| {
         let mut b = blade.clone();
         if k < 4 {
             for (t, r) in b.twist_rad.iter_mut().zip(&blade.rung_span_m) {
@@ -72,24 +68,26 @@ pub fn twist_bound(
         } else {
             b.coning.solar_pressure_pa += h;
         }
-        render_signal(camera, &b, scene, station_m)
+        render(&b)
     };
-    let mut jac = DMatrix::<f64>::zeros(pixels.len(), STEPS.len());
+    let mut jac = DMatrix::<f64>::zeros(pixels, STEPS.len());
     for (k, h) in STEPS.iter().enumerate() {
         let (plus, minus) = (perturbed(k, *h), perturbed(k, -*h));
-        for (i, p) in pixels.iter().enumerate() {
-            jac[(i, k)] = (at(&plus, *p) - at(&minus, *p)) / (2.0 * h);
+        for i in 0..pixels {
+            jac[(i, k)] = (plus[i] - minus[i]) / (2.0 * h);
         }
+    }
+    if base.iter().all(|&s| s == 0.0) {
+        return None;
     }
     let sensor = scene.sensor;
     let weight = DVector::from_iterator(
-        pixels.len(),
-        pixels.iter().map(|p| {
-            let s = at(&base, *p).max(0.0);
-            1.0 / (s / sensor.gain_e_per_dn + sensor.read_noise_dn.powi(2) + 1.0 / 12.0)
+        pixels,
+        base.iter().map(|&s| {
+            1.0 / (s.max(0.0) / sensor.gain_e_per_dn + sensor.read_noise_dn.powi(2) + 1.0 / 12.0)
         }),
     );
-    let weighted = DMatrix::from_fn(pixels.len(), STEPS.len(), |i, k| jac[(i, k)] * weight[i]);
+    let weighted = DMatrix::from_fn(pixels, STEPS.len(), |i, k| jac[(i, k)] * weight[i]);
     let fisher = jac.transpose() * weighted;
     if fisher[(0, 0)].is_nan() || fisher[(0, 0)] <= 0.0 {
         return None;
@@ -99,6 +97,6 @@ pub fn twist_bound(
     (var.is_finite() && var > 0.0).then(|| TwistBound {
         sigma_rad: var.sqrt(),
         sigma_known_shape_rad: fisher[(0, 0)].sqrt().recip(),
-        pixels: pixels.len(),
+        pixels,
     })
 }

@@ -182,6 +182,9 @@ pub struct TwistMeasurement {
     pub solar_pressure_pa: f64,
     /// Quality figures.
     pub quality: Quality,
+    /// With `twist_estimator = "intensity-fit"`: what the intensity fit made of the frame
+    /// (`measure::intensity`); null for the edge fit.
+    pub intensity: Option<IntensityOutcome>,
     /// Leading-edge points used (px).
     pub leading_edge_points_px: Vec<Pixel>,
     /// Trailing-edge points used (px).
@@ -284,6 +287,9 @@ pub struct MeasureReport {
     /// Both in root sum square (deg): the error to expect on a real camera's frame; null when
     /// invalid.
     pub total_sigma_deg: Option<f64>,
+    /// Which estimate the twist is: `edge-fit`, or `intensity-fit` when that fit was asked for,
+    /// made and believed (`estimate.intensity` says why not); null when invalid.
+    pub estimator: Option<&'static str>,
     /// Span position of the station (m).
     pub station_m: f64,
     /// The truth file's differential twist (deg), when one was given.
@@ -326,6 +332,10 @@ impl MeasureReport {
                 .as_ref()
                 .ok()
                 .map(|m| m.total_sigma_rad().to_degrees()),
+            estimator: result.as_ref().ok().map(|m| match m.intensity {
+                Some(IntensityOutcome::Fitted(_)) => "intensity-fit",
+                _ => "edge-fit",
+            }),
             station_m,
             true_differential_twist_deg: true_deg,
             error_deg: deg.zip(true_deg).map(|(a, b)| a - b),
@@ -355,6 +365,20 @@ impl MeasureReport {
             ),
             Err(r) => format!("invalid: {}\n", r.reason),
         };
+        match result.as_ref().ok().and_then(|m| m.intensity.as_ref()) {
+            Some(IntensityOutcome::Fitted(f)) => out.push_str(&format!(
+                "intensity fit over {} pixels (reduced chi^2 {:.2}, blur {:.2} px, gain {:.4}); the edge fit gave {:.4} deg\n",
+                f.pixels,
+                f.reduced_chi2,
+                f.blur_sigma_px,
+                f.gain,
+                f.edge_fit_twist_rad.to_degrees()
+            )),
+            Some(IntensityOutcome::Failed(e)) => {
+                out.push_str(&format!("intensity fit not used: {e}; the twist is the edge fit's\n"))
+            }
+            None => {}
+        }
         if let (Some(t), Some(e)) = (self.true_differential_twist_deg, self.error_deg) {
             let z = result
                 .as_ref()
@@ -444,4 +468,75 @@ pub struct MountSensitivity {
     pub per_cx_px: f64,
     /// rad of twist error per px of the principal point's y.
     pub per_cy_px: f64,
+}
+
+/// The intensity fit's outcome.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct IntensityFit {
+    /// The station's differential twist (rad).
+    pub differential_twist_rad: f64,
+    /// Its standard error (rad): the information's, times the root of the reduced chi^2 when
+    /// that is above 1 (pixels the model does not quite describe: another pixel filter).
+    pub sigma_rad: f64,
+    /// The information's alone, `sqrt((F^-1)_00)` (rad): the noise's share.
+    pub information_sigma_rad: f64,
+    /// The edge fit's twist the fit started from (rad).
+    pub edge_fit_twist_rad: f64,
+    /// The fitted PSF sigma (px; the scene's when it is below `measure::intensity::MIN_FITTED_BLUR_PX`).
+    pub blur_sigma_px: f64,
+    /// The fitted gain on the blade's signal (1: the scene's brightness).
+    pub gain: f64,
+    /// The fitted offset of the background above the dark level (DN).
+    pub background_dn: f64,
+    /// Pixels used.
+    pub pixels: usize,
+    /// Pixels left out (beyond the gate, or saturated).
+    pub excluded_pixels: usize,
+    /// The weighted residuals' mean square per degree of freedom: 1 when the pixels are the
+    /// model's and the noise model's.
+    pub reduced_chi2: f64,
+    /// Gauss-Newton iterations.
+    pub iterations: usize,
+}
+
+/// Why an intensity fit was not made or not believed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, thiserror::Error)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum IntensityFailure {
+    /// The station's windows are not in the frame.
+    #[error("the station's edge windows are out of the frame")]
+    OutOfView,
+    /// No appearance of the blade was given (`Measurer::appearance`).
+    #[error("no appearance of the blade was given to fit the intensities with")]
+    NoAppearance,
+    /// The pixels do not determine the parameters.
+    #[error("the pixels do not determine the fit's parameters (singular information)")]
+    Singular,
+    /// The fit left the edge fit's twist by more than `measure::intensity::MAX_MOVE_RAD`.
+    #[error(
+        "the intensity fit moved the twist by {moved_deg:.4} deg from the edge fit's, more than \
+         the {allowed_deg} deg allowed: the pixels are not the model's"
+    )]
+    Moved {
+        /// The move (deg).
+        moved_deg: f64,
+        /// The largest believed (deg).
+        allowed_deg: f64,
+    },
+    /// The iterations did not settle.
+    #[error("the intensity fit did not settle in {iterations} iterations")]
+    NotConverged {
+        /// Iterations run.
+        iterations: usize,
+    },
+}
+
+/// What the intensity fit made of a frame the edge fit measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntensityOutcome {
+    /// The fit: the measurement's twist and sigma are its.
+    Fitted(IntensityFit),
+    /// Not made or not believed: the measurement is the edge fit's.
+    Failed(IntensityFailure),
 }

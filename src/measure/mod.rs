@@ -53,6 +53,7 @@ pub mod sample;
 mod types;
 // The measurer and its model of the edges.
 pub mod model;
+pub mod reads;
 // The stages, each reading the model.
 pub mod edges;
 pub mod fit;
@@ -69,15 +70,16 @@ pub mod window;
 pub mod calibrate;
 pub mod crlb;
 pub mod flat;
+pub mod intensity;
 pub mod lens;
 pub mod mosaic;
 
 pub use estimate::{
-    InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,
-    TwistMeasurement,
+    IntensityFailure, IntensityFit, IntensityOutcome, InvalidReason, MeasureReport, MeasureResult,
+    Prior, Quality, Rejection, StationReport, TwistMeasurement,
 };
 pub use model::{MeasureConfig, Measurer};
-pub use types::SigmaMethod;
+pub use types::{IntensityModel, SigmaMethod, TwistEstimator};
 
 /// Why a frame file could not be read.
 #[derive(Debug, thiserror::Error)]

@@ -8,7 +8,9 @@ use serde::Serialize;
 
 use super::estimate::MountUncertainty;
 use super::estimate::Prior;
-use super::types::{Edge, Params, SigmaMethod, MAX_SCALLOP_Z, PRESSURE_SCALE};
+use super::types::{
+    Edge, IntensityModel, Params, SigmaMethod, TwistEstimator, MAX_SCALLOP_Z, PRESSURE_SCALE,
+};
 use crate::camera::{BladeProjector, MountedCamera};
 use crate::geometry::{scallop_inset_m, Coning};
 use crate::render::noise::SensorNoise;
@@ -56,6 +58,9 @@ pub struct MeasureConfig {
     pub systematic: bool,
     /// What is known of the mount and the principal point, for the model's share.
     pub mount_uncertainty: MountUncertainty,
+    /// How the twist is estimated: the edge fit alone (the default), or the intensity fit
+    /// after it (needs [`Measurer::appearance`]).
+    pub estimator: TwistEstimator,
 }
 
 impl Default for MeasureConfig {
@@ -77,6 +82,7 @@ impl Default for MeasureConfig {
             correct_locking: true,
             systematic: true,
             mount_uncertainty: MountUncertainty::default(),
+            estimator: TwistEstimator::EdgeFit,
         }
     }
 }
@@ -96,6 +102,8 @@ pub struct Measurer {
     pub max_dn: u16,
     /// Tuning.
     pub config: MeasureConfig,
+    /// The blade's appearance, for the intensity fit (`config.estimator`); None: not known.
+    pub appearance: Option<IntensityModel>,
 }
 
 impl Measurer {
@@ -109,6 +117,7 @@ impl Measurer {
             chord_m,
             station_m,
             config: MeasureConfig::default(),
+            appearance: None,
         }
     }
 

@@ -188,7 +188,9 @@ impl Measurer {
             }
         }
         match converged {
-            Some(fitted) => self.accept(frame, fitted, quality),
+            Some(fitted) => self
+                .accept(frame, fitted, quality)
+                .map(|m| self.estimate_twist(frame, m, limit)),
             None => reject(InvalidReason::NoEdges, quality),
         }
     }
@@ -367,6 +369,7 @@ impl Measurer {
             twist_third_derivative_rad_per_m3: params.third,
             solar_pressure_pa: params.pressure,
             quality,
+            intensity: None,
             leading_edge_points_px: le,
             trailing_edge_points_px: te,
         })

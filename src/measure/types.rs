@@ -2,9 +2,12 @@
 //! their twist basis, the profile's sample step, how the sigma is formed. Every stage imports it;
 //! it imports only the result types of `estimate` (a leaf too).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::estimate::Prior;
+use crate::geometry::BladeGeometry;
+use crate::render::Scene;
+use crate::validate::Named;
 
 /// Spacing of the samples along a profile across an edge (px): bilinear samples every quarter
 /// pixel, so central differences span half a pixel and the peak fit's +/-1.5 px window holds
@@ -77,6 +80,50 @@ pub(super) fn twist_basis(dr: f64) -> [f64; 4] {
 
 /// Scale of the pressure parameter in the fit (so all three are of order one step).
 pub(super) const PRESSURE_SCALE: f64 = 1e-6;
+
+/// How the station's twist is estimated from a frame (`[sensing] twist_estimator`,
+/// `measure --estimator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TwistEstimator {
+    /// The model's edge curves fitted to sub-pixel edge points: needs only the blade's
+    /// outline; 1.5-1.6 times the Cramer-Rao bound (docs/validation.md, "The resolution limit").
+    #[default]
+    EdgeFit,
+    /// The edge fit, then the pixels' intensities fitted by the blade rendered with its
+    /// appearance (`measure::intensity`): at the bound on the renderer's own frames, 1.2-1.3
+    /// times it on frames made with other pixel filters; about 4 ms more a frame. Needs the
+    /// blade's appearance ([`IntensityModel`], the scenario's `[render]`).
+    IntensityFit,
+}
+
+impl Named for TwistEstimator {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("edge-fit", Self::EdgeFit),
+        ("intensity-fit", Self::IntensityFit),
+    ];
+}
+
+/// What the intensity fit knows of the blade's appearance: the scene it is seen in (signals,
+/// edge tapes, batten, scallop, PSF, the sensor's noise model) and the blade's rung stations
+/// (the twist is interpolated between them as the renderer does).
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntensityModel {
+    /// The scene.
+    pub scene: Scene,
+    /// Span position of each rung (m), root first.
+    pub rung_span_m: Vec<f64>,
+}
+
+impl IntensityModel {
+    /// The appearance of a blade of `geometry`'s rungs in `scene`.
+    pub fn new(scene: Scene, geometry: &BladeGeometry) -> Self {
+        Self {
+            scene,
+            rung_span_m: geometry.rung_span_m(),
+        }
+    }
+}
 
 /// Where a measurement's `sigma_rad` comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]

@@ -20,7 +20,7 @@ use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
 use crate::measure::systematic::MountUncertainty;
-use crate::measure::{Measurer, SigmaMethod};
+use crate::measure::{IntensityModel, Measurer, SigmaMethod, TwistEstimator};
 use crate::render::noise::SensorNoise;
 use crate::render::scene::{ColorFilter, FixedPattern};
 use crate::render::Scene;
@@ -178,6 +178,11 @@ impl Scenario {
             tilt_rad: c.tilt_sigma_deg.to_radians(),
             principal_point_px: c.principal_point_sigma_px,
         };
+        m.config.estimator = self.sensing.twist_estimator;
+        m.appearance = Some(IntensityModel::new(
+            self.scene(m.max_dn, true),
+            &self.blade_geometry(),
+        ));
         m
     }
 
@@ -194,6 +199,8 @@ impl Scenario {
         m.config.sigma = SigmaMethod::FromResiduals;
         m.config.correct_locking = false;
         m.config.systematic = false;
+        // The loop renders only the edge fit's windows and reads the twist alone.
+        m.config.estimator = TwistEstimator::EdgeFit;
         Ok(m)
     }
 

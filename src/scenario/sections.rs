@@ -6,6 +6,7 @@ use crate::actuator::StictionKind;
 use crate::blade::{BladeParams, THESIS_SPIN_RATE_RPM};
 use crate::control::designs::ControllerKind;
 use crate::control::{CompensationKind, ManeuverKind};
+use crate::measure::TwistEstimator;
 use crate::render::Scene;
 use crate::sensing::faults::Faults;
 
@@ -195,6 +196,12 @@ pub struct SensingSection {
     /// A constant bias on every measurement (deg), whatever the sensor: a camera mount slightly
     /// off. The report gives the root's static offset it causes (`root_offset_per_bias`).
     pub bias_deg: f64,
+    /// How `measure` (and `resolution --measured`, the Python module's `measure`) estimates the
+    /// twist from a frame: `edge-fit` (the model's edge curves through sub-pixel edge points), or
+    /// `intensity-fit` (then the pixels' intensities fitted by the blade rendered with the
+    /// `[render]` appearance: at the Cramer-Rao bound, about 4 ms more a frame;
+    /// `measure::intensity`). The closed loop's image sensor uses the edge fit.
+    pub twist_estimator: TwistEstimator,
 }
 
 /// `[faults]`: the camera pipeline's faults between the sensor and the loop, for every sensor
@@ -518,6 +525,7 @@ impl Default for SensingSection {
             camera_rate_hz: 1.0,
             extra_station_rungs: vec![12],
             bias_deg: 0.0,
+            twist_estimator: TwistEstimator::EdgeFit,
         }
     }
 }

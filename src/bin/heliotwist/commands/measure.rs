@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use heliotwist::measure::mosaic::{to_mono, MosaicMethod};
-use heliotwist::measure::read_camera_frame;
+use heliotwist::measure::{read_camera_frame, TwistEstimator};
 use heliotwist::render::truth::FrameTruth;
 use heliotwist::viz::rerun_adapter::Recorder;
 
@@ -37,13 +37,21 @@ pub struct Args {
     /// A flat frame (uniform light, same camera): each pixel's response normalised to the mean.
     #[arg(long, value_name = "FLAT.png")]
     flat: Option<PathBuf>,
+    /// How the twist is estimated (default: the scenario's `[sensing] twist_estimator`):
+    /// `edge-fit`, or `intensity-fit` (then the pixels fitted by the blade rendered with the
+    /// scenario's `[render]` appearance: at the Cramer-Rao bound, ~4 ms more).
+    #[arg(long, value_parser = super::named::<TwistEstimator>())]
+    estimator: Option<TwistEstimator>,
 }
 
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.scenario()?;
-        let measurer = scenario.measurer()?;
+        let mut measurer = scenario.measurer()?;
+        if let Some(e) = self.estimator {
+            measurer.config.estimator = e;
+        }
         let model = &measurer.camera.model;
         let frame = read_camera_frame(
             &self.frame,

@@ -1,0 +1,335 @@
+//! The intensity fit (issue 25, item 6): the station's twist from the pixels' intensities
+//! themselves, the estimator the Cramer-Rao bound ([`super::crlb`]) assumes.
+//!
+//! The edge fit ([`super::pipeline`]) reduces each profile to one sub-pixel point and fits the
+//! model's edge curves to those points; it reaches 1.7-1.9 times the bound, because a point from
+//! a +/-1.5 px gradient-peak fit uses the edge's blurred profile with weights that are not the
+//! noise's. This fit starts from the edge fit's parameters and compares every pixel the
+//! measurement reads (within 6 px of either edge over the edge fit's span,
+//! [`Measurer::read_band`]) with the blade rendered
+//! there by the renderer's own exact-coverage, pixel-integrated, PSF-blurred model
+//! ([`crate::render::Renderer::signal_within`]): the pixel's mean is
+//! `dark + b + a S_p(theta, g, k, t, p_n)`, with the same five geometric parameters as the edge
+//! fit and two photometric ones as nuisance (a gain `a` on the blade's signal and an offset `b`
+//! on the background), weighted by the sensor's noise model (`a S / gain + read^2 + 1/12`).
+//! Gauss-Newton, with the geometric columns of the Jacobian rendered once at the start by
+//! central differences (the start is within a few thousandths of a degree, where they do not
+//! change) and each iteration's residuals rendered afresh; pixels more than
+//! [`GATE_SIGMAS`] from the model after the first step (a star, a hot pixel) are left out.
+//! One Newton step from a consistent start is efficient to first order, so the fit's scatter is
+//! the bound's; its sigma is `sqrt((F^-1)_00)` of the information it used.
+//!
+//! It needs what the edge fit does not: the blade's appearance (the scene's signals, edge tapes,
+//! batten, scallop and PSF), which is why it is an option (`[measure] estimator =
+//! "intensity"`), not the default: on frames whose pixels another model made (another
+//! reconstruction filter, a PSF that is not the scene's), the intensities disagree with the model
+//! where the edge points do not (docs/validation.md, "The resolution limit").
+
+use nalgebra::{SMatrix, SVector};
+
+use super::estimate::{
+    IntensityFailure, IntensityFit, IntensityOutcome, Systematic, TwistMeasurement,
+};
+use super::model::Measurer;
+use super::sample::ReadLimit;
+pub use super::types::IntensityModel;
+use super::types::{Params, TwistEstimator, PRESSURE_SCALE};
+use crate::geometry::DeformedBlade;
+use crate::render::{Frame, Rect, Renderer, Scene};
+
+/// The fit's parameters: the five geometric ones of the edge fit (the pressure in units of
+/// [`PRESSURE_SCALE`]), the PSF's sigma (px), and the photometric gain and offset.
+const N: usize = 8;
+/// Where the PSF's sigma, the gain and the offset sit in the parameters.
+const BLUR: usize = 5;
+const GAIN: usize = 6;
+const OFFSET: usize = 7;
+
+/// Central-difference steps of the rendered parameters: twist (rad), gradient (rad/m),
+/// curvature (rad/m^2), third derivative (rad/m^3), pressure (units of `PRESSURE_SCALE` Pa), the
+/// bound's ([`super::crlb`]); and the PSF's sigma (px).
+const STEPS: [f64; 6] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8 / PRESSURE_SCALE, 0.01];
+
+/// The smallest scene PSF (sigma, px) whose width is fitted: the renderer samples its Gaussian
+/// kernel at whole pixels, so below about 0.3 px the kernel's side weights (exp(-1 / 2 sigma^2))
+/// vanish and the frame does not tell the blur; the fit holds it at the scene's there.
+pub const MIN_FITTED_BLUR_PX: f64 = 0.3;
+
+/// The twist's last step at convergence (rad): 6e-7 deg, 1/2000 of the noise.
+const CONVERGED_RAD: f64 = 1e-8;
+
+/// A pixel further than this many of its own standard deviations from the model after the first
+/// step is left out (a star, a hot pixel): at 5, one noise pixel in 1.7 million.
+pub const GATE_SIGMAS: f64 = 5.0;
+
+/// Iterations at most; the twist settles to 1e-9 rad in two or three.
+const MAX_ITERATIONS: usize = 10;
+
+/// The largest move of the twist from the edge fit's the intensity fit is believed for (rad,
+/// 0.05 deg: 20 times the edge fit's noise at the default scene). A larger one means the pixels
+/// are not the model's (another blade appearance, a PSF the scene does not have).
+pub const MAX_MOVE_RAD: f64 = 0.05 * std::f64::consts::PI / 180.0;
+
+/// The pixels the fit reads: the frame's values, rectangle after rectangle, row-major (the order
+/// of [`Renderer::signal_within`]).
+fn frame_values(frame: &Frame, rects: &[Rect]) -> Vec<f64> {
+    let (w, h) = frame.dimensions();
+    let data = frame.as_raw();
+    rects
+        .iter()
+        .flat_map(|r| {
+            let r = r.clipped(w, h);
+            (r.y0..r.y0 + r.height).flat_map(move |v| {
+                (r.x0..r.x0 + r.width).map(move |u| f64::from(data[(v * w + u) as usize]))
+            })
+        })
+        .collect()
+}
+
+impl Measurer {
+    /// The measurement `edge_fit` made by the edge fit, as `config.estimator` has it: as it is
+    /// for the edge fit; for the intensity fit, its twist and sigma when the fit is made and
+    /// believed, the edge fit's otherwise, with the outcome in `intensity`. The mount's share of
+    /// the model's error stays (the geometry is the edge fit's); the pixel model's share, the
+    /// edge locator's, gives way to the fit's own reduced chi^2 in its sigma. Reading within a
+    /// `limit` (the closed loop's windows) that does not hold the fit's pixels marks the limit
+    /// escaped: the caller renders the whole frame and measures again.
+    pub(super) fn estimate_twist(
+        &self,
+        frame: &Frame,
+        edge_fit: TwistMeasurement,
+        limit: Option<&ReadLimit>,
+    ) -> TwistMeasurement {
+        if self.config.estimator == TwistEstimator::EdgeFit {
+            return edge_fit;
+        }
+        let outcome = match &self.appearance {
+            None => Err(IntensityFailure::NoAppearance),
+            Some(model) => {
+                if let (Some(limit), Some(band)) = (limit, self.read_band(edge_fit.as_prior())) {
+                    let held = band.rects.iter().all(|b| {
+                        limit.rects.iter().any(|r| {
+                            b.x0 >= r.x0
+                                && b.y0 >= r.y0
+                                && b.x0 + b.width <= r.x0 + r.width
+                                && b.y0 + b.height <= r.y0 + r.height
+                        })
+                    });
+                    if !held {
+                        limit.escaped.set(true);
+                        return edge_fit;
+                    }
+                }
+                self.intensity_fit(frame, &edge_fit, model)
+            }
+        };
+        match outcome {
+            Ok(fit) => {
+                let systematic = Systematic {
+                    pixel_model_rad: 0.0,
+                    ..edge_fit.systematic
+                };
+                TwistMeasurement {
+                    differential_twist_rad: fit.differential_twist_rad,
+                    sigma_rad: fit.sigma_rad,
+                    systematic_sigma_rad: systematic.total_rad(),
+                    systematic,
+                    intensity: Some(IntensityOutcome::Fitted(fit)),
+                    ..edge_fit
+                }
+            }
+            Err(e) => TwistMeasurement {
+                intensity: Some(IntensityOutcome::Failed(e)),
+                ..edge_fit
+            },
+        }
+    }
+
+    /// The blade of the fit's geometric parameters `x` (twist, gradient, curvature, third
+    /// derivative, scaled pressure): each rung's twist from the local cubic (as the bound's,
+    /// [`super::crlb`]; the band's pixels see only the fit's span, and a cubic held constant
+    /// beyond some reach would bend the edges where the rectangles still see them).
+    fn intensity_blade(&self, model: &IntensityModel, x: &[f64]) -> DeformedBlade {
+        let p = Params {
+            theta: x[0],
+            gradient: x[1],
+            curvature: x[2],
+            third: x[3],
+            pressure: x[4] * PRESSURE_SCALE,
+        };
+        DeformedBlade {
+            rung_span_m: model.rung_span_m.clone(),
+            twist_rad: model
+                .rung_span_m
+                .iter()
+                .map(|r| p.twist_at(r - self.station_m))
+                .collect(),
+            chord_m: self.chord_m,
+            coning: self.coning_for(p.pressure),
+        }
+    }
+
+    /// The intensity fit of `frame` from the edge fit's measurement `start`, with the blade's
+    /// appearance `model` (see the module's doc).
+    pub fn intensity_fit(
+        &self,
+        frame: &Frame,
+        start: &TwistMeasurement,
+        model: &IntensityModel,
+    ) -> Result<IntensityFit, IntensityFailure> {
+        let band = self
+            .read_band(start.as_prior())
+            .ok_or(IntensityFailure::OutOfView)?;
+        let rects = band.rects;
+        let y = frame_values(frame, &rects);
+        let sensor = model.scene.sensor;
+        // The blur is fitted where the renderer's kernel (sampled at whole pixels) responds to it.
+        let free_blur = model.scene.psf_sigma_px >= MIN_FITTED_BLUR_PX;
+        let mut renderer = Renderer::new();
+        let mut render = |x: &[f64; N], out: &mut Vec<f64>| {
+            let blade = self.intensity_blade(model, x);
+            let scene = Scene {
+                psf_sigma_px: x[BLUR],
+                ..model.scene
+            };
+            renderer.signal_within(&self.camera, &blade, &scene, self.station_m, &rects, out);
+        };
+        let mut x = [
+            start.differential_twist_rad,
+            start.twist_gradient_rad_per_m,
+            start.twist_curvature_rad_per_m2,
+            start.twist_third_derivative_rad_per_m3,
+            start.solar_pressure_pa / PRESSURE_SCALE,
+            model.scene.psf_sigma_px,
+            1.0,
+            0.0,
+        ];
+        let saturated = f64::from(sensor.max_dn);
+        let mut keep: Vec<bool> = y
+            .iter()
+            .zip(&band.read)
+            .map(|(&v, &read)| read && v < saturated)
+            .collect();
+        let (mut columns, mut signal) = (Vec::new(), Vec::new());
+        let mut last = None;
+        for iteration in 1..=MAX_ITERATIONS {
+            // The rendered columns at the start and once more after the first step (the largest:
+            // the photometric offset and gain move there); the chord iteration after that.
+            if iteration <= 2 {
+                columns = rendered_columns(&x, free_blur, &mut render);
+            }
+            render(&x, &mut signal);
+            if iteration == 2 {
+                // The gate, once, from the first step's residuals.
+                for (i, k) in keep.iter_mut().enumerate() {
+                    let (r, w) = residual(&x, &sensor, signal[i], y[i]);
+                    if r.abs() * w.sqrt() > GATE_SIGMAS {
+                        *k = false;
+                    }
+                }
+            }
+            let (mut info, mut grad) = (SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros());
+            let (mut chi2, mut used) = (0.0, 0usize);
+            for i in (0..y.len()).filter(|&i| keep[i]) {
+                let (r, w) = residual(&x, &sensor, signal[i], y[i]);
+                let mut j = SVector::<f64, N>::zeros();
+                for (k, c) in columns.iter().enumerate() {
+                    j[k] = x[GAIN] * c[i];
+                }
+                j[GAIN] = signal[i];
+                j[OFFSET] = 1.0;
+                info += j * j.transpose() * w;
+                grad += j * (w * r);
+                chi2 += w * r * r;
+                used += 1;
+            }
+            if !free_blur {
+                // Held: a unit diagonal and no gradient leave it where it is.
+                info[(BLUR, BLUR)] = 1.0;
+            }
+            let cov = info.try_inverse().ok_or(IntensityFailure::Singular)?;
+            let step = cov * grad;
+            if !(step.iter().all(|v| v.is_finite()) && cov[(0, 0)] > 0.0) {
+                return Err(IntensityFailure::Singular);
+            }
+            last = Some((cov[(0, 0)].sqrt(), chi2, used, iteration));
+            if iteration > 2 && step[0].abs() < CONVERGED_RAD {
+                break;
+            }
+            for (v, d) in x.iter_mut().zip(step.iter()) {
+                *v += d;
+            }
+            x[BLUR] = x[BLUR].max(0.0);
+            if iteration == MAX_ITERATIONS {
+                return Err(IntensityFailure::NotConverged {
+                    iterations: iteration,
+                });
+            }
+        }
+        let (sigma_rad, chi2, used, iterations) = last.ok_or(IntensityFailure::Singular)?;
+        let moved = x[0] - start.differential_twist_rad;
+        if moved.abs() > MAX_MOVE_RAD {
+            return Err(IntensityFailure::Moved {
+                moved_deg: moved.to_degrees(),
+                allowed_deg: MAX_MOVE_RAD.to_degrees(),
+            });
+        }
+        let reduced_chi2 = chi2 / (used.saturating_sub(N)).max(1) as f64;
+        Ok(IntensityFit {
+            differential_twist_rad: x[0],
+            sigma_rad: sigma_rad * reduced_chi2.max(1.0).sqrt(),
+            information_sigma_rad: sigma_rad,
+            edge_fit_twist_rad: start.differential_twist_rad,
+            blur_sigma_px: x[BLUR],
+            gain: x[GAIN],
+            background_dn: x[OFFSET],
+            pixels: used,
+            excluded_pixels: band.count() - used,
+            reduced_chi2,
+            iterations,
+        })
+    }
+}
+
+/// The Jacobian's rendered columns dS/dx_k at `x` by central differences (the blur's zero when
+/// it is held).
+fn rendered_columns(
+    x: &[f64; N],
+    free_blur: bool,
+    render: &mut impl FnMut(&[f64; N], &mut Vec<f64>),
+) -> Vec<Vec<f64>> {
+    let (mut plus, mut minus) = (Vec::new(), Vec::new());
+    let mut columns = Vec::with_capacity(STEPS.len());
+    for (k, h) in STEPS.iter().enumerate() {
+        if k == BLUR && !free_blur {
+            columns.push(vec![0.0; columns.first().map_or(0, Vec::len)]);
+            continue;
+        }
+        let (mut xp, mut xm) = (*x, *x);
+        xp[k] += h;
+        xm[k] -= h;
+        render(&xp, &mut plus);
+        render(&xm, &mut minus);
+        columns.push(
+            plus.iter()
+                .zip(&minus)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect(),
+        );
+    }
+    columns
+}
+
+/// A pixel's residual (DN) from the model at `x` and its weight (1 / variance, DN^-2): the
+/// sensor's shot noise on the modelled signal, its read noise and the 1 DN rounding.
+fn residual(
+    x: &[f64; N],
+    sensor: &crate::render::noise::SensorNoise,
+    signal: f64,
+    value: f64,
+) -> (f64, f64) {
+    let s = x[GAIN] * signal;
+    let mean = sensor.dark_offset_dn + x[OFFSET] + s;
+    let var = sensor.variance_dn2(s) + 1.0 / 12.0;
+    (value - mean, 1.0 / var)
+}

@@ -1,0 +1,145 @@
+//! Which pixels a measurement from a prior reads: the rectangles a closed loop renders
+//! ([`Measurer::read_rects`]) and, within them, the band the measurement's model describes
+//! ([`Measurer::read_band`], what the intensity fit and the Cramer-Rao bound read).
+
+use nalgebra::{Point2, Vector2};
+
+use super::estimate::Prior;
+use super::model::Measurer;
+use super::types::{Edge, Params};
+use crate::render::Rect;
+
+/// The pixels a measurement from a prior reads, exactly: those of [`Measurer::read_rects`]'s
+/// rectangles within `profile_half_px` of either edge's predicted curve over the span the edge
+/// fit samples (its window along the edge). The rectangles also hold the edges' images at spans
+/// well outside the fit's +/-18 m (the blade is seen nearly edge-on: 30 m of span past the
+/// station is some 15 rows), where the fit's local cubic twist does not describe the blade.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadBand {
+    /// The rectangles (leading edge's, trailing edge's).
+    pub rects: [Rect; 2],
+    /// Per pixel of the rectangles, rectangle after rectangle, row-major: read or not.
+    pub read: Vec<bool>,
+}
+
+impl ReadBand {
+    /// Every pixel of the rectangles with whether it is read, in the band's order.
+    pub fn pixels(&self) -> impl Iterator<Item = ((u32, u32), bool)> + '_ {
+        self.rects
+            .iter()
+            .flat_map(|r| {
+                (r.y0..r.y0 + r.height)
+                    .flat_map(move |v| (r.x0..r.x0 + r.width).map(move |u| (u, v)))
+            })
+            .zip(self.read.iter().copied())
+    }
+
+    /// Pixels read.
+    pub fn count(&self) -> usize {
+        self.read.iter().filter(|&&r| r).count()
+    }
+}
+
+/// Samples along each edge's predicted curve for the band (its polyline's vertices).
+const BAND_SAMPLES: usize = 48;
+
+impl Measurer {
+    /// The pixels a measurement from `prior` reads ([`ReadBand`]); None when an edge is out of
+    /// view.
+    pub fn read_band(&self, prior: Prior) -> Option<ReadBand> {
+        let rects = self.read_rects(prior)?;
+        let p = Params::from_prior(&prior);
+        let half_px = self.config.profile_half_px;
+        let curves: Vec<Vec<Point2<f64>>> = Edge::BOTH
+            .iter()
+            .map(|&edge| {
+                let half = self.span_for_px(edge, &p, self.window_px(edge, &p));
+                self.span_samples(half, BAND_SAMPLES)
+                    .into_iter()
+                    .map(|r| self.edge_px(edge, r, &p))
+                    .collect::<Option<Vec<_>>>()
+            })
+            .collect::<Option<_>>()?;
+        // Within half_px of a segment, the foot of the perpendicular on it.
+        let near = |q: Point2<f64>| {
+            curves.iter().any(|c| {
+                c.windows(2).any(|s| {
+                    let d = s[1] - s[0];
+                    let len2 = d.norm_squared();
+                    let t = (q - s[0]).dot(&d) / len2;
+                    len2 > 0.0 && (0.0..=1.0).contains(&t) && (q - s[0] - d * t).norm() <= half_px
+                })
+            })
+        };
+        let read = rects
+            .iter()
+            .flat_map(|r| {
+                (r.y0..r.y0 + r.height)
+                    .flat_map(move |v| (r.x0..r.x0 + r.width).map(move |u| (u, v)))
+            })
+            .map(|(u, v)| near(Point2::new(f64::from(u), f64::from(v))))
+            .collect();
+        Some(ReadBand { rects, read })
+    }
+
+    /// The pixels a measurement from `prior` reads, one rectangle per edge (leading, trailing),
+    /// with room for the fit's second pass to move the edges by 2 deg of twist (and 4 px
+    /// besides): the windows a closed loop needs rendered. None when the prior puts an edge out
+    /// of view. (The blade's inside between the edges, ~60 % of one rectangle over both, is never
+    /// read.)
+    pub fn read_rects(&self, prior: Prior) -> Option<[Rect; 2]> {
+        let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
+        let half = self.config.profile_half_px;
+        let mut rects = [Rect {
+            x0: 0,
+            y0: 0,
+            width: 0,
+            height: 0,
+        }; 2];
+        for (slot, edge) in rects.iter_mut().zip(Edge::BOTH) {
+            let (mut x0, mut y0, mut x1, mut y1) = (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for dtheta in [-2f64, 0.0, 2.0] {
+                let p = Params {
+                    theta: prior.differential_twist_rad + dtheta.to_radians(),
+                    ..Params::from_prior(&prior)
+                };
+                let (q0, t) = self.edge_frame(edge, &p)?;
+                let along = self.window_px(edge, &p) + self.config.spacing_px;
+                let n = Vector2::new(-t.y, t.x);
+                for a in [-along, along] {
+                    for b in [-half, half] {
+                        let c = q0 + t * a + n * b;
+                        x0 = x0.min(c.x);
+                        x1 = x1.max(c.x);
+                        y0 = y0.min(c.y);
+                        y1 = y1.max(c.y);
+                    }
+                }
+            }
+            let margin = 4.0;
+            let (x0, y0) = (
+                (x0 - margin).floor().max(0.0),
+                (y0 - margin).floor().max(0.0),
+            );
+            let (x1, y1) = (
+                (x1 + margin).ceil().min(w as f64),
+                (y1 + margin).ceil().min(h as f64),
+            );
+            if !(x1 > x0 + 3.0 && y1 > y0 + 3.0) {
+                return None;
+            }
+            *slot = Rect {
+                x0: x0 as u32,
+                y0: y0 as u32,
+                width: (x1 - x0) as u32,
+                height: (y1 - y0) as u32,
+            };
+        }
+        Some(rects)
+    }
+}
