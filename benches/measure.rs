@@ -1,6 +1,7 @@
 //! Measuring one default frame (20 deg collective, default noise): with the last estimate as the
 //! prior (the region-of-interest path a tracking loop takes; again with the textbook sigma of the
-//! closed loop's measurer), and with no prior (the whole-region search first). Run:
+//! closed loop's measurer, and with the intensity fit after the edge fit), and with no prior
+//! (the whole-region search first). Run:
 //! `cargo bench --bench measure`.
 #![allow(missing_docs)] // criterion's macros generate undocumented public functions
 
@@ -30,6 +31,13 @@ fn measure(c: &mut Criterion) {
     let textbook = s.loop_measurer().expect("measurer");
     c.bench_function("measure_with_prior_roi_textbook_sigma", |b| {
         b.iter(|| black_box(textbook.measure(&frame, Some(prior))))
+    });
+    // The same with the intensity fit after the edge fit (`twist_estimator = "intensity-fit"`):
+    // the difference is the fit's cost.
+    let mut intensity = m.clone();
+    intensity.config.estimator = heliotwist::measure::TwistEstimator::IntensityFit;
+    c.bench_function("measure_with_prior_roi_intensity_fit", |b| {
+        b.iter(|| black_box(intensity.measure(&frame, Some(prior))))
     });
     c.bench_function("measure_without_prior_search", |b| {
         b.iter(|| black_box(m.measure(&frame, None)))

@@ -75,7 +75,7 @@ fn main() {
     let station = measurer.station_m;
     let geometry = s.blade_geometry();
     let scene = s.scene(measurer.max_dn, true);
-    let model = IntensityModel::new(scene, &geometry);
+    let model = IntensityModel::new(scene, &geometry, station);
     let rows: Vec<Row> = (0..count)
         .into_par_iter()
         .map(|k| {

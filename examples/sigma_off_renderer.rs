@@ -5,8 +5,9 @@
 //! at the sensing station and at every visible rung (`--all-stations`). Per population: valid
 //! frames, RMS error, and the 99th percentile of |error| / sigma for the noise's sigma and for the
 //! total (noise and model shares). Run:
-//! `cargo run --release --example sigma_off_renderer -- COUNT AMP_DEG [PSF_PX [NOISE]]` (defaults
-//! 100 20, the scenario's PSF, noise on).
+//! `cargo run --release --example sigma_off_renderer -- COUNT AMP_DEG [PSF_PX [NOISE [ESTIMATOR]]]`
+//! (defaults 100 20, the scenario's PSF, noise on, the scenario's estimator; ESTIMATOR
+//! `edge-fit` or `intensity-fit`).
 //! docs/validation.md, "A sigma that holds off our renderer", quotes its table.
 use heliotwist::experiment::accuracy::population_blade;
 use heliotwist::render::filtered::{render_filtered, PixelFilter};
@@ -41,6 +42,16 @@ fn main() {
     // share is tested by the frames of a yawed or shifted camera, tests/systematic.rs).
     let mut measurer = s.measurer().expect("default scenario");
     measurer.config.mount_uncertainty = Default::default();
+    if let Some(word) = std::env::args().nth(5) {
+        use heliotwist::validate::Named;
+        measurer.config.estimator =
+            heliotwist::measure::TwistEstimator::from_word("ESTIMATOR", &word).unwrap_or_else(
+                |e| {
+                    eprintln!("{e}");
+                    std::process::exit(2)
+                },
+            );
+    }
     let camera = measurer.camera.clone();
     let station = measurer.station_m;
     let stations = s.rung_stations();

@@ -92,11 +92,8 @@ fn a_noiseless_frame_is_fitted_to_its_truth() {
         };
         let err = (t.differential_twist_rad - b.twist_at(s.station_m())).to_degrees();
         assert!(err.abs() < 6e-4, "{profile:?} {twist} deg: error {err} deg");
-        // The blur and the photometry come back as the scene's.
-        assert!(
-            (fit.blur_sigma_px - scene.psf_sigma_px).abs() < 0.01,
-            "{fit:?}"
-        );
+        // The pixel response and the photometry come back as the scene's.
+        assert!(fit.response_side_weight.abs() < 0.005, "{fit:?}");
         assert!((fit.gain - 1.0).abs() < 1e-3, "{fit:?}");
     }
 }

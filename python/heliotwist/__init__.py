@@ -117,6 +117,8 @@ def measure(
     Returns the dictionary ``measure --json`` prints, to the last digit: "valid", "reason",
     "differential_twist_deg", "sigma_deg" (the noise's share), "systematic_sigma_deg" (the
     model's: the mount, the lens and the pixel model), "total_sigma_deg", "station_m",
+    "estimator" ("edge-fit", or "intensity-fit" when the scenario's
+    ``sensing.twist_estimator`` asks for it and the fit is made: at the Cramer-Rao bound),
     "estimate" (the measurement or its rejection in full), with a truth "error_deg" and
     "true_differential_twist_deg", with all_stations "stations". A frame that cannot be
     measured is "valid": False with the reason, not an exception.

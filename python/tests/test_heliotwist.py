@@ -67,6 +67,28 @@ def test_measure_gives_the_cli_json_to_the_last_digit(cli_frame):
         assert isinstance(ours[key], float)
 
 
+def test_the_intensity_fit_is_a_scenario_key_and_matches_the_cli(cli_frame):
+    s = ht.Scenario.load(cli_frame / "s.toml")
+    s["sensing.twist_estimator"] = "intensity-fit"
+    frame, truth = ht.render(s, twist_deg=10, seed=3)
+    ours = ht.measure(frame, s, truth=truth)
+    theirs = json.loads(
+        cli(
+            "--config", str(cli_frame / "s.toml"), "measure", "--json", "--estimator",
+            "intensity-fit", "--truth", str(cli_frame / "f.json"), str(cli_frame / "f.png"),
+        )
+    )
+    assert ours == theirs
+    assert ours["estimator"] == "intensity-fit"
+    fit = ours["estimate"]["intensity"]["fitted"]
+    # At the Cramer-Rao bound (0.00139 deg): its sigma, and an error within 5 of it.
+    assert 0.0013 < ours["sigma_deg"] < 0.0017
+    assert abs(ours["error_deg"]) < 5 * ours["sigma_deg"]
+    assert fit["pixels"] > 1000
+    with pytest.raises(ValueError, match="twist_estimator"):
+        s["sensing.twist_estimator"] = "pixels"
+
+
 def test_an_8_bit_frame_is_read_as_the_cli_reads_an_8_bit_file(tmp_path):
     frame, _ = ht.render(None, twist_deg=5, seed=2)
     eight = (frame >> 2).astype(np.uint8)

@@ -367,10 +367,10 @@ impl MeasureReport {
         };
         match result.as_ref().ok().and_then(|m| m.intensity.as_ref()) {
             Some(IntensityOutcome::Fitted(f)) => out.push_str(&format!(
-                "intensity fit over {} pixels (reduced chi^2 {:.2}, blur {:.2} px, gain {:.4}); the edge fit gave {:.4} deg\n",
+                "intensity fit over {} pixels (reduced chi^2 {:.2}, response side weight {:+.3}, gain {:.4}); the edge fit gave {:.4} deg\n",
                 f.pixels,
                 f.reduced_chi2,
-                f.blur_sigma_px,
+                f.response_side_weight,
                 f.gain,
                 f.edge_fit_twist_rad.to_degrees()
             )),
@@ -482,8 +482,10 @@ pub struct IntensityFit {
     pub information_sigma_rad: f64,
     /// The edge fit's twist the fit started from (rad).
     pub edge_fit_twist_rad: f64,
-    /// The fitted PSF sigma (px; the scene's when it is below `measure::intensity::MIN_FITTED_BLUR_PX`).
-    pub blur_sigma_px: f64,
+    /// The pixel response's correction: the side weight `a` of the kernel `[a, 1 - 2a, a]` (along
+    /// each axis) the rendered blade is taken through. 0: the scene's PSF and pixel describe the
+    /// frame; above 0 it is blurrier (a Gaussian of `sqrt(2a)` px more), below 0 sharper.
+    pub response_side_weight: f64,
     /// The fitted gain on the blade's signal (1: the scene's brightness).
     pub gain: f64,
     /// The fitted offset of the background above the dark level (DN).

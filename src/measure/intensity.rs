@@ -2,28 +2,26 @@
 //! themselves, the estimator the Cramer-Rao bound ([`super::crlb`]) assumes.
 //!
 //! The edge fit ([`super::pipeline`]) reduces each profile to one sub-pixel point and fits the
-//! model's edge curves to those points; it reaches 1.7-1.9 times the bound, because a point from
-//! a +/-1.5 px gradient-peak fit uses the edge's blurred profile with weights that are not the
-//! noise's. This fit starts from the edge fit's parameters and compares every pixel the
-//! measurement reads (within 6 px of either edge over the edge fit's span,
-//! [`Measurer::read_band`]) with the blade rendered
-//! there by the renderer's own exact-coverage, pixel-integrated, PSF-blurred model
-//! ([`crate::render::Renderer::signal_within`]): the pixel's mean is
-//! `dark + b + a S_p(theta, g, k, t, p_n)`, with the same five geometric parameters as the edge
-//! fit and two photometric ones as nuisance (a gain `a` on the blade's signal and an offset `b`
-//! on the background), weighted by the sensor's noise model (`a S / gain + read^2 + 1/12`).
-//! Gauss-Newton, with the geometric columns of the Jacobian rendered once at the start by
-//! central differences (the start is within a few thousandths of a degree, where they do not
-//! change) and each iteration's residuals rendered afresh; pixels more than
-//! [`GATE_SIGMAS`] from the model after the first step (a star, a hot pixel) are left out.
-//! One Newton step from a consistent start is efficient to first order, so the fit's scatter is
-//! the bound's; its sigma is `sqrt((F^-1)_00)` of the information it used.
+//! model's edge curves to those points; it reaches 1.5-1.6 times the bound, because a point from
+//! a +/-1.5 px gradient-peak fit weighs the edge's blurred profile otherwise than the noise does.
+//! This fit starts from the edge fit's parameters and compares every pixel the measurement
+//! reads (within 6 px of either edge over the edge fit's span, [`Measurer::read_band`]) with
+//! the blade rendered there by the renderer's own exact-coverage, pixel-integrated, PSF-blurred
+//! model ([`crate::render::Renderer::signal_within`]): the pixel's mean is
+//! `dark + b + a S_p(theta, g, k, t, p_n; sigma_psf)`, the edge fit's five geometric parameters
+//! with three nuisance ones (the PSF's sigma, a gain `a` on the blade's signal, an offset `b` on
+//! the background), weighted by the sensor's noise model (`a S / gain + read^2 + 1/12`).
+//! Gauss-Newton: the rendered columns of the Jacobian by central differences at the start and
+//! again after the first step (the largest: the photometry moves there), the chord iteration
+//! after that, each iteration's residuals rendered afresh; pixels more than [`GATE_SIGMAS`]
+//! from the model after the first step (a star, a hot pixel) are left out. Its sigma is
+//! `sqrt((F^-1)_00)` of the information it used, widened by the root of the reduced chi^2 when
+//! that is above 1 (pixels the model does not quite describe: another pixel filter).
 //!
-//! It needs what the edge fit does not: the blade's appearance (the scene's signals, edge tapes,
-//! batten, scallop and PSF), which is why it is an option (`[measure] estimator =
-//! "intensity"`), not the default: on frames whose pixels another model made (another
-//! reconstruction filter, a PSF that is not the scene's), the intensities disagree with the model
-//! where the edge points do not (docs/validation.md, "The resolution limit").
+//! It needs what the edge fit does not: the blade's appearance ([`IntensityModel`]: the scene's
+//! signals, edge tapes, batten, scallop, the sensor's noise), which is why it is an option
+//! (`[sensing] twist_estimator = "intensity-fit"`), not the default; the frames it has been
+//! checked on are in docs/validation.md, "The resolution limit".
 
 use nalgebra::{SMatrix, SVector};
 
@@ -35,25 +33,24 @@ use super::sample::ReadLimit;
 pub use super::types::IntensityModel;
 use super::types::{Params, TwistEstimator, PRESSURE_SCALE};
 use crate::geometry::DeformedBlade;
-use crate::render::{Frame, Rect, Renderer, Scene};
+use crate::render::noise::SensorNoise;
+use crate::render::{Frame, Rect, Renderer};
 
 /// The fit's parameters: the five geometric ones of the edge fit (the pressure in units of
-/// [`PRESSURE_SCALE`]), the PSF's sigma (px), and the photometric gain and offset.
+/// [`PRESSURE_SCALE`]), the response correction's side weight, and the photometric gain and
+/// offset.
 const N: usize = 8;
-/// Where the PSF's sigma, the gain and the offset sit in the parameters.
-const BLUR: usize = 5;
+/// The rendered (geometric) parameters come first.
+const GEOMETRIC: usize = 5;
+/// Where the response correction, the gain and the offset sit in the parameters.
+const SIDE: usize = 5;
 const GAIN: usize = 6;
 const OFFSET: usize = 7;
 
 /// Central-difference steps of the rendered parameters: twist (rad), gradient (rad/m),
-/// curvature (rad/m^2), third derivative (rad/m^3), pressure (units of `PRESSURE_SCALE` Pa), the
-/// bound's ([`super::crlb`]); and the PSF's sigma (px).
-const STEPS: [f64; 6] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8 / PRESSURE_SCALE, 0.01];
-
-/// The smallest scene PSF (sigma, px) whose width is fitted: the renderer samples its Gaussian
-/// kernel at whole pixels, so below about 0.3 px the kernel's side weights (exp(-1 / 2 sigma^2))
-/// vanish and the frame does not tell the blur; the fit holds it at the scene's there.
-pub const MIN_FITTED_BLUR_PX: f64 = 0.3;
+/// curvature (rad/m^2), third derivative (rad/m^3), pressure (units of `PRESSURE_SCALE` Pa): the
+/// bound's ([`super::crlb`]).
+const STEPS: [f64; GEOMETRIC] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8 / PRESSURE_SCALE];
 
 /// The twist's last step at convergence (rad): 6e-7 deg, 1/2000 of the noise.
 const CONVERGED_RAD: f64 = 1e-8;
@@ -183,90 +180,49 @@ impl Measurer {
         let rects = band.rects;
         let y = frame_values(frame, &rects);
         let sensor = model.scene.sensor;
-        // The blur is fitted where the renderer's kernel (sampled at whole pixels) responds to it.
-        let free_blur = model.scene.psf_sigma_px >= MIN_FITTED_BLUR_PX;
         let mut renderer = Renderer::new();
         let mut render = |x: &[f64; N], out: &mut Vec<f64>| {
             let blade = self.intensity_blade(model, x);
-            let scene = Scene {
-                psf_sigma_px: x[BLUR],
-                ..model.scene
-            };
-            renderer.signal_within(&self.camera, &blade, &scene, self.station_m, &rects, out);
+            renderer.signal_within(
+                &self.camera,
+                &blade,
+                &model.scene,
+                model.batten_station_m,
+                &rects,
+                out,
+            );
         };
-        let mut x = [
+        let x = [
             start.differential_twist_rad,
             start.twist_gradient_rad_per_m,
             start.twist_curvature_rad_per_m2,
             start.twist_third_derivative_rad_per_m3,
             start.solar_pressure_pa / PRESSURE_SCALE,
-            model.scene.psf_sigma_px,
+            0.0,
             1.0,
             0.0,
         ];
         let saturated = f64::from(sensor.max_dn);
-        let mut keep: Vec<bool> = y
+        let keep: Vec<bool> = y
             .iter()
             .zip(&band.read)
             .map(|(&v, &read)| read && v < saturated)
             .collect();
-        let (mut columns, mut signal) = (Vec::new(), Vec::new());
-        let mut last = None;
-        for iteration in 1..=MAX_ITERATIONS {
-            // The rendered columns at the start and once more after the first step (the largest:
-            // the photometric offset and gain move there); the chord iteration after that.
-            if iteration <= 2 {
-                columns = rendered_columns(&x, free_blur, &mut render);
-            }
-            render(&x, &mut signal);
-            if iteration == 2 {
-                // The gate, once, from the first step's residuals.
-                for (i, k) in keep.iter_mut().enumerate() {
-                    let (r, w) = residual(&x, &sensor, signal[i], y[i]);
-                    if r.abs() * w.sqrt() > GATE_SIGMAS {
-                        *k = false;
-                    }
-                }
-            }
-            let (mut info, mut grad) = (SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros());
-            let (mut chi2, mut used) = (0.0, 0usize);
-            for i in (0..y.len()).filter(|&i| keep[i]) {
-                let (r, w) = residual(&x, &sensor, signal[i], y[i]);
-                let mut j = SVector::<f64, N>::zeros();
-                for (k, c) in columns.iter().enumerate() {
-                    j[k] = x[GAIN] * c[i];
-                }
-                j[GAIN] = signal[i];
-                j[OFFSET] = 1.0;
-                info += j * j.transpose() * w;
-                grad += j * (w * r);
-                chi2 += w * r * r;
-                used += 1;
-            }
-            if !free_blur {
-                // Held: a unit diagonal and no gradient leave it where it is.
-                info[(BLUR, BLUR)] = 1.0;
-            }
-            let cov = info.try_inverse().ok_or(IntensityFailure::Singular)?;
-            let step = cov * grad;
-            if !(step.iter().all(|v| v.is_finite()) && cov[(0, 0)] > 0.0) {
-                return Err(IntensityFailure::Singular);
-            }
-            last = Some((cov[(0, 0)].sqrt(), chi2, used, iteration));
-            if iteration > 2 && step[0].abs() < CONVERGED_RAD {
-                break;
-            }
-            for (v, d) in x.iter_mut().zip(step.iter()) {
-                *v += d;
-            }
-            x[BLUR] = x[BLUR].max(0.0);
-            if iteration == MAX_ITERATIONS {
-                return Err(IntensityFailure::NotConverged {
-                    iterations: iteration,
-                });
-            }
-        }
-        let (sigma_rad, chi2, used, iterations) = last.ok_or(IntensityFailure::Singular)?;
+        let problem = Problem {
+            y: &y,
+            keep: &keep,
+            sensor: &sensor,
+            rects: &rects,
+        };
+        let fit = problem.solve(x, &mut render)?;
+        let Solution {
+            x,
+            sigma_rad,
+            used,
+            iterations,
+            ..
+        } = fit;
+        let reduced_chi2 = fit.reduced_chi2();
         let moved = x[0] - start.differential_twist_rad;
         if moved.abs() > MAX_MOVE_RAD {
             return Err(IntensityFailure::Moved {
@@ -274,13 +230,12 @@ impl Measurer {
                 allowed_deg: MAX_MOVE_RAD.to_degrees(),
             });
         }
-        let reduced_chi2 = chi2 / (used.saturating_sub(N)).max(1) as f64;
         Ok(IntensityFit {
             differential_twist_rad: x[0],
             sigma_rad: sigma_rad * reduced_chi2.max(1.0).sqrt(),
             information_sigma_rad: sigma_rad,
             edge_fit_twist_rad: start.differential_twist_rad,
-            blur_sigma_px: x[BLUR],
+            response_side_weight: x[SIDE],
             gain: x[GAIN],
             background_dn: x[OFFSET],
             pixels: used,
@@ -291,20 +246,178 @@ impl Measurer {
     }
 }
 
-/// The Jacobian's rendered columns dS/dx_k at `x` by central differences (the blur's zero when
-/// it is held).
+/// The pixels a fit compares: the frame's values, which of them are read, the noise model, and
+/// the rectangles they lie in (for the response correction).
+struct Problem<'a> {
+    y: &'a [f64],
+    keep: &'a [bool],
+    sensor: &'a SensorNoise,
+    rects: &'a [Rect],
+}
+
+/// A converged fit: the parameters, the twist's sigma from the information, the chi^2 over
+/// the pixels used, and the iterations.
+#[derive(Debug, Clone, Copy)]
+struct Solution {
+    x: [f64; N],
+    sigma_rad: f64,
+    chi2: f64,
+    used: usize,
+    iterations: usize,
+}
+
+impl Solution {
+    /// The chi^2 per degree of freedom.
+    fn reduced_chi2(&self) -> f64 {
+        self.chi2 / (self.used.saturating_sub(N)).max(1) as f64
+    }
+}
+
+impl Problem<'_> {
+    /// Gauss-Newton from `x`: the rendered columns at the start and once more after the first
+    /// step (the largest: the photometric offset and gain move there), the chord iteration after
+    /// that; the gate once, from the first step's residuals.
+    fn solve(
+        &self,
+        mut x: [f64; N],
+        render: &mut impl FnMut(&[f64; N], &mut Vec<f64>),
+    ) -> Result<Solution, IntensityFailure> {
+        let (y, sensor) = (self.y, self.sensor);
+        let mut keep = self.keep.to_vec();
+        let (mut rendered, mut raw) = (Vec::new(), Vec::new());
+        for iteration in 1..=MAX_ITERATIONS {
+            if iteration <= 2 {
+                rendered = rendered_columns(&x, render);
+            }
+            render(&x, &mut raw);
+            // The response correction on the signal and on the rendered columns; its own column.
+            let a = x[SIDE];
+            let signal = respond(&raw, self.rects, a, false);
+            let side = respond(&raw, self.rects, a, true);
+            let columns: Vec<Vec<f64>> = rendered
+                .iter()
+                .map(|c| respond(c, self.rects, a, false))
+                .collect();
+            if iteration == 2 {
+                for (i, k) in keep.iter_mut().enumerate() {
+                    let (r, w) = residual(&x, sensor, signal[i], y[i]);
+                    if r.abs() * w.sqrt() > GATE_SIGMAS {
+                        *k = false;
+                    }
+                }
+            }
+            let (mut info, mut grad) = (SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros());
+            let (mut chi2, mut used) = (0.0, 0usize);
+            for i in (0..y.len()).filter(|&i| keep[i]) {
+                let (r, w) = residual(&x, sensor, signal[i], y[i]);
+                let mut j = SVector::<f64, N>::zeros();
+                for (k, c) in columns.iter().enumerate() {
+                    j[k] = x[GAIN] * c[i];
+                }
+                j[SIDE] = x[GAIN] * side[i];
+                j[GAIN] = signal[i];
+                j[OFFSET] = 1.0;
+                info += j * j.transpose() * w;
+                grad += j * (w * r);
+                chi2 += w * r * r;
+                used += 1;
+            }
+            let cov = info.try_inverse().ok_or(IntensityFailure::Singular)?;
+            let step = cov * grad;
+            if !(step.iter().all(|v| v.is_finite()) && cov[(0, 0)] > 0.0) {
+                return Err(IntensityFailure::Singular);
+            }
+            if iteration > 2 && step[0].abs() < CONVERGED_RAD {
+                return Ok(Solution {
+                    x,
+                    sigma_rad: cov[(0, 0)].sqrt(),
+                    chi2,
+                    used,
+                    iterations: iteration,
+                });
+            }
+            for (v, d) in x.iter_mut().zip(step.iter()) {
+                *v += d;
+            }
+        }
+        Err(IntensityFailure::NotConverged {
+            iterations: MAX_ITERATIONS,
+        })
+    }
+}
+
+/// The response correction: each rectangle's image (rectangle after rectangle, row-major)
+/// through the separable kernel `[a, 1 - 2a, a]` along the rows and the columns (zero beyond
+/// the rectangle: the band's pixels lie 4 px or more inside it), or with `derivative` its
+/// derivative with respect to `a` (`[1, -2, 1]` along one axis times the kernel along the
+/// other, both ways). `a` = 0 leaves the renderer's pixel and PSF as they are; `a` > 0 blurs
+/// (the kernel's variance is 2a px^2 per axis), `a` < 0 sharpens (a pixel response narrower
+/// than the box, as a Blackman-Harris filter's).
+fn respond(image: &[f64], rects: &[Rect], a: f64, derivative: bool) -> Vec<f64> {
+    let kernel = [a, 1.0 - 2.0 * a, a];
+    let second = [1.0, -2.0, 1.0];
+    let mut out = Vec::with_capacity(image.len());
+    let mut start = 0;
+    for r in rects {
+        let (w, h) = (r.width as usize, r.height as usize);
+        let img = &image[start..start + w * h];
+        start += w * h;
+        let along_rows = |k: &[f64; 3], src: &[f64]| -> Vec<f64> {
+            let mut dst = vec![0.0; w * h];
+            for v in 0..h {
+                for u in 0..w {
+                    let at = |du: isize| {
+                        let c = u as isize + du;
+                        if c < 0 || c >= w as isize {
+                            0.0
+                        } else {
+                            src[v * w + c as usize]
+                        }
+                    };
+                    dst[v * w + u] = k[0] * at(-1) + k[1] * at(0) + k[2] * at(1);
+                }
+            }
+            dst
+        };
+        let along_columns = |k: &[f64; 3], src: &[f64]| -> Vec<f64> {
+            let mut dst = vec![0.0; w * h];
+            for v in 0..h {
+                for u in 0..w {
+                    let at = |dv: isize| {
+                        let rr = v as isize + dv;
+                        if rr < 0 || rr >= h as isize {
+                            0.0
+                        } else {
+                            src[rr as usize * w + u]
+                        }
+                    };
+                    dst[v * w + u] = k[0] * at(-1) + k[1] * at(0) + k[2] * at(1);
+                }
+            }
+            dst
+        };
+        if derivative {
+            let a1 = along_columns(&kernel, &along_rows(&second, img));
+            let a2 = along_columns(&second, &along_rows(&kernel, img));
+            out.extend(a1.iter().zip(&a2).map(|(p, q)| p + q));
+        } else if a == 0.0 {
+            out.extend_from_slice(img);
+        } else {
+            out.extend(along_columns(&kernel, &along_rows(&kernel, img)));
+        }
+    }
+    out
+}
+
+/// The Jacobian's rendered columns dS/dx_k of the geometric parameters at `x`, by central
+/// differences.
 fn rendered_columns(
     x: &[f64; N],
-    free_blur: bool,
     render: &mut impl FnMut(&[f64; N], &mut Vec<f64>),
 ) -> Vec<Vec<f64>> {
     let (mut plus, mut minus) = (Vec::new(), Vec::new());
-    let mut columns = Vec::with_capacity(STEPS.len());
+    let mut columns = Vec::with_capacity(GEOMETRIC);
     for (k, h) in STEPS.iter().enumerate() {
-        if k == BLUR && !free_blur {
-            columns.push(vec![0.0; columns.first().map_or(0, Vec::len)]);
-            continue;
-        }
         let (mut xp, mut xm) = (*x, *x);
         xp[k] += h;
         xm[k] -= h;
@@ -322,12 +435,7 @@ fn rendered_columns(
 
 /// A pixel's residual (DN) from the model at `x` and its weight (1 / variance, DN^-2): the
 /// sensor's shot noise on the modelled signal, its read noise and the 1 DN rounding.
-fn residual(
-    x: &[f64; N],
-    sensor: &crate::render::noise::SensorNoise,
-    signal: f64,
-    value: f64,
-) -> (f64, f64) {
+fn residual(x: &[f64; N], sensor: &SensorNoise, signal: f64, value: f64) -> (f64, f64) {
     let s = x[GAIN] * signal;
     let mean = sensor.dark_offset_dn + x[OFFSET] + s;
     let var = sensor.variance_dn2(s) + 1.0 / 12.0;

@@ -105,22 +105,26 @@ impl Named for TwistEstimator {
 }
 
 /// What the intensity fit knows of the blade's appearance: the scene it is seen in (signals,
-/// edge tapes, batten, scallop, PSF, the sensor's noise model) and the blade's rung stations
-/// (the twist is interpolated between them as the renderer does).
+/// edge tapes, batten, scallop, PSF, the sensor's noise model), where the batten is, and the
+/// blade's rung stations (the twist is interpolated between them as the renderer does).
 #[derive(Debug, Clone, PartialEq)]
 pub struct IntensityModel {
     /// The scene.
     pub scene: Scene,
     /// Span position of each rung (m), root first.
     pub rung_span_m: Vec<f64>,
+    /// Where the batten lies (m of span): the sensing station, whichever station is measured.
+    pub batten_station_m: f64,
 }
 
 impl IntensityModel {
-    /// The appearance of a blade of `geometry`'s rungs in `scene`.
-    pub fn new(scene: Scene, geometry: &BladeGeometry) -> Self {
+    /// The appearance of a blade of `geometry`'s rungs in `scene`, its batten at
+    /// `batten_station_m`.
+    pub fn new(scene: Scene, geometry: &BladeGeometry, batten_station_m: f64) -> Self {
         Self {
             scene,
             rung_span_m: geometry.rung_span_m(),
+            batten_station_m,
         }
     }
 }

@@ -182,6 +182,7 @@ impl Scenario {
         m.appearance = Some(IntensityModel::new(
             self.scene(m.max_dn, true),
             &self.blade_geometry(),
+            self.station_m(),
         ));
         m
     }
