@@ -13,12 +13,15 @@
 //! cyclic twist profiles, amplitude uniform in +/-30 deg, measured with no prior (the whole-region
 //! search first, the hardest start).
 //!
-//! Run: `cargo run --release --example scene_table [FRAMES_PER_ROW]` (default 40).
+//! Run: `cargo run --release --example scene_table [FRAMES_PER_ROW [ESTIMATOR]]` (default 40,
+//! the edge fit; `intensity-fit`: the intensity fit after it, told the default scene's
+//! appearance and what a row says is known, not the row's PSF, backdrop or stars).
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::Measurer;
+use heliotwist::measure::{IntensityModel, Measurer, TwistEstimator};
 use heliotwist::render::noise::Rng;
 use heliotwist::render::{render_frame, Frame, Scene};
 use heliotwist::scenario::Scenario;
+use heliotwist::validate::Named;
 use rayon::prelude::*;
 
 /// What lies behind and in front of the blade, added to the noiseless render.
@@ -64,15 +67,24 @@ struct Row {
     untold: Untold,
 }
 
-fn run(row: &Row, n: usize) -> String {
+fn run(row: &Row, n: usize, estimator: TwistEstimator) -> String {
     let s = &row.scenario;
     let render_measurer = s.measurer().expect("scenario");
     let mut measurer = render_measurer.clone();
+    measurer.config.estimator = estimator;
+    // The appearance the intensity fit is told: the default scene's, with the row's scallop
+    // when the row says it is known.
+    let mut told = Scenario::default().scene(measurer.max_dn, true);
     match row.untold {
-        Untold::Nothing => {}
+        Untold::Nothing => told.edge_scallop_m = s.render.edge_scallop_m,
         Untold::Distortion => measurer.camera.model.distortion = Default::default(),
         Untold::Scallop => measurer.config.edge_scallop_m = 0.0,
     }
+    measurer.appearance = Some(IntensityModel::new(
+        told,
+        &s.blade_geometry(),
+        render_measurer.station_m,
+    ));
     let camera = render_measurer.camera.clone();
     let station = render_measurer.station_m;
     let geometry = s.blade_geometry();
@@ -258,6 +270,14 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(40);
+    let estimator = std::env::args()
+        .nth(2)
+        .map_or(TwistEstimator::EdgeFit, |w| {
+            TwistEstimator::from_word("ESTIMATOR", &w).unwrap_or_else(|e| {
+                eprintln!("{e}");
+                std::process::exit(2)
+            })
+        });
     let base = Scenario::default;
     let with = |f: &dyn Fn(&mut Scenario)| {
         let mut s = base();
@@ -355,6 +375,6 @@ fn main() {
     );
     println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for row in &rows {
-        println!("{}", run(row, n));
+        println!("{}", run(row, n, estimator));
     }
 }

@@ -11,7 +11,7 @@
 //! `dark + b + a S_p(theta, g, k, t, p_n; sigma_psf)`, the edge fit's five geometric parameters
 //! with three nuisance ones (the PSF's sigma, a gain `a` on the blade's signal, an offset `b` on
 //! the background), weighted by the sensor's noise model (`a S / gain + read^2 + 1/12`).
-//! Gauss-Newton: the rendered columns of the Jacobian by central differences at the start and
+//! Gauss-Newton: the rendered columns of the Jacobian by forward differences at the start and
 //! again after the first step (the largest: the photometry moves there), the chord iteration
 //! after that, each iteration's residuals rendered afresh; pixels more than [`GATE_SIGMAS`]
 //! from the model after the first step (a star, a hot pixel) are left out. Its sigma is
@@ -47,7 +47,7 @@ const SIDE: usize = 5;
 const GAIN: usize = 6;
 const OFFSET: usize = 7;
 
-/// Central-difference steps of the rendered parameters: twist (rad), gradient (rad/m),
+/// Finite-difference steps of the rendered parameters: twist (rad), gradient (rad/m),
 /// curvature (rad/m^2), third derivative (rad/m^3), pressure (units of `PRESSURE_SCALE` Pa): the
 /// bound's ([`super::crlb`]).
 const STEPS: [f64; GEOMETRIC] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8 / PRESSURE_SCALE];
@@ -286,10 +286,10 @@ impl Problem<'_> {
         let mut keep = self.keep.to_vec();
         let (mut rendered, mut raw) = (Vec::new(), Vec::new());
         for iteration in 1..=MAX_ITERATIONS {
-            if iteration <= 2 {
-                rendered = rendered_columns(&x, render);
-            }
             render(&x, &mut raw);
+            if iteration <= 2 {
+                rendered = rendered_columns(&x, &raw, render);
+            }
             // The response correction on the signal and on the rendered columns; its own column.
             let a = x[SIDE];
             let signal = respond(&raw, self.rects, a, false);
@@ -409,26 +409,23 @@ fn respond(image: &[f64], rects: &[Rect], a: f64, derivative: bool) -> Vec<f64> 
     out
 }
 
-/// The Jacobian's rendered columns dS/dx_k of the geometric parameters at `x`, by central
-/// differences.
+/// The Jacobian's rendered columns dS/dx_k of the geometric parameters at `x`, by forward
+/// differences from `base`, the signal at `x` (the steps are small against the parameters'
+/// scales: the columns' error, about step / 2 of their second derivative, is a few 1e-4 of them,
+/// which slows the iteration a little and moves its fixed point by less than that fraction of
+/// the noise).
 fn rendered_columns(
     x: &[f64; N],
+    base: &[f64],
     render: &mut impl FnMut(&[f64; N], &mut Vec<f64>),
 ) -> Vec<Vec<f64>> {
-    let (mut plus, mut minus) = (Vec::new(), Vec::new());
+    let mut plus = Vec::new();
     let mut columns = Vec::with_capacity(GEOMETRIC);
     for (k, h) in STEPS.iter().enumerate() {
-        let (mut xp, mut xm) = (*x, *x);
+        let mut xp = *x;
         xp[k] += h;
-        xm[k] -= h;
         render(&xp, &mut plus);
-        render(&xm, &mut minus);
-        columns.push(
-            plus.iter()
-                .zip(&minus)
-                .map(|(a, b)| (a - b) / (2.0 * h))
-                .collect(),
-        );
+        columns.push(plus.iter().zip(base).map(|(a, b)| (a - b) / h).collect());
     }
     columns
 }
@@ -436,8 +433,10 @@ fn rendered_columns(
 /// A pixel's residual (DN) from the model at `x` and its weight (1 / variance, DN^-2): the
 /// sensor's shot noise on the modelled signal, its read noise and the 1 DN rounding.
 fn residual(x: &[f64; N], sensor: &SensorNoise, signal: f64, value: f64) -> (f64, f64) {
-    let s = x[GAIN] * signal;
-    let mean = sensor.dark_offset_dn + x[OFFSET] + s;
+    // The whole signal above dark, the background's included (a sunlit Earth behind the blade
+    // is an offset, and the blade then a negative gain on its own signal when it is darker).
+    let s = x[OFFSET] + x[GAIN] * signal;
+    let mean = sensor.dark_offset_dn + s;
     let var = sensor.variance_dn2(s) + 1.0 / 12.0;
     (value - mean, 1.0 / var)
 }

@@ -9,14 +9,16 @@ use super::model::Measurer;
 use super::types::{Edge, Params};
 use crate::render::Rect;
 
-/// The pixels a measurement from a prior reads, exactly: those of [`Measurer::read_rects`]'s
-/// rectangles within `profile_half_px` of either edge's predicted curve over the span the edge
-/// fit samples (its window along the edge). The rectangles also hold the edges' images at spans
-/// well outside the fit's +/-18 m (the blade is seen nearly edge-on: 30 m of span past the
-/// station is some 15 rows), where the fit's local cubic twist does not describe the blade.
+/// The pixels a measurement from a prior reads, exactly: those within `profile_half_px` of
+/// either edge's predicted curve over the span the edge fit samples (its window along the
+/// edge), in one rectangle per edge around them (a pixel wider, for the intensity fit's
+/// response correction). [`Measurer::read_rects`]'s rectangles, larger for a loop's sake, also
+/// hold the edges' images at spans well outside the fit's +/-18 m (the blade is seen nearly
+/// edge-on: 30 m of span past the station is some 15 rows), where the fit's local cubic twist
+/// does not describe the blade.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReadBand {
-    /// The rectangles (leading edge's, trailing edge's).
+    /// The rectangles (leading edge's band, trailing edge's band).
     pub rects: [Rect; 2],
     /// Per pixel of the rectangles, rectangle after rectangle, row-major: read or not.
     pub read: Vec<bool>,
@@ -47,38 +49,63 @@ impl Measurer {
     /// The pixels a measurement from `prior` reads ([`ReadBand`]); None when an edge is out of
     /// view.
     pub fn read_band(&self, prior: Prior) -> Option<ReadBand> {
-        let rects = self.read_rects(prior)?;
         let p = Params::from_prior(&prior);
         let half_px = self.config.profile_half_px;
-        let curves: Vec<Vec<Point2<f64>>> = Edge::BOTH
-            .iter()
-            .map(|&edge| {
-                let half = self.span_for_px(edge, &p, self.window_px(edge, &p));
-                self.span_samples(half, BAND_SAMPLES)
-                    .into_iter()
-                    .map(|r| self.edge_px(edge, r, &p))
-                    .collect::<Option<Vec<_>>>()
-            })
-            .collect::<Option<_>>()?;
-        // Within half_px of a segment, the foot of the perpendicular on it.
-        let near = |q: Point2<f64>| {
-            curves.iter().any(|c| {
-                c.windows(2).any(|s| {
+        let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
+        let mut rects = [Rect {
+            x0: 0,
+            y0: 0,
+            width: 0,
+            height: 0,
+        }; 2];
+        let mut read = Vec::new();
+        for (slot, edge) in rects.iter_mut().zip(Edge::BOTH) {
+            let half = self.span_for_px(edge, &p, self.window_px(edge, &p));
+            let curve = self
+                .span_samples(half, BAND_SAMPLES)
+                .into_iter()
+                .map(|r| self.edge_px(edge, r, &p))
+                .collect::<Option<Vec<_>>>()?;
+            // The curve's box widened by the band and one pixel more (the intensity fit's
+            // response correction reads each band pixel's neighbours), clamped to the frame.
+            let reach = half_px + 1.0;
+            let (mut x0, mut y0, mut x1, mut y1) = (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for q in &curve {
+                (x0, y0, x1, y1) = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
+            }
+            let (x0, y0) = ((x0 - reach).floor().max(0.0), (y0 - reach).floor().max(0.0));
+            let (x1, y1) = (
+                (x1 + reach).ceil().min(f64::from(w)),
+                (y1 + reach).ceil().min(f64::from(h)),
+            );
+            if !(x1 > x0 + 2.0 && y1 > y0 + 2.0) {
+                return None;
+            }
+            *slot = Rect {
+                x0: x0 as u32,
+                y0: y0 as u32,
+                width: (x1 - x0) as u32,
+                height: (y1 - y0) as u32,
+            };
+            // Within half_px of a segment, the foot of the perpendicular on it.
+            let near = |q: Point2<f64>| {
+                curve.windows(2).any(|s| {
                     let d = s[1] - s[0];
                     let len2 = d.norm_squared();
                     let t = (q - s[0]).dot(&d) / len2;
                     len2 > 0.0 && (0.0..=1.0).contains(&t) && (q - s[0] - d * t).norm() <= half_px
                 })
-            })
-        };
-        let read = rects
-            .iter()
-            .flat_map(|r| {
-                (r.y0..r.y0 + r.height)
-                    .flat_map(move |v| (r.x0..r.x0 + r.width).map(move |u| (u, v)))
-            })
-            .map(|(u, v)| near(Point2::new(f64::from(u), f64::from(v))))
-            .collect();
+            };
+            let r = *slot;
+            read.extend((r.y0..r.y0 + r.height).flat_map(|v| {
+                (r.x0..r.x0 + r.width).map(move |u| near(Point2::new(f64::from(u), f64::from(v))))
+            }));
+        }
         Some(ReadBand { rects, read })
     }
 
