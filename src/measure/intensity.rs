@@ -362,51 +362,35 @@ fn respond(image: &[f64], rects: &[Rect], a: f64, derivative: bool) -> Vec<f64> 
         let (w, h) = (r.width as usize, r.height as usize);
         let img = &image[start..start + w * h];
         start += w * h;
-        let along_rows = |k: &[f64; 3], src: &[f64]| -> Vec<f64> {
-            let mut dst = vec![0.0; w * h];
-            for v in 0..h {
-                for u in 0..w {
-                    let at = |du: isize| {
-                        let c = u as isize + du;
-                        if c < 0 || c >= w as isize {
-                            0.0
-                        } else {
-                            src[v * w + c as usize]
-                        }
-                    };
-                    dst[v * w + u] = k[0] * at(-1) + k[1] * at(0) + k[2] * at(1);
-                }
-            }
-            dst
-        };
-        let along_columns = |k: &[f64; 3], src: &[f64]| -> Vec<f64> {
-            let mut dst = vec![0.0; w * h];
-            for v in 0..h {
-                for u in 0..w {
-                    let at = |dv: isize| {
-                        let rr = v as isize + dv;
-                        if rr < 0 || rr >= h as isize {
-                            0.0
-                        } else {
-                            src[rr as usize * w + u]
-                        }
-                    };
-                    dst[v * w + u] = k[0] * at(-1) + k[1] * at(0) + k[2] * at(1);
-                }
-            }
-            dst
-        };
+        let rows = |k: &[f64; 3], src: &[f64]| pass3(src, w, h, k, false);
+        let columns = |k: &[f64; 3], src: &[f64]| pass3(src, w, h, k, true);
         if derivative {
-            let a1 = along_columns(&kernel, &along_rows(&second, img));
-            let a2 = along_columns(&second, &along_rows(&kernel, img));
+            let a1 = columns(&kernel, &rows(&second, img));
+            let a2 = columns(&second, &rows(&kernel, img));
             out.extend(a1.iter().zip(&a2).map(|(p, q)| p + q));
         } else if a == 0.0 {
             out.extend_from_slice(img);
         } else {
-            out.extend(along_columns(&kernel, &along_rows(&kernel, img)));
+            out.extend(columns(&kernel, &rows(&kernel, img)));
         }
     }
     out
+}
+
+/// A `w` x `h` row-major image through the 3-tap kernel `k` along its rows (or, `vertical`, its
+/// columns), zero beyond its sides.
+fn pass3(src: &[f64], w: usize, h: usize, k: &[f64; 3], vertical: bool) -> Vec<f64> {
+    let (n, stride) = if vertical { (h, w) } else { (w, 1) };
+    let mut dst = vec![0.0; w * h];
+    for v in 0..h {
+        for u in 0..w {
+            let (i, pos) = (v * w + u, if vertical { v } else { u });
+            let before = if pos > 0 { src[i - stride] } else { 0.0 };
+            let after = if pos + 1 < n { src[i + stride] } else { 0.0 };
+            dst[i] = k[0] * before + k[1] * src[i] + k[2] * after;
+        }
+    }
+    dst
 }
 
 /// The Jacobian's rendered columns dS/dx_k of the geometric parameters at `x`, by forward
@@ -439,4 +423,76 @@ fn residual(x: &[f64; N], sensor: &SensorNoise, signal: f64, value: f64) -> (f64
     let mean = sensor.dark_offset_dn + s;
     let var = sensor.variance_dn2(s) + 1.0 / 12.0;
     (value - mean, 1.0 / var)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The response correction against the 3 x 3 kernel written out (the outer product of
+    /// [a, 1 - 2a, a] with itself, zero beyond the rectangle), and its derivative against a
+    /// central difference in `a`.
+    #[test]
+    fn the_response_correction_is_the_separable_kernel_and_its_derivative() {
+        let rects = [
+            Rect {
+                x0: 3,
+                y0: 1,
+                width: 5,
+                height: 4,
+            },
+            Rect {
+                x0: 0,
+                y0: 0,
+                width: 3,
+                height: 6,
+            },
+        ];
+        let image: Vec<f64> = (0..38)
+            .map(|i| ((i * 37 % 11) as f64).sin() * 100.0)
+            .collect();
+        let a = 0.13;
+        let got = respond(&image, &rects, a, false);
+        let k = [a, 1.0 - 2.0 * a, a];
+        let mut start = 0;
+        for r in &rects {
+            let (w, h) = (r.width as i64, r.height as i64);
+            for v in 0..h {
+                for u in 0..w {
+                    let mut want = 0.0;
+                    for dv in -1..=1 {
+                        for du in -1..=1 {
+                            let (x, y) = (u + du, v + dv);
+                            if x >= 0 && y >= 0 && x < w && y < h {
+                                want += k[(du + 1) as usize]
+                                    * k[(dv + 1) as usize]
+                                    * image[start + (y * w + x) as usize];
+                            }
+                        }
+                    }
+                    let i = start + (v * w + u) as usize;
+                    assert!(
+                        (got[i] - want).abs() < 1e-9,
+                        "pixel {i}: {} vs {want}",
+                        got[i]
+                    );
+                }
+            }
+            start += (w * h) as usize;
+        }
+        let h = 1e-6;
+        let (plus, minus) = (
+            respond(&image, &rects, a + h, false),
+            respond(&image, &rects, a - h, false),
+        );
+        let derivative = respond(&image, &rects, a, true);
+        for i in 0..image.len() {
+            let fd = (plus[i] - minus[i]) / (2.0 * h);
+            assert!(
+                (derivative[i] - fd).abs() < 1e-5,
+                "pixel {i}: {} vs {fd}",
+                derivative[i]
+            );
+        }
+    }
 }

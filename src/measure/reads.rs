@@ -67,31 +67,8 @@ impl Measurer {
                 .map(|r| self.edge_px(edge, r, &p))
                 .collect::<Option<Vec<_>>>()?;
             // The curve's box widened by the band and one pixel more (the intensity fit's
-            // response correction reads each band pixel's neighbours), clamped to the frame.
-            let reach = half_px + 1.0;
-            let (mut x0, mut y0, mut x1, mut y1) = (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            );
-            for q in &curve {
-                (x0, y0, x1, y1) = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
-            }
-            let (x0, y0) = ((x0 - reach).floor().max(0.0), (y0 - reach).floor().max(0.0));
-            let (x1, y1) = (
-                (x1 + reach).ceil().min(f64::from(w)),
-                (y1 + reach).ceil().min(f64::from(h)),
-            );
-            if !(x1 > x0 + 2.0 && y1 > y0 + 2.0) {
-                return None;
-            }
-            *slot = Rect {
-                x0: x0 as u32,
-                y0: y0 as u32,
-                width: (x1 - x0) as u32,
-                height: (y1 - y0) as u32,
-            };
+            // response correction reads each band pixel's neighbours).
+            *slot = bounding_rect(&curve, half_px + 1.0, (w, h), 2.0)?;
             // Within half_px of a segment, the foot of the perpendicular on it.
             let near = |q: Point2<f64>| {
                 curve.windows(2).any(|s| {
@@ -124,12 +101,7 @@ impl Measurer {
             height: 0,
         }; 2];
         for (slot, edge) in rects.iter_mut().zip(Edge::BOTH) {
-            let (mut x0, mut y0, mut x1, mut y1) = (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            );
+            let mut corners = Vec::with_capacity(12);
             for dtheta in [-2f64, 0.0, 2.0] {
                 let p = Params {
                     theta: prior.differential_twist_rad + dtheta.to_radians(),
@@ -140,33 +112,45 @@ impl Measurer {
                 let n = Vector2::new(-t.y, t.x);
                 for a in [-along, along] {
                     for b in [-half, half] {
-                        let c = q0 + t * a + n * b;
-                        x0 = x0.min(c.x);
-                        x1 = x1.max(c.x);
-                        y0 = y0.min(c.y);
-                        y1 = y1.max(c.y);
+                        corners.push(q0 + t * a + n * b);
                     }
                 }
             }
-            let margin = 4.0;
-            let (x0, y0) = (
-                (x0 - margin).floor().max(0.0),
-                (y0 - margin).floor().max(0.0),
-            );
-            let (x1, y1) = (
-                (x1 + margin).ceil().min(w as f64),
-                (y1 + margin).ceil().min(h as f64),
-            );
-            if !(x1 > x0 + 3.0 && y1 > y0 + 3.0) {
-                return None;
-            }
-            *slot = Rect {
-                x0: x0 as u32,
-                y0: y0 as u32,
-                width: (x1 - x0) as u32,
-                height: (y1 - y0) as u32,
-            };
+            *slot = bounding_rect(&corners, 4.0, (w, h), 3.0)?;
         }
         Some(rects)
     }
+}
+
+/// The pixels' rectangle around `points` widened by `margin` (px) and clamped to a `w` x `h`
+/// frame; None when less than `min_side` px of it is left either way.
+fn bounding_rect(
+    points: &[Point2<f64>],
+    margin: f64,
+    (w, h): (u32, u32),
+    min_side: f64,
+) -> Option<Rect> {
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for q in points {
+        (x0, y0, x1, y1) = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
+    }
+    let (x0, y0) = (
+        (x0 - margin).floor().max(0.0),
+        (y0 - margin).floor().max(0.0),
+    );
+    let (x1, y1) = (
+        (x1 + margin).ceil().min(f64::from(w)),
+        (y1 + margin).ceil().min(f64::from(h)),
+    );
+    (x1 > x0 + min_side && y1 > y0 + min_side).then(|| Rect {
+        x0: x0 as u32,
+        y0: y0 as u32,
+        width: (x1 - x0) as u32,
+        height: (y1 - y0) as u32,
+    })
 }
