@@ -917,3 +917,83 @@ fn compare_design_needs_robustness_and_a_known_name() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame-lqg"));
 }
+
+/// `render-stars` through a yawed and rolled mount, then `calibrate-stars` with the nominal one:
+/// the angles within 4 of their sigmas, the fragment it writes makes `measure` right on a blade
+/// frame of that mount (within the 0.01 deg; without it, over a degree off), and a bad
+/// flag or a missing catalog exits 2 naming it.
+#[test]
+fn calibrate_stars_writes_a_fragment_that_measure_uses() {
+    let dir = tempfile::tempdir().expect("dir");
+    let mount = scenario_file("[camera]\nroll_deg = 0.1\nyaw_deg = 0.02\n");
+    let ok = |out: std::process::Output| {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    ok(heliotwist()
+        .arg("--config")
+        .arg(mount.path())
+        .args(["render-stars", "--seed", "4", "--out"])
+        .arg(dir.path().join("stars.png"))
+        .output()
+        .expect("runs"));
+    let cal = dir.path().join("cal.toml");
+    let json = ok(heliotwist()
+        .arg("calibrate-stars")
+        .arg(dir.path().join("stars.png"))
+        .arg("--catalog")
+        .arg(dir.path().join("stars.stars.json"))
+        .args(["--json", "--out"])
+        .arg(&cal)
+        .output()
+        .expect("runs"));
+    let v: serde_json::Value = serde_json::from_str(&json).expect("json");
+    let angle = |k: &str| v[k].as_f64().expect("angle").to_degrees();
+    let sigma = |i: usize| v["sigma_rad"][i].as_f64().expect("sigma").to_degrees();
+    assert!((angle("roll_rad") - 0.1).abs() < 4.0 * sigma(0), "{v}");
+    assert!((angle("yaw_rad") - 0.02).abs() < 4.0 * sigma(1), "{v}");
+    assert!((angle("tilt_rad") + 2.35).abs() < 4.0 * sigma(2), "{v}");
+    ok(heliotwist()
+        .arg("--config")
+        .arg(mount.path())
+        .args(["render", "--twist-deg", "10", "--out"])
+        .arg(dir.path().join("b.png"))
+        .output()
+        .expect("runs"));
+    let error = |config: &std::path::Path| {
+        let out = ok(heliotwist()
+            .arg("--config")
+            .arg(config)
+            .args(["measure", "--json", "--truth"])
+            .arg(dir.path().join("b.json"))
+            .arg(dir.path().join("b.png"))
+            .output()
+            .expect("runs"));
+        let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+        v["error_deg"].as_f64()
+    };
+    let after = error(&cal).expect("valid after the stars");
+    assert!(after.abs() < 0.01, "{after}");
+    let nominal = scenario_file("");
+    assert!(error(nominal.path()).is_none_or(|e| e.abs() > 0.5));
+    let (code, err) = run_with("", &["render-stars", "--count", "2", "--out", "x.png"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--count") && err.contains("5 to 10000"),
+        "{err}"
+    );
+    let (code, err) = run_with(
+        "",
+        &[
+            "calibrate-stars",
+            "x.png",
+            "--catalog",
+            "/nonexistent/c.json",
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+}

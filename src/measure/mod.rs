@@ -73,6 +73,7 @@ pub mod flat;
 pub mod intensity;
 pub mod lens;
 pub mod mosaic;
+pub mod stars;
 
 pub use estimate::{
     IntensityFailure, IntensityFit, IntensityOutcome, InvalidReason, MeasureReport, MeasureResult,

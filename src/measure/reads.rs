@@ -147,7 +147,7 @@ fn bounding_rect(
         (x1 + margin).ceil().min(f64::from(w)),
         (y1 + margin).ceil().min(f64::from(h)),
     );
-    (x1 > x0 + min_side && y1 > y0 + min_side).then(|| Rect {
+    (x1 > x0 + min_side && y1 > y0 + min_side).then_some(Rect {
         x0: x0 as u32,
         y0: y0 as u32,
         width: (x1 - x0) as u32,

@@ -39,6 +39,7 @@ pub mod raster;
 pub mod rect;
 pub mod renderer;
 pub mod scene;
+pub mod starfield;
 pub mod target;
 pub mod truth;
 

@@ -10,21 +10,13 @@ use crate::camera::MountedCamera;
 use crate::geometry::DeformedBlade;
 
 /// Renders frames, keeping its scratch buffers between calls (the closed loop renders thousands).
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub struct Renderer {
     /// The blade's outline and signal buffers.
     blade: BladeBuffers,
     sky: Option<(SensorNoise, Vec<u16>)>,
 }
 
-impl Default for Renderer {
-    fn default() -> Self {
-        Self {
-            blade: BladeBuffers::default(),
-            sky: None,
-        }
-    }
-}
 
 impl Renderer {
     /// A renderer with empty buffers.

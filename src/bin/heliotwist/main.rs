@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     analyze, calibrate, compare, config, dataset, demo, export, lens, measure, modes, project,
-    render, resolution, simulate, sweep, Context, Failure,
+    render, resolution, simulate, stars, sweep, Context, Failure,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -47,6 +47,11 @@ enum Command {
     Measure(measure::Args),
     /// Estimate the camera's roll, yaw and tilt on its mount from frames of a blade in a known state.
     Calibrate(calibrate::Args),
+    /// Render a star field through the camera's mount (stars at infinity, directions in the blade
+    /// frame) with its catalog, for `calibrate-stars`.
+    RenderStars(stars::RenderArgs),
+    /// The camera's roll, yaw and tilt on its mount from a frame of the star field and its catalog.
+    CalibrateStars(stars::CalibrateArgs),
     /// Render views of a planar chessboard through the camera's lens, with the true corners, to
     /// check a lens calibration against.
     RenderTarget(lens::RenderArgs),
@@ -84,6 +89,8 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => a.run(&ctx),
         Command::RenderTarget(a) => a.run(&ctx),
         Command::CalibrateLens(a) => a.run(&ctx),
+        Command::RenderStars(a) => a.run(&ctx),
+        Command::CalibrateStars(a) => a.run(&ctx),
         Command::Dataset(a) => a.run(&ctx),
         Command::Simulate(a) => a.run(&ctx),
         Command::Demo(a) => a.run(&ctx),

@@ -14,6 +14,7 @@ pub mod project;
 pub mod render;
 pub mod resolution;
 pub mod simulate;
+pub mod stars;
 pub mod sweep;
 
 use std::path::{Path, PathBuf};
@@ -120,6 +121,7 @@ from_library!(
     heliotwist::blade::BladeError,
     heliotwist::measure::cv::CvError,
     heliotwist::measure::flat::FlatError,
+    heliotwist::measure::stars::StarFailure,
 );
 
 /// Errors of the run itself: I/O, serialisation, and whatever the CLI wrapped with context.
