@@ -92,8 +92,9 @@ fn a_noiseless_frame_is_fitted_to_its_truth() {
         };
         let err = (t.differential_twist_rad - b.twist_at(s.station_m())).to_degrees();
         assert!(err.abs() < 6e-4, "{profile:?} {twist} deg: error {err} deg");
-        // The pixel response and the photometry come back as the scene's.
+        // The pixel response and the photometry come back as the scene's, every band pixel used.
         assert!(fit.response_side_weight.abs() < 0.005, "{fit:?}");
+        assert_eq!(fit.excluded_pixels, 0, "{fit:?}");
         assert!((fit.gain - 1.0).abs() < 1e-3, "{fit:?}");
     }
 }
@@ -133,6 +134,52 @@ fn frames_from_another_pixel_filter_keep_an_honest_sigma() {
     }
     eprintln!("z^2 mean {z2:.2}");
     assert!(z2 < 2.0 && z2 > 0.3, "z^2 mean {z2}");
+}
+
+/// An unlit bar in front of the leading edge, from the station 20 px tipward and 40 px either
+/// side (the scene table's occluder): the edge fit leaves the points there out, and so does
+/// the intensity fit (the pixels along the gap in its points); the twist stays within 0.01 deg.
+/// Without leaving them out the scene table's occluder rows erred by 0.013-0.030 deg RMS (z 4),
+/// against the edge fit's 0.003.
+#[test]
+fn an_occluded_stretch_of_edge_is_left_out() {
+    let s = Scenario::default();
+    let m = intensity_measurer(&s);
+    let scene = s.scene(m.max_dn, true);
+    let b = blade(&s, TwistProfile::Collective, 5.0);
+    let mut frame = render_frame(&m.camera, &b, &scene, s.station_m(), 21);
+    let station = s.station_m();
+    let at = |r: f64| {
+        m.camera
+            .edge_pixels(&b.edges_at(r))
+            .leading_edge_px
+            .expect("in view")
+    };
+    let (le, further) = (at(station), at(station + 1.0));
+    let tip = (further - le).normalize();
+    let w = frame.width() as usize;
+    let data: &mut [u16] = &mut frame;
+    let mut covered = 0;
+    for (i, px) in data.iter_mut().enumerate() {
+        let d = nalgebra::Vector2::new((i % w) as f64 - le.x, (i / w) as f64 - le.y);
+        let (along, across) = (d.dot(&tip), d.x * tip.y - d.y * tip.x);
+        if (0.0..=20.0).contains(&along) && across.abs() < 40.0 {
+            *px = scene.sensor.dark_offset_dn as u16;
+            covered += 1;
+        }
+    }
+    assert!(covered > 1000);
+    let t = m.measure(&frame, None).expect("valid");
+    let Some(IntensityOutcome::Fitted(fit)) = t.intensity else {
+        panic!("{:?}", t.intensity)
+    };
+    let err = (t.differential_twist_rad - b.twist_at(station)).to_degrees();
+    eprintln!(
+        "occluded: error {err} deg, {} pixels left out",
+        fit.excluded_pixels
+    );
+    assert!(fit.excluded_pixels > 50, "{fit:?}");
+    assert!(err.abs() < 0.01, "{err}");
 }
 
 /// Asked for the intensity fit without the blade's appearance, the measurement is the edge

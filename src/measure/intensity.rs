@@ -23,12 +23,13 @@
 //! (`[sensing] twist_estimator = "intensity-fit"`), not the default; the frames it has been
 //! checked on are in docs/validation.md, "The resolution limit".
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Point2, SMatrix, SVector};
 
 use super::estimate::{
     IntensityFailure, IntensityFit, IntensityOutcome, Systematic, TwistMeasurement,
 };
 use super::model::Measurer;
+use super::reads::ReadBand;
 use super::sample::ReadLimit;
 pub use super::types::IntensityModel;
 use super::types::{Params, TwistEstimator, PRESSURE_SCALE};
@@ -203,10 +204,12 @@ impl Measurer {
             0.0,
         ];
         let saturated = f64::from(sensor.max_dn);
+        let covered = gaps_left_out(&band, start);
         let keep: Vec<bool> = y
             .iter()
             .zip(&band.read)
-            .map(|(&v, &read)| read && v < saturated)
+            .zip(&covered)
+            .map(|((&v, &read), &covered)| read && covered && v < saturated)
             .collect();
         let problem = Problem {
             y: &y,
@@ -245,6 +248,55 @@ impl Measurer {
         })
     }
 }
+
+/// Per band pixel: false where it lies along a gap of the edge fit's points wider than
+/// [`GAP_PX`] (where the edge fit found something across the edge - an occluder, a star, a
+/// glint's halo - and left its points out), true elsewhere. Where the points run without such a
+/// gap, as on a clean frame, every pixel is kept.
+fn gaps_left_out(band: &ReadBand, edge_fit: &TwistMeasurement) -> Vec<bool> {
+    let arcs: Vec<Vec<f64>> = [
+        &edge_fit.leading_edge_points_px,
+        &edge_fit.trailing_edge_points_px,
+    ]
+    .iter()
+    .enumerate()
+    .map(|(k, points)| {
+        let mut a: Vec<f64> = points.iter().filter_map(|p| band.along(k, *p)).collect();
+        a.sort_by(f64::total_cmp);
+        a
+    })
+    .collect();
+    let gaps: Vec<Vec<(f64, f64)>> = arcs
+        .iter()
+        .map(|a| {
+            a.windows(2)
+                .filter(|w| w[1] - w[0] > GAP_PX)
+                .map(|w| (w[0] + 1.0, w[1] - 1.0))
+                .collect()
+        })
+        .collect();
+    band.pixels()
+        .zip(
+            band.rects
+                .iter()
+                .enumerate()
+                .flat_map(|(k, r)| std::iter::repeat_n(k, (r.width * r.height) as usize)),
+        )
+        .map(|(((u, v), read), k)| {
+            if !read || gaps[k].is_empty() {
+                return true;
+            }
+            let Some(a) = band.along(k, Point2::new(f64::from(u), f64::from(v))) else {
+                return true;
+            };
+            !gaps[k].iter().any(|&(lo, hi)| a > lo && a < hi)
+        })
+        .collect()
+}
+
+/// A run of the edge fit's points (0.5 px apart) broken by more than this (px of arc) is a gap
+/// the intensity fit leaves out too.
+pub const GAP_PX: f64 = 2.0;
 
 /// The pixels a fit compares: the frame's values, which of them are read, the noise model, and
 /// the rectangles they lie in (for the response correction).

@@ -11,8 +11,8 @@ use crate::render::Rect;
 
 /// The pixels a measurement from a prior reads, exactly: those within `profile_half_px` of
 /// either edge's predicted curve over the span the edge fit samples (its window along the
-/// edge), in one rectangle per edge around them (a pixel wider, for the intensity fit's
-/// response correction). [`Measurer::read_rects`]'s rectangles, larger for a loop's sake, also
+/// edge) and inside that edge's loop window ([`Measurer::read_rects`]), in one rectangle per
+/// edge around them (a pixel wider, for the intensity fit's response correction). [`Measurer::read_rects`]'s rectangles, larger for a loop's sake, also
 /// hold the edges' images at spans well outside the fit's +/-18 m (the blade is seen nearly
 /// edge-on: 30 m of span past the station is some 15 rows), where the fit's local cubic twist
 /// does not describe the blade.
@@ -22,6 +22,8 @@ pub struct ReadBand {
     pub rects: [Rect; 2],
     /// Per pixel of the rectangles, rectangle after rectangle, row-major: read or not.
     pub read: Vec<bool>,
+    /// Each edge's predicted curve over the edge fit's span (px), the band's spine.
+    pub curves: [Vec<Point2<f64>>; 2],
 }
 
 impl ReadBand {
@@ -34,6 +36,28 @@ impl ReadBand {
                     .flat_map(move |v| (r.x0..r.x0 + r.width).map(move |u| (u, v)))
             })
             .zip(self.read.iter().copied())
+    }
+
+    /// How far along edge `edge`'s curve (0 leading, 1 trailing; px of arc from its first
+    /// sample) the foot of the perpendicular from `q` lies; None when it falls beyond the curve.
+    pub fn along(&self, edge: usize, q: Point2<f64>) -> Option<f64> {
+        let mut arc = 0.0;
+        let mut best: Option<(f64, f64)> = None;
+        for s in self.curves[edge].windows(2) {
+            let d = s[1] - s[0];
+            let len = d.norm();
+            if len > 0.0 {
+                let t = (q - s[0]).dot(&d) / (len * len);
+                if (0.0..=1.0).contains(&t) {
+                    let dist = (q - s[0] - d * t).norm();
+                    if best.is_none_or(|(b, _)| dist < b) {
+                        best = Some((dist, arc + t * len));
+                    }
+                }
+            }
+            arc += len;
+        }
+        best.map(|(_, a)| a)
     }
 
     /// Pixels read.
@@ -59,7 +83,14 @@ impl Measurer {
             height: 0,
         }; 2];
         let mut read = Vec::new();
-        for (slot, edge) in rects.iter_mut().zip(Edge::BOTH) {
+        let mut curves: [Vec<Point2<f64>>; 2] = [Vec::new(), Vec::new()];
+        let windows = self.read_rects(prior)?;
+        for (((slot, edge), window), spine) in rects
+            .iter_mut()
+            .zip(Edge::BOTH)
+            .zip(windows)
+            .zip(curves.iter_mut())
+        {
             let half = self.span_for_px(edge, &p, self.window_px(edge, &p));
             let curve = self
                 .span_samples(half, BAND_SAMPLES)
@@ -68,7 +99,13 @@ impl Measurer {
                 .collect::<Option<Vec<_>>>()?;
             // The curve's box widened by the band and one pixel more (the intensity fit's
             // response correction reads each band pixel's neighbours).
-            *slot = bounding_rect(&curve, half_px + 1.0, (w, h), 2.0)?;
+            let tight = bounding_rect(&curve, half_px + 1.0, (w, h), 2.0)?;
+            // Within the loop's window along the edge's tangent: where the curve bends out of
+            // it toward the window's ends (the edge's image turns toward the vanishing point,
+            // most at the far stations), the edge fit's profiles do not reach, and those pixels
+            // made the intensity fit's sigma fail along the span (99 % points of 3.3-6.6
+            // instead of 2.3-2.9 on filtered frames).
+            *slot = intersection(tight, window)?;
             // Within half_px of a segment, the foot of the perpendicular on it.
             let near = |q: Point2<f64>| {
                 curve.windows(2).any(|s| {
@@ -82,8 +119,13 @@ impl Measurer {
             read.extend((r.y0..r.y0 + r.height).flat_map(|v| {
                 (r.x0..r.x0 + r.width).map(move |u| near(Point2::new(f64::from(u), f64::from(v))))
             }));
+            *spine = curve;
         }
-        Some(ReadBand { rects, read })
+        Some(ReadBand {
+            rects,
+            read,
+            curves,
+        })
     }
 
     /// The pixels a measurement from `prior` reads, one rectangle per edge (leading, trailing),
@@ -120,6 +162,21 @@ impl Measurer {
         }
         Some(rects)
     }
+}
+
+/// The pixels two rectangles share; None when none.
+fn intersection(a: Rect, b: Rect) -> Option<Rect> {
+    let (x0, y0) = (a.x0.max(b.x0), a.y0.max(b.y0));
+    let (x1, y1) = (
+        (a.x0 + a.width).min(b.x0 + b.width),
+        (a.y0 + a.height).min(b.y0 + b.height),
+    );
+    (x1 > x0 && y1 > y0).then_some(Rect {
+        x0,
+        y0,
+        width: x1 - x0,
+        height: y1 - y0,
+    })
 }
 
 /// The pixels' rectangle around `points` widened by `margin` (px) and clamped to a `w` x `h`

@@ -17,7 +17,6 @@ pub struct Renderer {
     sky: Option<(SensorNoise, Vec<u16>)>,
 }
 
-
 impl Renderer {
     /// A renderer with empty buffers.
     pub fn new() -> Self {
