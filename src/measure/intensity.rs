@@ -11,7 +11,7 @@
 //! `dark + b + a S_p(theta, g, k, t, p_n; sigma_psf)`, the edge fit's five geometric parameters
 //! with three nuisance ones (the PSF's sigma, a gain `a` on the blade's signal, an offset `b` on
 //! the background), weighted by the sensor's noise model (`a S / gain + read^2 + 1/12`).
-//! Gauss-Newton: the rendered columns of the Jacobian by forward differences at the start and
+//! Gauss-Newton: the rendered columns of the Jacobian by central differences at the start and
 //! again after the first step (the largest: the photometry moves there), the chord iteration
 //! after that, each iteration's residuals rendered afresh; pixels more than [`GATE_SIGMAS`]
 //! from the model after the first step (a star, a hot pixel) are left out. Its sigma is
@@ -338,10 +338,10 @@ impl Problem<'_> {
         let mut keep = self.keep.to_vec();
         let (mut rendered, mut raw) = (Vec::new(), Vec::new());
         for iteration in 1..=MAX_ITERATIONS {
-            render(&x, &mut raw);
             if iteration <= 2 {
-                rendered = rendered_columns(&x, &raw, render);
+                rendered = rendered_columns(&x, render);
             }
+            render(&x, &mut raw);
             // The response correction on the signal and on the rendered columns; its own column.
             let a = x[SIDE];
             let signal = respond(&raw, self.rects, a, false);
@@ -445,23 +445,30 @@ fn pass3(src: &[f64], w: usize, h: usize, k: &[f64; 3], vertical: bool) -> Vec<f
     dst
 }
 
-/// The Jacobian's rendered columns dS/dx_k of the geometric parameters at `x`, by forward
-/// differences from `base`, the signal at `x` (the steps are small against the parameters'
-/// scales: the columns' error, about step / 2 of their second derivative, is a few 1e-4 of them,
-/// which slows the iteration a little and moves its fixed point by less than that fraction of
-/// the noise).
+/// The Jacobian's rendered columns dS/dx_k of the geometric parameters at `x`, by central
+/// differences. (Forward differences from the signal at `x`, five renders fewer, took the 99 %
+/// point of |error| / sigma along the span from 2.3-2.6 to 3.3-4.8 on Mitchell- and
+/// Gaussian-filtered frames: their error in the columns, half a step of the second derivative,
+/// is a percent of the twist's at a 0.5 px edge, and the chord iteration's fixed point moves with
+/// it where the residuals are not noise.)
 fn rendered_columns(
     x: &[f64; N],
-    base: &[f64],
     render: &mut impl FnMut(&[f64; N], &mut Vec<f64>),
 ) -> Vec<Vec<f64>> {
-    let mut plus = Vec::new();
+    let (mut plus, mut minus) = (Vec::new(), Vec::new());
     let mut columns = Vec::with_capacity(GEOMETRIC);
     for (k, h) in STEPS.iter().enumerate() {
-        let mut xp = *x;
+        let (mut xp, mut xm) = (*x, *x);
         xp[k] += h;
+        xm[k] -= h;
         render(&xp, &mut plus);
-        columns.push(plus.iter().zip(base).map(|(a, b)| (a - b) / h).collect());
+        render(&xm, &mut minus);
+        columns.push(
+            plus.iter()
+                .zip(&minus)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect(),
+        );
     }
     columns
 }
