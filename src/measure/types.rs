@@ -91,9 +91,11 @@ pub enum TwistEstimator {
     #[default]
     EdgeFit,
     /// The edge fit, then the pixels' intensities fitted by the blade rendered with its
-    /// appearance (`measure::intensity`): at the bound on the renderer's own frames, 1.2-1.3
-    /// times it on frames made with other pixel filters; about 4 ms more a frame. Needs the
-    /// blade's appearance ([`IntensityModel`], the scenario's `[render]`).
+    /// appearance (`measure::intensity`): at the bound on the renderer's own frames, 1.25-1.5
+    /// times it on frames made with other pixel filters at the scenario's lens (the edge fit:
+    /// 1.5-1.9); about 6 ms more a frame. Needs the blade's appearance ([`IntensityModel`], the
+    /// scenario's `[render]`); not the default until it is checked on every scene the edge fit
+    /// is (docs/validation.md, "The resolution limit").
     IntensityFit,
 }
 

@@ -199,7 +199,7 @@ pub struct SensingSection {
     /// How `measure` (and `resolution --measured`, the Python module's `measure`) estimates the
     /// twist from a frame: `edge-fit` (the model's edge curves through sub-pixel edge points), or
     /// `intensity-fit` (then the pixels' intensities fitted by the blade rendered with the
-    /// `[render]` appearance: at the Cramer-Rao bound, about 4 ms more a frame;
+    /// `[render]` appearance: at the Cramer-Rao bound, about 6 ms more a frame;
     /// `measure::intensity`). The closed loop's image sensor uses the edge fit.
     pub twist_estimator: TwistEstimator,
 }
