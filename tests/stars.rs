@@ -4,7 +4,7 @@
 
 use heliotwist::camera::MountedCamera;
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::stars::{attitude_from_stars, StarFailure};
+use heliotwist::measure::stars::{attitude_from_stars, StarAttitude, StarFailure};
 use heliotwist::render::render_frame;
 use heliotwist::render::starfield::{render_star_frame, synthetic_catalog};
 use heliotwist::scenario::Scenario;
@@ -15,6 +15,34 @@ fn off_mount(nominal: &MountedCamera, roll_deg: f64, yaw_deg: f64, tilt_deg: f64
     c.mount.yaw_rad += yaw_deg.to_radians();
     c.mount.tilt_rad += tilt_deg.to_radians();
     c
+}
+
+/// A 10 deg collective frame through `truth`, measured through the nominal mount turned to the
+/// attitude found (or the nominal mount itself, `None`): the twist's error at the station (deg),
+/// or the measurement's refusal.
+fn twist_error_after(
+    s: &Scenario,
+    truth: &MountedCamera,
+    found: Option<&StarAttitude>,
+    seed: u64,
+) -> Result<f64, String> {
+    let scene = s.scene(truth.model.max_dn(), true);
+    let mut calibrated = s.measurer().expect("measurer");
+    if let Some(found) = found {
+        calibrated.camera.mount.roll_rad = found.roll_rad;
+        calibrated.camera.mount.yaw_rad = found.yaw_rad;
+        calibrated.camera.mount.tilt_rad = found.tilt_rad;
+    }
+    let blade = DeformedBlade::from_profile(
+        &s.blade_geometry(),
+        TwistProfile::Collective,
+        10f64.to_radians(),
+    );
+    let blade_frame = render_frame(truth, &blade, &scene, s.station_m(), seed);
+    calibrated
+        .measure(&blade_frame, None)
+        .map(|m| (m.differential_twist_rad - blade.twist_at(s.station_m())).to_degrees())
+        .map_err(|r| format!("{r:?}"))
 }
 
 /// 40 catalog stars (500-5000 DN) seen through a mount off by roll 0.1, yaw -0.02 and tilt 0.03
@@ -65,25 +93,10 @@ fn the_star_field_gives_the_mount_and_the_twist_after_it() {
     }
     assert!(found.sigma_rad[1].to_degrees() * 3600.0 < 0.5, "{found:?}");
     // The twist through the attitude found.
-    let mut calibrated = s.measurer().expect("measurer");
-    calibrated.camera.mount.roll_rad = found.roll_rad;
-    calibrated.camera.mount.yaw_rad = found.yaw_rad;
-    calibrated.camera.mount.tilt_rad = found.tilt_rad;
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        10f64.to_radians(),
-    );
-    let blade_frame = render_frame(&truth, &blade, &scene, s.station_m(), 5);
-    let m = calibrated.measure(&blade_frame, None).expect("valid");
-    let err = (m.differential_twist_rad - blade.twist_at(s.station_m())).to_degrees();
+    let err = twist_error_after(&s, &truth, Some(&found), 5).expect("valid");
     eprintln!("twist error after the stars: {err} deg");
     assert!(err.abs() < 0.01, "{err}");
-    let nominal_error = s
-        .measurer()
-        .expect("measurer")
-        .measure(&blade_frame, None)
-        .map(|m| (m.differential_twist_rad - blade.twist_at(s.station_m())).to_degrees());
+    let nominal_error = twist_error_after(&s, &truth, None, 5);
     assert!(
         nominal_error.as_ref().map_or(true, |e| e.abs() > 0.5),
         "{nominal_error:?}"
@@ -108,18 +121,7 @@ fn a_principal_point_off_is_found_as_the_yaw_that_the_twist_needs() {
         "yaw {} against {expected_yaw}",
         found.yaw_rad
     );
-    let mut calibrated = s.measurer().expect("measurer");
-    calibrated.camera.mount.roll_rad = found.roll_rad;
-    calibrated.camera.mount.yaw_rad = found.yaw_rad;
-    calibrated.camera.mount.tilt_rad = found.tilt_rad;
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        10f64.to_radians(),
-    );
-    let blade_frame = render_frame(&truth, &blade, &scene, s.station_m(), 6);
-    let m = calibrated.measure(&blade_frame, None).expect("valid");
-    let err = (m.differential_twist_rad - blade.twist_at(s.station_m())).to_degrees();
+    let err = twist_error_after(&s, &truth, Some(&found), 6).expect("valid");
     assert!(err.abs() < 0.01, "{err}");
 }
 

@@ -76,12 +76,7 @@ impl Measurer {
         let p = Params::from_prior(&prior);
         let half_px = self.config.profile_half_px;
         let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
-        let mut rects = [Rect {
-            x0: 0,
-            y0: 0,
-            width: 0,
-            height: 0,
-        }; 2];
+        let mut rects = [Rect::EMPTY; 2];
         let mut read = Vec::new();
         let mut curves: [Vec<Point2<f64>>; 2] = [Vec::new(), Vec::new()];
         let windows = self.read_rects(prior)?;
@@ -136,12 +131,7 @@ impl Measurer {
     pub fn read_rects(&self, prior: Prior) -> Option<[Rect; 2]> {
         let (w, h) = (self.camera.model.width_px, self.camera.model.height_px);
         let half = self.config.profile_half_px;
-        let mut rects = [Rect {
-            x0: 0,
-            y0: 0,
-            width: 0,
-            height: 0,
-        }; 2];
+        let mut rects = [Rect::EMPTY; 2];
         for (slot, edge) in rects.iter_mut().zip(Edge::BOTH) {
             let mut corners = Vec::with_capacity(12);
             for dtheta in [-2f64, 0.0, 2.0] {

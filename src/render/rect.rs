@@ -14,6 +14,14 @@ pub struct Rect {
 }
 
 impl Rect {
+    /// No pixels, at the origin.
+    pub const EMPTY: Self = Self {
+        x0: 0,
+        y0: 0,
+        width: 0,
+        height: 0,
+    };
+
     /// The part inside a `w` x `h` frame.
     pub fn clipped(&self, w: u32, h: u32) -> Self {
         let x0 = self.x0.min(w);
