@@ -39,7 +39,7 @@ fn sim(c: &mut Criterion) {
 }
 
 fn frame_law(c: &mut Criterion) {
-    use heliotwist::control::frame::{Frame, FrameFilter};
+    use heliotwist::control::discrete::{DiscreteFilter, Reading};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/damping.toml");
     let s = Scenario::load(&path).expect("damping.toml");
     let mut group = c.benchmark_group("frame_law");
@@ -50,18 +50,18 @@ fn frame_law(c: &mut Criterion) {
     let law = s.frame_design().expect("design");
     let law = law.frame().expect("a frame law").clone();
     let reference = s.reference();
-    let mut filter = FrameFilter::new(&law, &reference);
+    let mut filter = DiscreteFilter::new(&law, &reference);
     let mut k = 0u64;
     group.bench_function("filter_update_two_stations", |b| {
         b.iter(|| {
             k += 1;
             let y = 1e-3 * (k as f64 * 0.1).sin();
             let frames = [
-                Frame::Measured {
+                Reading::Measured {
                     y_rad: y,
                     sigma_rad: Some(4e-5),
                 },
-                Frame::Measured {
+                Reading::Measured {
                     y_rad: 2.0 * y,
                     sigma_rad: Some(4e-5),
                 },

@@ -8,7 +8,7 @@ use heliotwist::scenario::Scenario;
 
 fn main() {
     let mut s = Scenario::default();
-    s.controller.outer_gain = 0.0;
+    s.controller.designs.smith_thesis.outer_gain = 0.0;
     let inner = s.closed_loop();
     let z0 = inner.first_mode_damping_eig().unwrap_or(f64::NAN);
     println!(
@@ -17,7 +17,7 @@ fn main() {
         100.0 * z0
     );
     for gain in [0.4] {
-        s.controller.outer_gain = gain;
+        s.controller.designs.smith_thesis.outer_gain = gain;
         println!("\nouter gain {gain}: zeta_1 (%) [min zeta over all modes (%)]");
         let zeros = [0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 1.0];
         print!("{:>10}", "pole\\zero");
@@ -32,8 +32,8 @@ fn main() {
                     print!("{:>22}", "-");
                     continue;
                 }
-                s.controller.lag_zero_rad_s = zero;
-                s.controller.lag_pole_rad_s = pole;
+                s.controller.designs.smith_thesis.lag_zero_rad_s = zero;
+                s.controller.designs.smith_thesis.lag_pole_rad_s = pole;
                 let cl = s.closed_loop();
                 let z1 = cl.first_mode_damping_eig().unwrap_or(f64::NAN);
                 let worst = cl

@@ -9,7 +9,7 @@ use heliotwist::sim::{run, RunOptions};
 fn main() {
     for (outer, limit) in [(0.0, 0.9), (0.0, 100.0), (0.4, 100.0), (0.4, 0.9)] {
         let mut s = Scenario::default();
-        s.controller.outer_gain = outer;
+        s.controller.designs.smith_thesis.outer_gain = outer;
         s.actuator.kinetic_friction_limit_root_nm = limit;
         let system = s.closed_loop();
         let reference = s.reference();

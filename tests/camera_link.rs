@@ -56,7 +56,7 @@ fn the_root_offset_per_bias_matches_a_long_run() {
         ControllerKind::WaveAbsorbing,
         StictionKind::Off,
     );
-    s.controller.wave_leak_rad_s = 0.01;
+    s.controller.designs.wave_absorbing.leak_rad_s = 0.01;
     s.maneuver.amplitude_deg = 0.0;
     s.sensing.bias_deg = 0.5;
     s.simulation.duration_s = 3000.0;
@@ -81,8 +81,8 @@ fn the_root_offset_per_bias_matches_a_long_run() {
     // Without the leak the integrator holds the measured twist at zero: the root pitches until
     // the static twist it causes cancels the bias, -theta_1 / y per unit command of the inner
     // loop's DC response (x = -A^-1 b on the plant alone, no outer loop).
-    s.controller.wave_leak_rad_s = 0.0;
-    let plant = s.inner_loop_plant(s.controller.wave_inner_gain_a_per_rad);
+    s.controller.designs.wave_absorbing.leak_rad_s = 0.0;
+    let plant = s.inner_loop_plant(s.controller.designs.wave_absorbing.inner_gain_a_per_rad);
     let x = plant
         .a
         .clone()

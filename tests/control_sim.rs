@@ -104,7 +104,7 @@ fn friction_does_not_chatter() {
 fn free_decay_from_the_modes_eigenvector_decays_at_its_eigenvalue() {
     for outer in [0.0, 0.4] {
         let mut s = shortened();
-        s.controller.outer_gain = outer;
+        s.controller.designs.smith_thesis.outer_gain = outer;
         let report = sim(&s, false);
         let (fd, eig) = (
             report.first_mode_damping_ratio.expect("fit"),
@@ -123,7 +123,7 @@ fn free_decay_from_the_modes_eigenvector_decays_at_its_eigenvalue() {
 #[test]
 fn outer_loop_adds_damping_and_quantiser_keeps_it() {
     let mut s = shortened();
-    s.controller.outer_gain = 0.0;
+    s.controller.designs.smith_thesis.outer_gain = 0.0;
     let inner = sim(&s, false);
     let s = shortened();
     let outer = sim(&s, false);
@@ -152,7 +152,7 @@ fn outer_loop_adds_damping_and_quantiser_keeps_it() {
 fn root_tracking_matches_first_order_closed_form() {
     let mut s = Scenario::default();
     s.actuator.kinetic_friction_limit_root_nm = 100.0;
-    s.controller.outer_gain = 0.0;
+    s.controller.designs.smith_thesis.outer_gain = 0.0;
     let system = s.closed_loop();
     let wc = analyze_loop(&system, LoopKind::Inner)
         .crossover_rad_s
@@ -197,8 +197,8 @@ fn margins_agree_with_eigenvalue_stability() {
     assert_eq!(outer.eigen_unstable_poles, 0);
     assert_eq!(outer.nyquist_unstable_poles, 0);
     let mut bad = Scenario::default();
-    bad.controller.lag_zero_rad_s = 0.05;
-    bad.controller.lag_pole_rad_s = 0.01;
+    bad.controller.designs.smith_thesis.lag_zero_rad_s = 0.05;
+    bad.controller.designs.smith_thesis.lag_pole_rad_s = 0.01;
     let unstable = analyze_loop(&bad.closed_loop(), LoopKind::Outer);
     assert!(unstable.eigen_unstable_poles > 0);
     assert_eq!(

@@ -116,7 +116,7 @@ fn wave_speed_matches_the_hand_calculation() {
 #[test]
 fn static_tip_twist_matches_a_long_run() {
     let mut s = Scenario::default();
-    s.controller.outer_gain = 0.0;
+    s.controller.designs.smith_thesis.outer_gain = 0.0;
     s.maneuver.kind = heliotwist::control::ManeuverKind::Collective;
     s.blade.damping_n_m2_s_per_rad = 2e-3;
     s.simulation.duration_s = 12_000.0;

@@ -7,7 +7,9 @@
 mod common;
 
 use common::{damping_scenario, ideal_report};
-use heliotwist::control::frame::{self, Frame, FrameFilter, FrameWeights, MAX_CONSECUTIVE_GATED};
+use heliotwist::control::discrete::{
+    self, DiscreteFilter, DiscreteWeights, Reading, MAX_CONSECUTIVE_GATED,
+};
 use heliotwist::control::lqg;
 use heliotwist::control::plant::InnerLoopPlant;
 use heliotwist::control::{ManeuverKind, Reference};
@@ -17,12 +19,12 @@ use nalgebra::{DMatrix, DVector};
 
 fn plant() -> InnerLoopPlant {
     let s = damping_scenario();
-    s.inner_loop_plant(s.controller.frame_inner_gain_a_per_rad)
+    s.inner_loop_plant(s.controller.designs.frame_lqg.inner_gain_a_per_rad)
 }
 
-fn weights(period_s: f64, delay_s: f64) -> FrameWeights {
+fn weights(period_s: f64, delay_s: f64) -> DiscreteWeights {
     let s = damping_scenario();
-    FrameWeights {
+    DiscreteWeights {
         period_s,
         delay_s,
         ..s.frame_weights()
@@ -51,12 +53,17 @@ fn hold() -> Reference {
 fn the_discrete_regulator_tends_to_the_continuous_one() {
     let p = plant();
     let np = p.a.nrows();
-    let q = p.energy_matrix() * damping_scenario().controller.frame_energy_weight_per_j;
+    let q = p.energy_matrix()
+        * damping_scenario()
+            .controller
+            .designs
+            .frame_lqg
+            .energy_weight_per_j;
     let g = &p.b * p.b.transpose();
     let pc = lqg::care(&p.a, &g, &q, "test").expect("continuous LQR");
     let kc: DVector<f64> = &pc * &p.b;
     let error = |t: f64| {
-        let law = frame::design(&p, &[], &weights(t, 0.0)).expect("design");
+        let law = discrete::design(&p, &[], &weights(t, 0.0)).expect("design");
         let kd = law.k.rows(0, np).into_owned();
         (&kd - &kc).norm() / kc.norm()
     };
@@ -102,20 +109,20 @@ fn a_lost_frame_is_predicted_by_the_exact_model() {
     let (t, d) = (1.0, 1.3);
     // Two stations: the plant's own (rung 6) and rung 12's differential twist.
     let c2 = station_row(&p, 11);
-    let law = frame::design(&p, std::slice::from_ref(&c2), &weights(t, d)).expect("design");
+    let law = discrete::design(&p, std::slice::from_ref(&c2), &weights(t, d)).expect("design");
     assert_eq!((law.chain, law.stations), (2, 2));
     let reference = hold();
-    let mut filter = FrameFilter::new(&law, &reference);
+    let mut filter = DiscreteFilter::new(&law, &reference);
     // Put the blade in motion: a few measured frames of a twisting blade.
     for k in 0..5 {
-        let y = |a: f64| Frame::Measured {
+        let y = |a: f64| Reading::Measured {
             y_rad: a * (k as f64 * 0.3).sin(),
             sigma_rad: None,
         };
         filter.update(&[y(0.01), y(0.03)], k as f64 * t);
     }
     let before = filter.prior().clone();
-    let update = filter.update(&[Frame::Lost, Frame::Lost], 5.0 * t);
+    let update = filter.update(&[Reading::Lost, Reading::Lost], 5.0 * t);
     let after = filter.prior();
     let x0 = before.rows(0, np).into_owned();
     let expect = rk4(&p.a, &p.b, &x0, update.u_rad, t, 4000);
@@ -146,19 +153,19 @@ fn a_lost_frame_is_predicted_by_the_exact_model() {
 #[test]
 fn the_gate_rejects_an_injected_error_and_takes_a_clean_frame() {
     let p = plant();
-    let law = frame::design(&p, &[], &weights(1.0, 1.0)).expect("design");
+    let law = discrete::design(&p, &[], &weights(1.0, 1.0)).expect("design");
     let reference = hold();
-    let mut filter = FrameFilter::new(&law, &reference);
+    let mut filter = DiscreteFilter::new(&law, &reference);
     let h = law.h.row(0).transpose();
-    let spread = |f: &FrameFilter| {
+    let spread = |f: &DiscreteFilter| {
         let ph = f.prior_covariance() * &h;
         (h.dot(&ph) + law.r_nominal).sqrt()
     };
-    let predicted = |f: &FrameFilter| h.dot(f.prior());
+    let predicted = |f: &DiscreteFilter| h.dot(f.prior());
     let mut t = 0.0;
     let s = spread(&filter);
     let clean = filter.update(
-        &[Frame::Measured {
+        &[Reading::Measured {
             y_rad: predicted(&filter) + s,
             sigma_rad: None,
         }],
@@ -170,7 +177,7 @@ fn the_gate_rejects_an_injected_error_and_takes_a_clean_frame() {
         t += 1.0;
         let s = spread(&filter);
         let wrong = filter.update(
-            &[Frame::Measured {
+            &[Reading::Measured {
                 y_rad: predicted(&filter) + 10.0 * s,
                 sigma_rad: None,
             }],
@@ -182,7 +189,7 @@ fn the_gate_rejects_an_injected_error_and_takes_a_clean_frame() {
     t += 1.0;
     let s = spread(&filter);
     let taken = filter.update(
-        &[Frame::Measured {
+        &[Reading::Measured {
             y_rad: predicted(&filter) + 10.0 * s,
             sigma_rad: None,
         }],
@@ -193,7 +200,7 @@ fn the_gate_rejects_an_injected_error_and_takes_a_clean_frame() {
     t += 1.0;
     let s = spread(&filter);
     let own = filter.update(
-        &[Frame::Measured {
+        &[Reading::Measured {
             y_rad: predicted(&filter) + 10.0 * s,
             sigma_rad: Some(10.0 * s),
         }],
@@ -214,7 +221,7 @@ fn the_simulation_follows_the_sampled_loop() {
     s.actuator.stiction = heliotwist::actuator::StictionKind::Off;
     s.actuator.kinetic_friction_limit_root_nm = 1e6;
     s.controller.friction_compensation = heliotwist::control::CompensationKind::None;
-    s.controller.frame_bias_walk_deg = 0.0;
+    s.controller.designs.frame_lqg.bias_walk_deg = 0.0;
     s.faults.loss_probability = 0.0;
     s.sensing.delay_s = 1.0;
     s.validate().expect("valid");
@@ -330,7 +337,7 @@ fn an_early_frame_waits_for_its_slot() {
     let mut s = damping_scenario();
     s.simulation.duration_s = 600.0;
     s.simulation.free_decay_duration_s = 300.0;
-    s.controller.frame_model_delay_s = 1.0;
+    s.controller.designs.frame_lqg.model_delay_s = Some(1.0);
     let slot = ideal_report(&s);
     s.sensing.delay_s = 0.3;
     let early = ideal_report(&s);

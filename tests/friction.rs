@@ -24,7 +24,7 @@ fn report(s: &Scenario) -> SimulationReport {
 /// A micro-motion reference on the inner loop alone: `amplitude_rad` at `omega_rad_s`; returns the
 /// root's amplitude over the last reference period divided by the reference's.
 fn micro_motion_ratio(mut s: Scenario, amplitude_rad: f64) -> (f64, f64) {
-    s.controller.outer_gain = 0.0;
+    s.controller.designs.smith_thesis.outer_gain = 0.0;
     s.maneuver.kind = ManeuverKind::HalfP;
     s.maneuver.amplitude_deg = amplitude_rad.to_degrees();
     // 0.01 rad/s at Omega = pi/90 rad/s: 0.2865 cycles per revolution.
@@ -148,7 +148,7 @@ fn step_halving_with_lugre_changes_results_under_one_percent() {
 #[test]
 fn an_unstable_loop_is_reported_unstable() {
     let mut s = Scenario::default();
-    s.controller.outer_gain = 80.0;
+    s.controller.designs.smith_thesis.outer_gain = 80.0;
     let r = report(&s);
     assert!(!r.stable);
     assert!(r.unstable_eigen_modes > 0);

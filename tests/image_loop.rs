@@ -26,7 +26,7 @@ fn damping(s: &Scenario, choice: SensorChoice) -> (f64, SimulationReport) {
 fn image_loop_is_stable_and_adds_damping() {
     let s = short();
     let mut inner = s.clone();
-    inner.controller.outer_gain = 0.0;
+    inner.controller.designs.smith_thesis.outer_gain = 0.0;
     let (z_inner, _) = damping(&inner, SensorChoice::Ideal);
     let (z_ideal, _) = damping(&s, SensorChoice::Ideal);
     let (z_image, r) = damping(

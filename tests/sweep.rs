@@ -11,7 +11,7 @@ const PLAN: &str = r#"
 outputs = ["stable", "first_mode_damping_ratio", "root_tracking_error_rad"]
 
 [grid]
-"controller.outer_gain" = [0.4, 1.0]
+"controller.smith-thesis.outer_gain" = [0.4, 1.0]
 "blade.damping_n_m2_s_per_rad" = [2e-6, 2e-5]
 
 [monte_carlo]
@@ -33,7 +33,7 @@ fn csv(dir: &Path) -> String {
 #[test]
 fn default_point_reproduces_the_thesis_damping() {
     let p = plan(
-        "[grid]\n\"controller.outer_gain\" = [0.4]\n\"blade.damping_n_m2_s_per_rad\" = [2e-6]\n",
+        "[grid]\n\"controller.smith-thesis.outer_gain\" = [0.4]\n\"blade.damping_n_m2_s_per_rad\" = [2e-6]\n",
     )
     .expect("plan");
     let dir = tempfile::tempdir().expect("dir");
@@ -94,10 +94,13 @@ fn bad_plans_name_the_key() {
     };
     let e = err("[grid]\n\"controller.outer_gian\" = [1.0]\n").to_string();
     assert!(e.contains("controller.outer_gian"), "{e}");
+    // A key of the old flat [controller] table names its new place.
+    let e = err("[grid]\n\"controller.outer_gain\" = [1.0]\n").to_string();
+    assert!(e.contains("controller.smith-thesis.outer_gain"), "{e}");
     let e = err("[grid]\n\"blade.chord_m\" = [0.75, -1.0]\n").to_string();
     assert!(e.contains("blade.chord_m") && e.contains("-1"), "{e}");
-    let e = err("[grid]\n\"controller.outer_gain\" = []\n").to_string();
-    assert!(e.contains("controller.outer_gain"), "{e}");
+    let e = err("[grid]\n\"controller.smith-thesis.outer_gain\" = []\n").to_string();
+    assert!(e.contains("controller.smith-thesis.outer_gain"), "{e}");
     let e = err("[monte_carlo]\n\"blade.tip_mass_kg\" = { gamma = [1, 2] }\n").to_string();
     assert!(
         e.contains("blade.tip_mass_kg") && e.contains("uniform"),

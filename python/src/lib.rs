@@ -18,7 +18,7 @@ use heliotwist::measure::Measurer;
 use heliotwist::render::encoding::from_8bit;
 use heliotwist::render::filtered::PixelFilter;
 use heliotwist::render::Frame;
-use heliotwist::scenario::Scenario;
+use heliotwist::scenario::{keys, Scenario};
 use heliotwist::sensing::SensorKind;
 use heliotwist::sim::Record;
 use heliotwist::validate::{ErrorKind, Named};
@@ -154,32 +154,9 @@ impl PyScenario {
     }
 }
 
-/// The value at a dotted key of a TOML tree, or a ValueError naming the key and what is there.
+/// The value at a dotted key of a TOML tree ([`keys::get`]), or a ValueError naming the key.
 fn lookup<'a>(tree: &'a toml::Value, key: &str) -> PyResult<&'a toml::Value> {
-    let mut at = tree;
-    let mut path = String::new();
-    for part in key.split('.') {
-        let table = at
-            .as_table()
-            .ok_or_else(|| user(format!("{key}: {path} is a value, not a section")))?;
-        at = table.get(part).ok_or_else(|| {
-            let keys: Vec<&str> = table.keys().map(String::as_str).collect();
-            let within = if path.is_empty() {
-                "the scenario"
-            } else {
-                &path
-            };
-            user(format!(
-                "{key}: no key {part:?} in {within} (it has: {})",
-                keys.join(", ")
-            ))
-        })?;
-        if !path.is_empty() {
-            path.push('.');
-        }
-        path.push_str(part);
-    }
-    Ok(at)
+    keys::get(tree, key).map_err(|e| user(e.to_string()))
 }
 
 #[pymethods]
@@ -240,32 +217,9 @@ impl PyScenario {
     /// value is, with the same message.
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let mut tree = self.tree()?;
-        let like = lookup(&tree, key)?.clone();
+        let like = lookup(&tree, key).map_or(toml::Value::Float(0.0), Clone::clone);
         let new = from_py(key, value, &like)?;
-        if std::mem::discriminant(&new) != std::mem::discriminant(&like) {
-            return Err(user(format!(
-                "{key} = {}: the key holds {} ({}), not {}",
-                value
-                    .repr()
-                    .map_or_else(|_| "?".to_string(), |r| r.to_string()),
-                like.type_str(),
-                like,
-                new.type_str()
-            )));
-        }
-        let (parents, last) = match key.rsplit_once('.') {
-            Some((p, l)) => (Some(p), l),
-            None => (None, key),
-        };
-        let mut at = &mut tree;
-        for part in parents.into_iter().flat_map(|p| p.split('.')) {
-            at = at
-                .get_mut(part)
-                .ok_or_else(|| user(format!("{key}: no section {part}")))?;
-        }
-        at.as_table_mut()
-            .ok_or_else(|| user(format!("{key}: not in a section")))?
-            .insert(last.to_string(), new);
+        keys::set(&mut tree, key, &new).map_err(|e| user(e.to_string()))?;
         let text = toml::to_string(&tree).map_err(|e| user(format!("{key}: {e}")))?;
         let mut parsed = Scenario::from_toml_str(&text).map_err(|e| raise(e.kind(), e))?;
         parsed.base_dir = self.inner.base_dir.clone();

@@ -362,7 +362,7 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 /// discretise `--loop inner`'s (A, B, C) at `period_s` with the frame chain of `delay_s`, close
 /// the loop with `f, g, h, k, gain` and compare the eigenvalues with `closed_loop_eigenvalues_z`.
 #[derive(Debug, Clone, Serialize)]
-pub struct ExportedFrameLaw {
+pub struct ExportedDiscreteLaw {
     /// Frame period T (s).
     pub period_s: f64,
     /// Design latency d (s).
@@ -396,12 +396,12 @@ pub struct ExportedFrameLaw {
 }
 
 /// A frame law's export (None for a continuous law).
-pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedFrameLaw> {
+pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedDiscreteLaw> {
     let law = system.law.frame()?;
     let sampled = system.sampled_loop()?;
-    let (m, delta) = crate::control::frame::split_delay(law.delay_s, law.period_s);
+    let (m, delta) = crate::control::discrete::split_delay(law.delay_s, law.period_s);
     let v = |d: &nalgebra::DVector<f64>| d.iter().copied().collect::<Vec<f64>>();
-    Some(ExportedFrameLaw {
+    Some(ExportedDiscreteLaw {
         period_s: law.period_s,
         delay_s: law.delay_s,
         delay_frames: m,

@@ -12,7 +12,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::frame::FrameLaw;
+use super::discrete::DiscreteLaw;
 
 /// Index of theta_ref in the law's input v.
 pub const V_REF: usize = 0;
@@ -138,14 +138,14 @@ pub enum RootLaw {
     },
     /// Any linear law on v.
     General(LinearLaw),
-    /// A position source whose outer loop runs at the camera's frames ([`FrameLaw`]): the motor
+    /// A position source whose outer loop runs at the camera's frames ([`DiscreteLaw`]): the motor
     /// current is `k_i (theta_ref + u_k - theta_1)`, `u_k` set at each frame's arrival and held.
     /// The continuous part sees the held `u_k` where the other designs see the held measurement.
-    Frame {
+    Discrete {
         /// Inner-loop gain k_i (A/rad).
         inner_gain_a_per_rad: f64,
         /// The discrete outer loop.
-        law: Box<FrameLaw>,
+        law: Box<DiscreteLaw>,
     },
 }
 
@@ -154,7 +154,7 @@ impl RootLaw {
     pub fn linear(&self) -> LinearLaw {
         match self {
             Self::General(l) => l.clone(),
-            Self::Frame {
+            Self::Discrete {
                 inner_gain_a_per_rad,
                 ..
             } => Self::Position {
@@ -195,7 +195,7 @@ impl RootLaw {
                 inner_gain_a_per_rad,
                 ..
             }
-            | Self::Frame {
+            | Self::Discrete {
                 inner_gain_a_per_rad,
                 ..
             } => Self::Position {
@@ -213,7 +213,7 @@ impl RootLaw {
                 inner_gain_a_per_rad,
                 ..
             }
-            | Self::Frame {
+            | Self::Discrete {
                 inner_gain_a_per_rad,
                 ..
             } => Some(*inner_gain_a_per_rad),
@@ -225,14 +225,14 @@ impl RootLaw {
     pub fn outer(&self) -> Option<&OuterLaw> {
         match self {
             Self::Position { outer, .. } => Some(outer),
-            Self::General(_) | Self::Frame { .. } => None,
+            Self::General(_) | Self::Discrete { .. } => None,
         }
     }
 
     /// The frame law of a sampled design.
-    pub fn frame(&self) -> Option<&FrameLaw> {
+    pub fn frame(&self) -> Option<&DiscreteLaw> {
         match self {
-            Self::Frame { law, .. } => Some(law),
+            Self::Discrete { law, .. } => Some(law),
             Self::Position { .. } | Self::General(_) => None,
         }
     }
@@ -242,7 +242,7 @@ impl RootLaw {
         match self {
             Self::Position { outer, .. } => outer.is_on(),
             Self::General(l) => l.uses_sensor(),
-            Self::Frame { .. } => true,
+            Self::Discrete { .. } => true,
         }
     }
 }

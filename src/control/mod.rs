@@ -12,7 +12,7 @@
 //! * The outer loop's sensors (ideal, quantised, image) are in [`crate::sensing`].
 
 pub mod designs;
-pub mod frame;
+pub mod discrete;
 pub mod law;
 pub mod lqg;
 pub mod plant;

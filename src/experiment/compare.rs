@@ -56,12 +56,7 @@ pub const IDEALISED: &str = "none (idealised)";
 /// MacNeal's, Guerrant's and Blomquist's designs: the anchors, which also get their authors'
 /// idealised row.
 pub fn is_anchor(kind: ControllerKind) -> bool {
-    matches!(
-        kind,
-        ControllerKind::MacnealPassive
-            | ControllerKind::GuerrantPdFf
-            | ControllerKind::BlomquistDual
-    )
+    kind.is_anchor()
 }
 
 /// The anchors' own idealisation: no friction of any kind, no armature or holder inertia (an ideal
@@ -72,7 +67,7 @@ pub fn idealised(s: &Scenario) -> Scenario {
     s.actuator.kinetic_friction_limit_root_nm = 1e-12;
     s.actuator.viscous_friction_motor_nm_s_per_rad = 0.0;
     s.actuator.rotor_inertia_kg_m2 = 1e-15;
-    s.controller.macneal_holder_inertia_kg_m2 = 1e-9;
+    s.controller.designs.macneal_passive.holder_inertia_kg_m2 = 1e-9;
     s
 }
 
@@ -85,8 +80,8 @@ pub fn case(base: &Scenario, kind: ControllerKind, friction: StictionKind) -> Sc
     s.maneuver.kind = ManeuverKind::Collective;
     s.simulation.free_decay_start = FreeDecayStart::TipTwist;
     // Guerrant's Table 1.3 gains for the collective: K_p = K_ff = 2.62e-5 N m/rad, K_d = 9e-4.
-    s.controller.guerrant_kp_nm_per_rad = GUERRANT_COLLECTIVE_NM_PER_RAD;
-    s.controller.guerrant_kff_nm_per_rad = GUERRANT_COLLECTIVE_NM_PER_RAD;
+    s.controller.designs.guerrant_pd_ff.kp_nm_per_rad = GUERRANT_COLLECTIVE_NM_PER_RAD;
+    s.controller.designs.guerrant_pd_ff.kff_nm_per_rad = GUERRANT_COLLECTIVE_NM_PER_RAD;
     s
 }
 
@@ -137,7 +132,7 @@ pub fn compare(
         .filter(|k| is_anchor(**k))
         .count();
     let total = total + anchors;
-    for kind in ControllerKind::ALL {
+    for &kind in ControllerKind::ALL {
         let mut cases: Vec<(Scenario, Option<&str>)> = FRICTIONS
             .iter()
             .map(|f| (case(base, kind, *f), None))
@@ -406,7 +401,7 @@ pub fn robustness(
     choice: SensorChoice,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<RobustnessRow>, ExperimentError> {
-    robustness_of(base, &ControllerKind::ALL, choice, progress)
+    robustness_of(base, ControllerKind::ALL, choice, progress)
 }
 
 /// [`robustness`] for the designs `kinds` only.

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use nalgebra::DVector;
+
 use super::{ColorFilterKind, ConingShape, Scenario, ScenarioError};
 use crate::actuator::{
     Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StaticMap, StictionKind,
@@ -10,12 +12,10 @@ use crate::actuator::{
 use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel};
 use crate::camera::mount::CameraMount;
 use crate::camera::{CameraFileError, CameraModel, MountedCamera};
-use crate::control::designs::{
-    smith_thesis, BlomquistDual, ControllerKind, GuerrantPdFf, MacNealPassive, WaveAbsorbing,
-};
-use crate::control::frame::{self, FrameError, FrameWeights};
+use crate::control::designs::DesignPlant;
+use crate::control::discrete::{DiscreteError, DiscreteWeights};
 use crate::control::law::{OuterLaw, RootLaw};
-use crate::control::lqg::{self, LqgError, LqgWeights};
+use crate::control::lqg::LqgError;
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning};
@@ -106,7 +106,7 @@ impl Scenario {
     /// (`.yaml`, `.yml`, `.xml`, `.json`). The two shipped models are compiled in and used when
     /// `camera.model` names one of them and no such file is on disk.
     pub fn camera_model(&self) -> Result<CameraModel, CameraFileError> {
-        crate::measure::lens::load_camera(&self.camera_model_path())
+        crate::camera::storage::load_camera(&self.camera_model_path())
     }
 
     /// The camera's mount at the root (Eqs. 4.3-4.4).
@@ -241,7 +241,7 @@ impl Scenario {
     /// The further stations a frame law reads (`sensing.extra_station_rungs`, 0-based rung
     /// indices); none for the other designs, which read `station_rung` alone.
     pub fn extra_station_indices(&self) -> Vec<usize> {
-        if self.controller.kind != ControllerKind::FrameLqg {
+        if !self.controller.kind.reads_frames() {
             return Vec::new();
         }
         self.sensing
@@ -263,7 +263,7 @@ impl Scenario {
     fn sample_rate(&self) -> Option<f64> {
         if self.sensing.sample_rate_hz > 0.0 {
             Some(self.sensing.sample_rate_hz)
-        } else if self.controller.kind == ControllerKind::FrameLqg {
+        } else if self.controller.kind.reads_frames() {
             // A frame law runs at the camera's frames, whatever the sensor.
             Some(self.sensing.camera_rate_hz)
         } else {
@@ -321,14 +321,15 @@ impl Scenario {
                 supply_voltage_v: a.supply_voltage_v,
             },
         );
-        if self.controller.kind.is_passive() {
+        let c = &self.controller;
+        if let Some(holder_inertia_kg_m2) = c.designs.passive_holder_inertia_kg_m2(c.kind) {
             // MacNeal's mechanism: no motor; the spring and dashpot's torque is the "command"
             // (1 N m per unit), the root carries the holder's inertia and the mount's friction.
             Actuator {
                 resistance_ohm: 0.0,
                 torque_constant_nm_per_a: 1.0,
                 gear_ratio: 1.0,
-                reflected_inertia_kg_m2: self.controller.macneal_holder_inertia_kg_m2,
+                reflected_inertia_kg_m2: holder_inertia_kg_m2,
                 limits: MotorLimits {
                     max_current_a: f64::INFINITY,
                     supply_voltage_v: f64::INFINITY,
@@ -361,58 +362,17 @@ impl Scenario {
         self.blade_params().root_wave_speed_m_s() / self.station_m()
     }
 
-    /// The root law of `[controller] kind` for this scenario's actuator.
+    /// The root law of `[controller] kind`, from its own table, on this scenario's plant.
     pub fn root_law(&self) -> RootLaw {
         let c = &self.controller;
-        let torque_per_amp = self.actuator().root_torque_per_amp();
-        match c.kind {
-            ControllerKind::SmithThesis => {
-                smith_thesis(c.inner_gain_a_per_rad, &self.lag_compensator())
-            }
-            ControllerKind::WaveAbsorbing => WaveAbsorbing {
-                inner_gain_a_per_rad: c.wave_inner_gain_a_per_rad,
-                gain_per_s: c.wave_gain_fraction * self.wave_rate_per_s(),
-                filter_rad_s: c.wave_filter_fraction * self.wave_rate_per_s(),
-                filter_order: c.wave_filter_order,
-                leak_rad_s: c.wave_leak_rad_s,
-                reference_twist_per_rad: self
-                    .inner_loop_plant(c.wave_inner_gain_a_per_rad)
-                    .static_twist_per_root_pitch(),
-            }
-            .law(),
-            ControllerKind::MacnealPassive => MacNealPassive {
-                stiffness_nm_per_rad: c.macneal_stiffness_nm_per_rad,
-                damping_nm_s_per_rad: c.macneal_damping_nm_s_per_rad,
-            }
-            .law(),
-            ControllerKind::GuerrantPdFf => GuerrantPdFf {
-                kp_nm_per_rad: c.guerrant_kp_nm_per_rad,
-                kd_nm_s_per_rad: c.guerrant_kd_nm_s_per_rad,
-                kff_nm_per_rad: c.guerrant_kff_nm_per_rad,
-            }
-            .law(torque_per_amp),
-            ControllerKind::BlomquistDual => BlomquistDual {
-                spring_nm_per_rad: c.blomquist_spring_nm_per_rad,
-                coupler_inertia_kg_m2: c.blomquist_coupler_inertia_kg_m2,
-                secondary_kp_nm_per_rad: c.blomquist_secondary_kp_nm_per_rad,
-                secondary_kd_nm_s_per_rad: c.blomquist_secondary_kd_nm_s_per_rad,
-            }
-            .law(torque_per_amp),
-            ControllerKind::Lqg => self.lqg_law(),
-            ControllerKind::FrameLqg => self
-                .frame_design()
-                .expect("the frame design is checked by Scenario::validate"),
-        }
+        c.designs
+            .law(c.kind, self)
+            .expect("the chosen design is checked by Scenario::validate")
     }
 
-    /// The outer loop's lag compensator of `[controller]`.
+    /// The thesis loop's lag compensator (`[controller.smith-thesis]`).
     pub fn lag_compensator(&self) -> LagCompensator {
-        let c = &self.controller;
-        LagCompensator {
-            gain: c.outer_gain,
-            zero_rad_s: c.lag_zero_rad_s,
-            pole_rad_s: c.lag_pole_rad_s,
-        }
+        self.controller.designs.smith_thesis.lag_compensator()
     }
 
     /// Blade, actuator and both loops: the closed loop the simulation integrates.
@@ -439,7 +399,7 @@ impl Scenario {
     /// mechanism, which has no motor to compensate with).
     pub fn friction_compensation(&self) -> FrictionCompensation {
         let c = &self.controller;
-        if c.kind.is_passive() {
+        if c.designs.passive_holder_inertia_kg_m2(c.kind).is_some() {
             return FrictionCompensation::None;
         }
         match c.friction_compensation {
@@ -506,68 +466,43 @@ impl Scenario {
     }
 }
 
-impl Scenario {
-    /// The LQG outer loop of `[controller] lqg_*` on this scenario's inner loop, designed with the
-    /// camera (`sensing.camera_rate_hz`, `lqg_sensor_noise_deg`, `lqg_model_delay_s`) in the
-    /// model ([`lqg::design_on_plant`]).
-    pub fn lqg_design(&self) -> Result<RootLaw, LqgError> {
-        let c = &self.controller;
-        let ki = c.lqg_inner_gain_a_per_rad;
-        let outer = lqg::design_on_plant(
-            &self.inner_loop_plant(ki),
-            &LqgWeights {
-                energy_weight_per_j: c.lqg_energy_weight_per_j,
-                process_noise_nm2_s: c.lqg_process_noise_nm2_s,
-                sensor_noise_rad: c.lqg_sensor_noise_deg.to_radians(),
-                sample_rate_hz: self.sensing.camera_rate_hz,
-                model_delay_s: c.lqg_model_delay_s,
-            },
-        )?;
-        Ok(RootLaw::Position {
-            inner_gain_a_per_rad: ki,
-            outer,
-        })
+/// What a design is made on: this scenario's blade, actuator and camera.
+impl DesignPlant for Scenario {
+    fn root_torque_per_amp(&self) -> f64 {
+        self.actuator().root_torque_per_amp()
     }
 
-    /// The frame law's weights and the camera it is made for: `[controller] frame_*`, the frame
-    /// period `1 / sensing.camera_rate_hz`, the latency `frame_model_delay_s` (or, negative,
-    /// `sensing.delay_s`).
-    pub fn frame_weights(&self) -> FrameWeights {
-        let c = &self.controller;
-        FrameWeights {
-            energy_weight_per_j: c.frame_energy_weight_per_j,
-            process_noise_nm2_s: c.frame_process_noise_nm2_s,
-            sensor_noise_rad: c.frame_sensor_noise_deg.to_radians(),
-            period_s: 1.0 / self.sensing.camera_rate_hz,
-            delay_s: if c.frame_model_delay_s < 0.0 {
-                self.sensing.delay_s
-            } else {
-                c.frame_model_delay_s
-            },
-            bias_walk_rad: c.frame_bias_walk_deg.to_radians(),
-            gate_sigmas: c.frame_gate_sigmas,
-        }
-    }
-
-    /// The `frame-lqg` design on this scenario's inner-loop plant ([`frame::design`]).
-    pub fn frame_design(&self) -> Result<RootLaw, FrameError> {
-        let ki = self.controller.frame_inner_gain_a_per_rad;
+    fn inner_loop_design(&self, ki: f64) -> (InnerLoopPlant, Vec<DVector<f64>>) {
         let inner = self.inner_loop(ki);
-        let law = frame::design(
-            &inner.inner_loop_plant(ki),
-            &inner.extra_station_outputs(),
-            &self.frame_weights(),
-        )?;
-        Ok(RootLaw::Frame {
-            inner_gain_a_per_rad: ki,
-            law: Box::new(law),
-        })
+        (inner.inner_loop_plant(ki), inner.extra_station_outputs())
     }
 
-    /// [`Scenario::lqg_design`] of a validated scenario (validation runs the design and names a
-    /// failure).
-    fn lqg_law(&self) -> RootLaw {
-        self.lqg_design()
-            .expect("the LQG design is checked by Scenario::validate")
+    fn wave_rate_per_s(&self) -> f64 {
+        Scenario::wave_rate_per_s(self)
+    }
+
+    fn camera_rate_hz(&self) -> f64 {
+        self.sensing.camera_rate_hz
+    }
+
+    fn camera_delay_s(&self) -> f64 {
+        self.sensing.delay_s
+    }
+}
+
+impl Scenario {
+    /// The `lqg` design of `[controller.lqg]` on this scenario's inner loop.
+    pub fn lqg_design(&self) -> Result<RootLaw, LqgError> {
+        self.controller.designs.lqg.design(self)
+    }
+
+    /// The `frame-lqg` law's weights and the camera it is made for (`[controller.frame-lqg]`).
+    pub fn frame_weights(&self) -> DiscreteWeights {
+        self.controller.designs.frame_lqg.weights(self)
+    }
+
+    /// The `frame-lqg` design of `[controller.frame-lqg]` on this scenario's inner-loop plant.
+    pub fn frame_design(&self) -> Result<RootLaw, DiscreteError> {
+        self.controller.designs.frame_lqg.design(self)
     }
 }

@@ -1,6 +1,7 @@
 //! The TOML scenario: every physical parameter with its unit, defaults from the thesis, validation.
 //!
-//! A scenario file has the sections `[blade]` (Table 2.1), `[actuator]` (Table 3.1), `[controller]`,
+//! A scenario file has the sections `[blade]` (Table 2.1), `[actuator]` (Table 3.1), `[controller]`
+//! (with each design's own table `[controller.<kind>]`),
 //! `[maneuver]`, `[sensing]`, `[camera]` (Table 4.1, Eqs. 4.3-4.4), `[geometry]` (Eqs. 4.1-4.2),
 //! `[render]`, `[faults]` (the camera pipeline's) and `[simulation]`. Units are in the key names
 //! (`span_m`, `spin_rate_rpm`, `damping_n_m2_s_per_rad`). The documented default file is
@@ -23,6 +24,7 @@
 //! ```
 
 mod builders;
+pub mod keys;
 mod sections;
 mod validation;
 
@@ -31,7 +33,6 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
-use crate::control::designs::ControllerKind;
 use crate::validate::InvalidValue;
 pub use sections::*;
 
@@ -127,6 +128,9 @@ impl ScenarioError {
 impl Scenario {
     /// Parse and validate a scenario from TOML text. Missing keys keep their defaults.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
+        if let Ok(tree) = toml::from_str::<toml::Value>(text) {
+            keys::check_controller_keys(&tree)?;
+        }
         let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             path: None,
             message: e.to_string(),
@@ -174,21 +178,19 @@ impl Scenario {
         index as f64 * self.blade.span_m / self.blade.elements as f64
     }
 
-    /// Switch the design's outer loop off, leaving the inner loop alone: `outer_gain = 0` for
-    /// smith-thesis, `wave_gain_fraction = 0` for wave-absorbing. The other designs have no
-    /// outer loop a key switches off: an error naming `controller.kind`.
+    /// Switch the design's outer loop off, leaving the inner loop alone (`outer_gain = 0` for
+    /// smith-thesis, `gain_fraction = 0` for wave-absorbing). A design with no outer loop a key
+    /// switches off: an error naming `controller.kind`.
     pub fn switch_outer_loop_off(&mut self) -> Result<(), InvalidValue> {
         let c = &mut self.controller;
-        match c.kind {
-            ControllerKind::SmithThesis => c.outer_gain = 0.0,
-            ControllerKind::WaveAbsorbing => c.wave_gain_fraction = 0.0,
-            other => return Err(InvalidValue::new(
-                "controller.kind",
-                other.name(),
-                "smith-thesis or wave-absorbing (the designs whose outer loop a key switches off)",
-            )),
+        if c.designs.switch_outer_loop_off(c.kind) {
+            return Ok(());
         }
-        Ok(())
+        Err(InvalidValue::new(
+            "controller.kind",
+            c.kind.name(),
+            "smith-thesis or wave-absorbing (the designs whose outer loop a key switches off)",
+        ))
     }
 
     /// Change the element count, keeping the sensing station at the rung nearest its current span
@@ -349,5 +351,31 @@ mod tests {
         let e = Scenario::load(Path::new("/nonexistent/heliotwist.toml")).expect_err("no file");
         assert!(matches!(e, ScenarioError::Io { .. }));
         assert!(e.to_string().contains("/nonexistent/heliotwist.toml"));
+    }
+}
+
+/// The camera's attitude on its mount as a calibration finds it: what `[camera]` holds of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MountFragment {
+    /// Roll, yaw and tilt (deg).
+    pub angles_deg: [f64; 3],
+    /// Their sigmas (deg).
+    pub sigmas_deg: [f64; 3],
+    /// What is left of the principal point's uncertainty (px).
+    pub principal_point_sigma_px: f64,
+}
+
+impl MountFragment {
+    /// A `[camera]` fragment for `--config`, after the comment lines `comment` (each starting
+    /// with `#`, ending with a newline): the one place a calibration's result is written.
+    pub fn to_toml(&self, comment: &str) -> String {
+        let [roll, yaw, tilt] = self.angles_deg;
+        let [roll_sigma, yaw_sigma, tilt_sigma] = self.sigmas_deg;
+        format!(
+            "{comment}[camera]\nroll_deg = {roll:.7}\nyaw_deg = {yaw:.7}\ntilt_deg = {tilt:.7}\n\
+             roll_sigma_deg = {roll_sigma:.3e}\nyaw_sigma_deg = {yaw_sigma:.3e}\ntilt_sigma_deg = {tilt_sigma:.3e}\n\
+             principal_point_sigma_px = {:?}\n",
+            self.principal_point_sigma_px
+        )
     }
 }

@@ -4,16 +4,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::StictionKind;
 use crate::blade::{BladeParams, THESIS_SPIN_RATE_RPM};
-use crate::control::designs::ControllerKind;
+use crate::control::designs::{ControllerKind, DesignTables};
 use crate::control::{CompensationKind, ManeuverKind};
 use crate::measure::TwistEstimator;
 use crate::render::Scene;
 use crate::sensing::faults::Faults;
-
-/// Default lag compensator zero (rad/s); see docs/validation.md for how it was chosen.
-pub const LAG_ZERO_DEFAULT: f64 = 0.2;
-/// Default lag compensator pole (rad/s).
-pub const LAG_POLE_DEFAULT: f64 = 0.001;
 
 /// `[blade]`: thesis Table 2.1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,21 +67,17 @@ pub struct ActuatorSection {
     pub supply_voltage_v: f64,
 }
 
-/// `[controller]`: gains of the inner position loop and the outer differential-twist loop.
+/// `[controller]`: which root controller, the inner loop's friction compensation (every motor
+/// design's), and every design's own table `[controller.<kind>]` ([`DesignTables`]).
+///
+/// Unknown keys at this level are refused before parsing ([`super::keys`]), since a flattened
+/// table cannot deny them itself; each design's table denies its own.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(default)]
 pub struct ControllerSection {
     /// Which root controller (`smith-thesis`, `macneal-passive`, `guerrant-pd-ff`, `blomquist-dual`,
-    /// `wave-absorbing`, `lqg`); the keys below prefixed with another design's name are ignored.
+    /// `wave-absorbing`, `lqg`, `frame-lqg`); its keys are in its own table.
     pub kind: ControllerKind,
-    /// Inner-loop gain: motor current per radian of root tracking error (A/rad).
-    pub inner_gain_a_per_rad: f64,
-    /// Outer-loop gain on the differential twist (dimensionless); zero switches the outer loop off.
-    pub outer_gain: f64,
-    /// Lag compensator zero (rad/s): C(s) = (s / zero + 1) / (s / pole + 1), pole < zero.
-    pub lag_zero_rad_s: f64,
-    /// Lag compensator pole (rad/s).
-    pub lag_pole_rad_s: f64,
     /// Friction compensation in the inner loop: `none`, `integral`, `observer` or `dither`.
     pub friction_compensation: CompensationKind,
     /// `integral`: gain on the integral of the root error (A per rad s).
@@ -99,62 +90,9 @@ pub struct ControllerSection {
     pub dither_amplitude_a: f64,
     /// `dither`: its frequency (Hz).
     pub dither_frequency_hz: f64,
-    /// wave-absorbing: its inner-loop gain k_i (A/rad).
-    pub wave_inner_gain_a_per_rad: f64,
-    /// wave-absorbing: the integral gain as a fraction of c / L (c the root's wave speed, L the
-    /// sensing station's span): g = fraction c / L; 1 absorbs fully.
-    pub wave_gain_fraction: f64,
-    /// wave-absorbing: the low-pass corner on the sensed twist, as a multiple of c / L; 0 = none.
-    pub wave_filter_fraction: f64,
-    /// wave-absorbing: low-pass stages (1 to 3).
-    pub wave_filter_order: usize,
-    /// wave-absorbing: the integrator's leak (rad/s).
-    pub wave_leak_rad_s: f64,
-    /// macneal-passive: control stiffness K_d (N m/rad).
-    pub macneal_stiffness_nm_per_rad: f64,
-    /// macneal-passive: control damping B_d (N m s/rad).
-    pub macneal_damping_nm_s_per_rad: f64,
-    /// macneal-passive: inertia of the blade holder the spring and dashpot drive (kg m^2).
-    pub macneal_holder_inertia_kg_m2: f64,
-    /// guerrant-pd-ff: proportional gain K_p (N m/rad).
-    pub guerrant_kp_nm_per_rad: f64,
-    /// guerrant-pd-ff: derivative gain K_d (N m s/rad).
-    pub guerrant_kd_nm_s_per_rad: f64,
-    /// guerrant-pd-ff: feed-forward gain K_ff (N m/rad).
-    pub guerrant_kff_nm_per_rad: f64,
-    /// blomquist-dual: spiral spring stiffness (N m/rad).
-    pub blomquist_spring_nm_per_rad: f64,
-    /// blomquist-dual: coupler inertia (kg m^2).
-    pub blomquist_coupler_inertia_kg_m2: f64,
-    /// blomquist-dual: secondary actuator's stiffness on the blade-coupler angle (N m/rad).
-    pub blomquist_secondary_kp_nm_per_rad: f64,
-    /// blomquist-dual: secondary actuator's damping on the blade-coupler rate (N m s/rad).
-    pub blomquist_secondary_kd_nm_s_per_rad: f64,
-    /// lqg: its inner-loop gain k_i (A/rad).
-    pub lqg_inner_gain_a_per_rad: f64,
-    /// lqg: weight on the blade's twist energy (1/J per rad^2 of command).
-    pub lqg_energy_weight_per_j: f64,
-    /// lqg: process noise, a torque on every rung (N^2 m^2 s).
-    pub lqg_process_noise_nm2_s: f64,
-    /// lqg: the camera's measurement noise in the design model (deg, 1 sigma per frame).
-    pub lqg_sensor_noise_deg: f64,
-    /// lqg: the sensor delay in the design model (s), a first-order Pade; a camera at rate f with
-    /// transport delay D is seen as 1 / (2 f) + D.
-    pub lqg_model_delay_s: f64,
-    /// frame-lqg: its inner-loop gain k_i (A/rad).
-    pub frame_inner_gain_a_per_rad: f64,
-    /// frame-lqg: weight on the blade's twist energy (1/J per rad^2 of command).
-    pub frame_energy_weight_per_j: f64,
-    /// frame-lqg: process noise, a torque on every rung (N^2 m^2 s).
-    pub frame_process_noise_nm2_s: f64,
-    /// frame-lqg: the camera's noise per frame for a frame that reports no sigma (deg, 1 sigma).
-    pub frame_sensor_noise_deg: f64,
-    /// frame-lqg: the latency in the design model (s); negative: `sensing.delay_s`, the camera's.
-    pub frame_model_delay_s: f64,
-    /// frame-lqg: the measurement bias's random walk per frame (deg, 1 sigma); 0: no bias state.
-    pub frame_bias_walk_deg: f64,
-    /// frame-lqg: the innovation gate (sigmas of the predicted spread).
-    pub frame_gate_sigmas: f64,
+    /// Every design's own table.
+    #[serde(flatten)]
+    pub designs: DesignTables,
 }
 
 /// `[maneuver]`: the reference pitch theta_ref(t).
@@ -461,44 +399,14 @@ impl Default for ActuatorSection {
 impl Default for ControllerSection {
     fn default() -> Self {
         Self {
-            inner_gain_a_per_rad: 1.0,
-            outer_gain: 0.4,
-            lag_zero_rad_s: LAG_ZERO_DEFAULT,
-            lag_pole_rad_s: LAG_POLE_DEFAULT,
+            kind: ControllerKind::SmithThesis,
             friction_compensation: CompensationKind::None,
             integral_gain_a_per_rad_s: 5.0,
             observer_correction_gain_per_s: 0.1,
             observer_model_scale: 1.0,
             dither_amplitude_a: 0.08,
             dither_frequency_hz: 1.0,
-            kind: ControllerKind::SmithThesis,
-            wave_inner_gain_a_per_rad: 30.0,
-            wave_gain_fraction: 0.55,
-            wave_filter_fraction: 0.46,
-            wave_filter_order: 1,
-            wave_leak_rad_s: 1e-3,
-            macneal_stiffness_nm_per_rad: 2.62e-5,
-            macneal_damping_nm_s_per_rad: 9e-4,
-            macneal_holder_inertia_kg_m2: 0.05,
-            guerrant_kp_nm_per_rad: 2.12e-5,
-            guerrant_kd_nm_s_per_rad: 9e-4,
-            guerrant_kff_nm_per_rad: 2.12e-5,
-            blomquist_spring_nm_per_rad: 1.0,
-            blomquist_coupler_inertia_kg_m2: 0.01,
-            blomquist_secondary_kp_nm_per_rad: 2.62e-5,
-            blomquist_secondary_kd_nm_s_per_rad: 9e-4,
-            lqg_inner_gain_a_per_rad: 10.0,
-            lqg_energy_weight_per_j: 1e4,
-            lqg_process_noise_nm2_s: 1e-16,
-            lqg_sensor_noise_deg: 0.006,
-            lqg_model_delay_s: 0.0,
-            frame_inner_gain_a_per_rad: 30.0,
-            frame_energy_weight_per_j: 5e4,
-            frame_process_noise_nm2_s: 1e-14,
-            frame_sensor_noise_deg: 0.006,
-            frame_model_delay_s: -1.0,
-            frame_bias_walk_deg: 1e-4,
-            frame_gate_sigmas: 4.0,
+            designs: DesignTables::default(),
         }
     }
 }

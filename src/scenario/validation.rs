@@ -1,7 +1,12 @@
-//! Every value of a scenario checked against what makes physical sense; the first problem found
-//! is returned, naming the dotted key, the value and what is allowed.
+//! Every value of a scenario checked against what makes physical sense, section by section (each
+//! section's own `validate`; each design's table by its own, in `control::designs`), then what
+//! one section asks of another; the first problem found is returned, naming the dotted key, the
+//! value and what is allowed.
 
-use super::{Scenario, ELEMENTS_RANGE};
+use super::{
+    ActuatorSection, BladeSection, CameraSection, ControllerSection, GeometrySection,
+    ManeuverSection, RenderSection, Scenario, SimulationSection, ELEMENTS_RANGE,
+};
 use crate::actuator::StictionKind;
 use crate::validate::{
     check_finite, check_non_negative, check_positive, check_range, InvalidValue,
@@ -10,7 +15,94 @@ use crate::validate::{
 impl Scenario {
     /// Check every value; the first problem found is returned.
     pub fn validate(&self) -> Result<(), InvalidValue> {
+        self.blade.validate()?;
+        self.actuator.validate()?;
+        self.controller.validate()?;
+        self.maneuver.validate()?;
+        self.validate_sensing()?;
+        self.faults(0).validate("faults")?;
+        self.camera.validate()?;
+        self.geometry.validate()?;
+        self.render.validate(self.blade.chord_m)?;
+        self.simulation.validate()?;
+        // The chosen design exists on this plant (an LQG's Riccati equations have a solution).
+        let c = &self.controller;
+        c.designs.check_on(c.kind, self)
+    }
+
+    /// `[sensing]`: the stations on this blade; a frame law's rate and further stations.
+    fn validate_sensing(&self) -> Result<(), InvalidValue> {
         let b = &self.blade;
+        let rungs = b.elements + 1;
+        let s = self.sensing.station_rung;
+        if s < 2 || s > rungs {
+            return Err(InvalidValue::new(
+                "sensing.station_rung",
+                s,
+                format!(
+                    "a rung from 2 to {rungs} (rung 1 is the root; N + 1 = {rungs} is the tip)"
+                ),
+            ));
+        }
+        let extra: &[usize] = if self.controller.kind.reads_frames() {
+            &self.sensing.extra_station_rungs
+        } else {
+            &[]
+        };
+        for (i, &r) in extra.iter().enumerate() {
+            let why = if r < 2 || r > rungs {
+                "is off the blade"
+            } else if r == s {
+                "is sensing.station_rung"
+            } else if extra[..i].contains(&r) {
+                "is given twice"
+            } else {
+                continue;
+            };
+            return Err(InvalidValue::new(
+                "sensing.extra_station_rungs",
+                format!("{extra:?}"),
+                format!(
+                    "distinct rungs from 2 to {rungs}, none of them sensing.station_rung = {s} (rung {r} {why})"
+                ),
+            ));
+        }
+        if extra.len() > 8 {
+            return Err(InvalidValue::new(
+                "sensing.extra_station_rungs",
+                format!("{extra:?}"),
+                "at most 8 further stations",
+            ));
+        }
+        check_positive(
+            "sensing.quantizer_step_deg",
+            self.sensing.quantizer_step_deg,
+        )?;
+        check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
+        if self.controller.kind.reads_frames()
+            && self.sensing.sample_rate_hz > 0.0
+            && (self.sensing.sample_rate_hz - self.sensing.camera_rate_hz).abs()
+                > 1e-9 * self.sensing.camera_rate_hz
+        {
+            return Err(InvalidValue::new(
+                "sensing.sample_rate_hz",
+                self.sensing.sample_rate_hz,
+                format!(
+                    "0 or sensing.camera_rate_hz = {} for controller.kind = \"frame-lqg\" (the frame law is designed at the camera's frame rate)",
+                    self.sensing.camera_rate_hz
+                ),
+            ));
+        }
+        check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
+        check_positive("sensing.camera_rate_hz", self.sensing.camera_rate_hz)?;
+        Ok(())
+    }
+}
+
+impl BladeSection {
+    /// `[blade]`.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let b = self;
         let (lo, hi) = ELEMENTS_RANGE;
         if b.elements < lo || b.elements > hi {
             return Err(InvalidValue::new(
@@ -27,7 +119,14 @@ impl Scenario {
         check_positive("blade.density_kg_m3", b.density_kg_m3)?;
         check_non_negative("blade.damping_n_m2_s_per_rad", b.damping_n_m2_s_per_rad)?;
 
-        let a = &self.actuator;
+        Ok(())
+    }
+}
+
+impl ActuatorSection {
+    /// `[actuator]`.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let a = self;
         check_positive(
             "actuator.terminal_resistance_ohm",
             a.terminal_resistance_ohm,
@@ -76,7 +175,14 @@ impl Scenario {
         check_positive("actuator.max_current_a", a.max_current_a)?;
         check_positive("actuator.supply_voltage_v", a.supply_voltage_v)?;
 
-        let c = &self.controller;
+        Ok(())
+    }
+}
+
+impl ControllerSection {
+    /// `[controller]`: the inner loop's compensation, then every design's table.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let c = self;
         check_non_negative(
             "controller.integral_gain_a_per_rad_s",
             c.integral_gain_a_per_rad_s,
@@ -101,147 +207,14 @@ impl Scenario {
                 "0 to 50 Hz (each period is resolved by 16 sub-steps)",
             ));
         }
-        check_positive("controller.inner_gain_a_per_rad", c.inner_gain_a_per_rad)?;
-        check_positive(
-            "controller.wave_inner_gain_a_per_rad",
-            c.wave_inner_gain_a_per_rad,
-        )?;
-        check_range(
-            "controller.wave_gain_fraction",
-            c.wave_gain_fraction,
-            0.0,
-            10.0,
-            "(times c / L)",
-        )?;
-        check_range(
-            "controller.wave_filter_fraction",
-            c.wave_filter_fraction,
-            0.0,
-            100.0,
-            "(times c / L; 0 = no filter)",
-        )?;
-        if !(1..=3).contains(&c.wave_filter_order) {
-            return Err(InvalidValue::new(
-                "controller.wave_filter_order",
-                c.wave_filter_order,
-                "1, 2 or 3 low-pass stages",
-            ));
-        }
-        check_non_negative("controller.wave_leak_rad_s", c.wave_leak_rad_s)?;
-        check_non_negative(
-            "controller.macneal_stiffness_nm_per_rad",
-            c.macneal_stiffness_nm_per_rad,
-        )?;
-        check_non_negative(
-            "controller.macneal_damping_nm_s_per_rad",
-            c.macneal_damping_nm_s_per_rad,
-        )?;
-        check_positive(
-            "controller.macneal_holder_inertia_kg_m2",
-            c.macneal_holder_inertia_kg_m2,
-        )?;
-        check_non_negative(
-            "controller.guerrant_kp_nm_per_rad",
-            c.guerrant_kp_nm_per_rad,
-        )?;
-        check_non_negative(
-            "controller.guerrant_kd_nm_s_per_rad",
-            c.guerrant_kd_nm_s_per_rad,
-        )?;
-        check_non_negative(
-            "controller.guerrant_kff_nm_per_rad",
-            c.guerrant_kff_nm_per_rad,
-        )?;
-        check_positive(
-            "controller.blomquist_spring_nm_per_rad",
-            c.blomquist_spring_nm_per_rad,
-        )?;
-        check_positive(
-            "controller.blomquist_coupler_inertia_kg_m2",
-            c.blomquist_coupler_inertia_kg_m2,
-        )?;
-        check_non_negative(
-            "controller.blomquist_secondary_kp_nm_per_rad",
-            c.blomquist_secondary_kp_nm_per_rad,
-        )?;
-        check_non_negative(
-            "controller.blomquist_secondary_kd_nm_s_per_rad",
-            c.blomquist_secondary_kd_nm_s_per_rad,
-        )?;
-        check_positive(
-            "controller.lqg_inner_gain_a_per_rad",
-            c.lqg_inner_gain_a_per_rad,
-        )?;
-        check_positive(
-            "controller.lqg_energy_weight_per_j",
-            c.lqg_energy_weight_per_j,
-        )?;
-        check_positive(
-            "controller.lqg_process_noise_nm2_s",
-            c.lqg_process_noise_nm2_s,
-        )?;
-        check_positive("controller.lqg_sensor_noise_deg", c.lqg_sensor_noise_deg)?;
-        check_range(
-            "controller.lqg_model_delay_s",
-            c.lqg_model_delay_s,
-            0.0,
-            60.0,
-            "(s)",
-        )?;
-        check_positive(
-            "controller.frame_inner_gain_a_per_rad",
-            c.frame_inner_gain_a_per_rad,
-        )?;
-        check_positive(
-            "controller.frame_energy_weight_per_j",
-            c.frame_energy_weight_per_j,
-        )?;
-        check_positive(
-            "controller.frame_process_noise_nm2_s",
-            c.frame_process_noise_nm2_s,
-        )?;
-        check_positive(
-            "controller.frame_sensor_noise_deg",
-            c.frame_sensor_noise_deg,
-        )?;
-        if c.frame_model_delay_s >= 0.0 || !c.frame_model_delay_s.is_finite() {
-            check_range(
-                "controller.frame_model_delay_s",
-                c.frame_model_delay_s,
-                0.0,
-                20.0,
-                "(s; negative: sensing.delay_s)",
-            )?;
-        }
-        check_range(
-            "controller.frame_bias_walk_deg",
-            c.frame_bias_walk_deg,
-            0.0,
-            1.0,
-            "(deg per frame; 0: no bias state)",
-        )?;
-        check_range(
-            "controller.frame_gate_sigmas",
-            c.frame_gate_sigmas,
-            1.5,
-            1e6,
-            "(sigmas)",
-        )?;
-        check_non_negative("controller.outer_gain", c.outer_gain)?;
-        check_positive("controller.lag_zero_rad_s", c.lag_zero_rad_s)?;
-        check_positive("controller.lag_pole_rad_s", c.lag_pole_rad_s)?;
-        if c.lag_pole_rad_s >= c.lag_zero_rad_s {
-            return Err(InvalidValue::new(
-                "controller.lag_pole_rad_s",
-                c.lag_pole_rad_s,
-                format!(
-                    "a pole below controller.lag_zero_rad_s = {} (a lag compensator)",
-                    c.lag_zero_rad_s
-                ),
-            ));
-        }
+        self.designs.validate()
+    }
+}
 
-        let m = &self.maneuver;
+impl ManeuverSection {
+    /// `[maneuver]`.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let m = self;
         check_finite("maneuver.amplitude_deg", m.amplitude_deg)?;
         if m.amplitude_deg.abs() > 90.0 {
             return Err(InvalidValue::new(
@@ -254,89 +227,32 @@ impl Scenario {
         check_finite("maneuver.phase_deg", m.phase_deg)?;
         check_positive("maneuver.ramp_revs", m.ramp_revs)?;
 
-        let rungs = b.elements + 1;
-        let s = self.sensing.station_rung;
-        if s < 2 || s > rungs {
-            return Err(InvalidValue::new(
-                "sensing.station_rung",
-                s,
-                format!(
-                    "a rung from 2 to {rungs} (rung 1 is the root; N + 1 = {rungs} is the tip)"
-                ),
-            ));
-        }
-        let extra: &[usize] =
-            if self.controller.kind == crate::control::designs::ControllerKind::FrameLqg {
-                &self.sensing.extra_station_rungs
-            } else {
-                &[]
-            };
-        for (i, &r) in extra.iter().enumerate() {
-            let why = if r < 2 || r > rungs {
-                "is off the blade"
-            } else if r == s {
-                "is sensing.station_rung"
-            } else if extra[..i].contains(&r) {
-                "is given twice"
-            } else {
-                continue;
-            };
-            return Err(InvalidValue::new(
-                "sensing.extra_station_rungs",
-                format!("{extra:?}"),
-                format!(
-                    "distinct rungs from 2 to {rungs}, none of them sensing.station_rung = {s} (rung {r} {why})"
-                ),
-            ));
-        }
-        if extra.len() > 8 {
-            return Err(InvalidValue::new(
-                "sensing.extra_station_rungs",
-                format!("{extra:?}"),
-                "at most 8 further stations",
-            ));
-        }
-        check_positive(
-            "sensing.quantizer_step_deg",
-            self.sensing.quantizer_step_deg,
-        )?;
-        check_non_negative("sensing.sample_rate_hz", self.sensing.sample_rate_hz)?;
-        if self.controller.kind == crate::control::designs::ControllerKind::FrameLqg
-            && self.sensing.sample_rate_hz > 0.0
-            && (self.sensing.sample_rate_hz - self.sensing.camera_rate_hz).abs()
-                > 1e-9 * self.sensing.camera_rate_hz
-        {
-            return Err(InvalidValue::new(
-                "sensing.sample_rate_hz",
-                self.sensing.sample_rate_hz,
-                format!(
-                    "0 or sensing.camera_rate_hz = {} for controller.kind = \"frame-lqg\" (the frame law is designed at the camera's frame rate)",
-                    self.sensing.camera_rate_hz
-                ),
-            ));
-        }
-        check_non_negative("sensing.delay_s", self.sensing.delay_s)?;
-        check_positive("sensing.camera_rate_hz", self.sensing.camera_rate_hz)?;
-        self.faults(0).validate("faults")?;
-        if self.camera.model.trim().is_empty() {
+        Ok(())
+    }
+}
+
+impl CameraSection {
+    /// `[camera]`.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        if self.model.trim().is_empty() {
             return Err(InvalidValue::new(
                 "camera.model",
                 "\"\"",
                 "a path to a camera model file",
             ));
         }
-        check_positive("camera.offset_m", self.camera.offset_m)?;
-        check_finite("camera.tilt_deg", self.camera.tilt_deg)?;
-        if self.camera.tilt_deg.abs() > 45.0 {
+        check_positive("camera.offset_m", self.offset_m)?;
+        check_finite("camera.tilt_deg", self.tilt_deg)?;
+        if self.tilt_deg.abs() > 45.0 {
             return Err(InvalidValue::new(
                 "camera.tilt_deg",
-                self.camera.tilt_deg,
+                self.tilt_deg,
                 "-45 to 45 deg",
             ));
         }
-        check_range("camera.roll_deg", self.camera.roll_deg, -10.0, 10.0, "deg")?;
-        check_range("camera.yaw_deg", self.camera.yaw_deg, -10.0, 10.0, "deg")?;
-        let c = &self.camera;
+        check_range("camera.roll_deg", self.roll_deg, -10.0, 10.0, "deg")?;
+        check_range("camera.yaw_deg", self.yaw_deg, -10.0, 10.0, "deg")?;
+        let c = self;
         check_range("camera.roll_sigma_deg", c.roll_sigma_deg, 0.0, 10.0, "deg")?;
         check_range("camera.yaw_sigma_deg", c.yaw_sigma_deg, 0.0, 10.0, "deg")?;
         check_range("camera.tilt_sigma_deg", c.tilt_sigma_deg, 0.0, 10.0, "deg")?;
@@ -347,7 +263,15 @@ impl Scenario {
             100.0,
             "px",
         )?;
-        let g = &self.geometry;
+        Ok(())
+    }
+}
+
+impl GeometrySection {
+    /// `[geometry]`.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let (_, hi) = ELEMENTS_RANGE;
+        let g = self;
         if g.elements < 1 || g.elements > hi {
             return Err(InvalidValue::new(
                 "geometry.elements",
@@ -357,28 +281,32 @@ impl Scenario {
         }
         check_non_negative("geometry.solar_pressure_pa", g.solar_pressure_pa)?;
 
-        let r = &self.render;
+        Ok(())
+    }
+}
+
+impl RenderSection {
+    /// `[render]`, on a blade of chord `chord_m` (the tapes and the scallop fit within it).
+    pub fn validate(&self, chord_m: f64) -> Result<(), InvalidValue> {
+        let r = self;
         check_positive("render.exposure_ms", r.exposure_ms)?;
         check_non_negative("render.membrane_dn_per_ms", r.membrane_dn_per_ms)?;
         check_non_negative("render.tape_dn_per_ms", r.tape_dn_per_ms)?;
         check_non_negative("render.edge_tape_width_m", r.edge_tape_width_m)?;
-        if r.edge_tape_width_m > self.blade.chord_m / 2.0 {
+        if r.edge_tape_width_m > chord_m / 2.0 {
             return Err(InvalidValue::new(
                 "render.edge_tape_width_m",
                 r.edge_tape_width_m,
-                format!("0 to half the chord ({} m)", self.blade.chord_m / 2.0),
+                format!("0 to half the chord ({} m)", chord_m / 2.0),
             ));
         }
         check_non_negative("render.batten_width_m", r.batten_width_m)?;
         check_non_negative("render.edge_scallop_m", r.edge_scallop_m)?;
-        if r.edge_scallop_m > self.blade.chord_m / 4.0 {
+        if r.edge_scallop_m > chord_m / 4.0 {
             return Err(InvalidValue::new(
                 "render.edge_scallop_m",
                 r.edge_scallop_m,
-                format!(
-                    "0 to a quarter of the chord ({} m)",
-                    self.blade.chord_m / 4.0
-                ),
+                format!("0 to a quarter of the chord ({} m)", chord_m / 4.0),
             ));
         }
         check_non_negative("render.star_dn", r.star_dn)?;
@@ -404,7 +332,14 @@ impl Scenario {
         check_non_negative("render.read_noise_dn", r.read_noise_dn)?;
         check_non_negative("render.dark_offset_dn", r.dark_offset_dn)?;
 
-        let sim = &self.simulation;
+        Ok(())
+    }
+}
+
+impl SimulationSection {
+    /// `[simulation]`.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        let sim = self;
         check_positive("simulation.duration_s", sim.duration_s)?;
         check_positive("simulation.step_s", sim.step_s)?;
         check_positive(
@@ -431,24 +366,6 @@ impl Scenario {
                     sim.duration_s
                 ),
             ));
-        }
-        if self.controller.kind == crate::control::designs::ControllerKind::FrameLqg {
-            if let Err(e) = self.frame_design() {
-                return Err(InvalidValue::new(
-                    "controller.frame_energy_weight_per_j",
-                    self.controller.frame_energy_weight_per_j,
-                    format!("weights for which the frame design exists ({e})"),
-                ));
-            }
-        }
-        if self.controller.kind == crate::control::designs::ControllerKind::Lqg {
-            if let Err(e) = self.lqg_design() {
-                return Err(InvalidValue::new(
-                    "controller.lqg_energy_weight_per_j",
-                    self.controller.lqg_energy_weight_per_j,
-                    format!("weights for which the LQG design exists ({e})"),
-                ));
-            }
         }
         Ok(())
     }

@@ -23,8 +23,8 @@
 //! A sensor is sampled at its own rate ([`crate::sensing::Sensor::sample_rate_hz`]; every step when it has none),
 //! its measurement delayed by [`RunOptions::delay_s`] (any value: a delivery inside a sub-step
 //! splits it into two exact parts) and held; an invalid measurement holds the last valid one and
-//! is counted. A frame law ([`RootLaw::Frame`]) takes each delivery instead, valid or not, into its
-//! filter ([`crate::control::frame::FrameFilter`]), and the continuous loop holds its command.
+//! is counted. A frame law ([`RootLaw::Discrete`]) takes each delivery instead, valid or not, into its
+//! filter ([`crate::control::discrete::DiscreteFilter`]), and the continuous loop holds its command.
 
 pub mod compensator;
 pub mod damping;
@@ -38,7 +38,7 @@ use serde::Serialize;
 
 use crate::actuator::Actuator;
 use crate::blade::LadderModel;
-use crate::control::frame::SampledLoop;
+use crate::control::discrete::SampledLoop;
 use crate::control::law::{OuterLaw, RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_RATE, V_Y};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::FrictionCompensation;
@@ -204,7 +204,7 @@ impl ClosedLoop {
     /// A frame law's loop at its update instants on this blade, with the law's design latency
     /// (None for a continuous law).
     pub fn sampled_loop(&self) -> Option<SampledLoop> {
-        let RootLaw::Frame {
+        let RootLaw::Discrete {
             inner_gain_a_per_rad,
             law,
         } = &self.law

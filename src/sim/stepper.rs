@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use super::compensator::Compensator;
 use super::{ClosedLoop, Record, SensorStats, INPUTS, IN_CUR, IN_REF, IN_REF_RATE, IN_TAU, IN_Y};
 use crate::actuator::{Actuator, FrictionModel, FrictionState, RootMotion};
-use crate::control::frame::{Frame, FrameFilter};
+use crate::control::discrete::{DiscreteFilter, Reading};
 use crate::control::law::{LinearLaw, V_REF};
 use crate::control::{FrictionCompensation, Reference};
 use crate::sensing::{BladeSnapshot, Measurement, Sensor, SensorKind};
@@ -34,7 +34,7 @@ pub struct RunOutput {
     pub diverged_at_s: Option<f64>,
 }
 
-use crate::control::frame::zoh as discretise;
+use crate::control::discrete::zoh as discretise;
 
 /// Sub-steps of a step in which the friction enters or leaves saturation.
 const FINE: usize = 16;
@@ -179,7 +179,7 @@ struct Stepper<'a> {
     /// The last valid measurement (for the record).
     y_seen: f64,
     /// A frame law's filter.
-    frame: Option<FrameFilter<'a>>,
+    frame: Option<DiscreteFilter<'a>>,
     stats: SensorStats,
     rec: Record,
     /// Recorded instants at which the root was stuck.
@@ -260,7 +260,7 @@ impl<'a> Stepper<'a> {
             frame: system
                 .law
                 .frame()
-                .map(|law| FrameFilter::new(law, reference)),
+                .map(|law| DiscreteFilter::new(law, reference)),
             stats: SensorStats::default(),
             rec: Record::default(),
             stuck: 0,
@@ -326,8 +326,8 @@ impl<'a> Stepper<'a> {
             match self.frame.as_mut() {
                 Some(filter) => {
                     let reading = |y: Option<f64>, sigma_rad: Option<f64>| match y {
-                        Some(y_rad) if y_rad.is_finite() => Frame::Measured { y_rad, sigma_rad },
-                        _ => Frame::Lost,
+                        Some(y_rad) if y_rad.is_finite() => Reading::Measured { y_rad, sigma_rad },
+                        _ => Reading::Lost,
                     };
                     let mut frames = vec![reading(valid, m.sigma_rad)];
                     frames.extend(m.extra.iter().map(|s| reading(s.twist_rad, s.sigma_rad)));

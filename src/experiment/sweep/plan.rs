@@ -9,7 +9,7 @@
 //! outputs = ["first_mode_damping_ratio", "root_tracking_error_rad", "stable"]
 //!
 //! [grid]                      # every combination, the first key slowest
-//! "controller.outer_gain" = [0.4, 4.0]
+//! "controller.smith-thesis.outer_gain" = [0.4, 4.0]
 //! "blade.damping_n_m2_s_per_rad" = [2e-7, 2e-6]
 //!
 //! [monte_carlo]               # samples drawn for every grid point
@@ -26,7 +26,7 @@ use serde::Deserialize;
 
 use super::SweepError;
 use crate::render::noise::Rng;
-use crate::scenario::Scenario;
+use crate::scenario::{keys, Scenario};
 use crate::sensing::SensorKind;
 
 /// Outputs a plan may keep: top-level fields of `simulate --json`.
@@ -352,42 +352,9 @@ fn distribution(key: &str, value: &toml::Value) -> Result<Distribution, SweepErr
     }
 }
 
-/// Set the dotted scenario key `key` (it must exist) to `value`, converting between integers and
-/// floats where the key's type asks for it.
+/// Set the dotted scenario key `key` to `value` ([`keys::set`]).
 fn set_key(root: &mut toml::Value, key: &str, value: &toml::Value) -> Result<(), SweepError> {
-    let unknown = || {
-        invalid(
-            key,
-            "unknown scenario key",
-            "a dotted key of the scenario, e.g. controller.outer_gain",
-        )
-    };
-    let mut node = root;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, part) in parts.iter().enumerate() {
-        let table = node.as_table_mut().ok_or_else(unknown)?;
-        let slot = table.get_mut(*part).ok_or_else(unknown)?;
-        if i + 1 == parts.len() {
-            let converted = match (&*slot, value) {
-                (toml::Value::Float(_), toml::Value::Integer(v)) => toml::Value::Float(*v as f64),
-                (toml::Value::Integer(_), toml::Value::Float(v)) if v.fract() == 0.0 => {
-                    toml::Value::Integer(*v as i64)
-                }
-                (old, new) if old.type_str() == new.type_str() => new.clone(),
-                (old, new) => {
-                    return Err(invalid(
-                        key,
-                        new,
-                        &format!("a {} like the scenario's", old.type_str()),
-                    ))
-                }
-            };
-            *slot = converted;
-            return Ok(());
-        }
-        node = slot;
-    }
-    Err(unknown())
+    keys::set(root, key, value).map_err(|e| invalid(&e.key, &e.value, &e.allowed))
 }
 
 /// FNV-1a, 64 bits: a stable hash of a case's scenario text.

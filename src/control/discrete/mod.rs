@@ -31,7 +31,7 @@
 //!   so the first frames do not kick the root by the forced response's whole rate.
 //!   The outer loop is silent when the blade does what the maneuver makes it do, and acts on
 //!   what is left: the waves.
-//! * The estimator is a time-varying Kalman filter ([`FrameFilter`]): a lost frame is a pure
+//! * The estimator is a time-varying Kalman filter ([`DiscreteFilter`]): a lost frame is a pure
 //!   prediction (no update, the covariance grows); a frame is weighted by its own sigma; a frame
 //!   whose innovation is beyond `gate_sigmas` of its predicted spread is gated (taken as lost and
 //!   counted), except after [`MAX_CONSECUTIVE_GATED`] gated frames in a row, when the next is
@@ -49,7 +49,7 @@ use nalgebra::{DMatrix, DVector};
 mod filter;
 mod sampled;
 
-pub use filter::{FilterStats, Frame, FrameFilter, Update};
+pub use filter::{DiscreteFilter, FilterStats, Reading, Update};
 pub use sampled::SampledLoop;
 
 use super::plant::InnerLoopPlant;
@@ -59,7 +59,7 @@ pub const MAX_CONSECUTIVE_GATED: usize = 3;
 
 /// Why a frame design failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FrameError {
+pub enum DiscreteError {
     /// The doubling iteration met a singular matrix or did not converge.
     #[error("the frame design's {which} Riccati equation has no stabilising solution: {why}")]
     Riccati {
@@ -85,7 +85,7 @@ pub enum FrameError {
 
 /// The frame design's weights and the camera it is made for (`[controller] frame_*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameWeights {
+pub struct DiscreteWeights {
     /// Weight on the blade's twist energy, per J (per rad^2 of command).
     pub energy_weight_per_j: f64,
     /// A white torque's spectral density on every rung (N^2 m^2 s).
@@ -104,7 +104,7 @@ pub struct FrameWeights {
 
 /// A designed frame law: the model on the update grid, the regulator and the steady-state filter.
 #[derive(Debug, Clone, PartialEq)]
-pub struct FrameLaw {
+pub struct DiscreteLaw {
     /// The frame period T (s).
     pub period_s: f64,
     /// The design latency d (s).
@@ -172,9 +172,9 @@ pub fn dare(
     g: &DMatrix<f64>,
     q: &DMatrix<f64>,
     which: &'static str,
-) -> Result<DMatrix<f64>, FrameError> {
+) -> Result<DMatrix<f64>, DiscreteError> {
     let n = a.nrows();
-    let fail = |why: String| FrameError::Riccati { which, why };
+    let fail = |why: String| DiscreteError::Riccati { which, why };
     let eye = DMatrix::<f64>::identity(n, n);
     let (mut ak, mut gk, mut hk) = (a.clone(), g.clone(), q.clone());
     for iter in 0..100 {
@@ -271,7 +271,7 @@ pub fn frame_model(
 }
 
 /// The weights and timing in range.
-fn check(weights: &FrameWeights) -> Result<(), FrameError> {
+fn check(weights: &DiscreteWeights) -> Result<(), DiscreteError> {
     let w = weights;
     let checks: [(&'static str, f64, bool, &'static str); 7] = [
         (
@@ -319,7 +319,7 @@ fn check(weights: &FrameWeights) -> Result<(), FrameError> {
     ];
     for (field, value, ok, allowed) in checks {
         if !(ok && value.is_finite()) {
-            return Err(FrameError::Input {
+            return Err(DiscreteError::Input {
                 field,
                 value,
                 allowed,
@@ -335,8 +335,8 @@ fn check(weights: &FrameWeights) -> Result<(), FrameError> {
 pub fn design(
     plant: &InnerLoopPlant,
     extra_outputs: &[DVector<f64>],
-    weights: &FrameWeights,
-) -> Result<FrameLaw, FrameError> {
+    weights: &DiscreteWeights,
+) -> Result<DiscreteLaw, DiscreteError> {
     check(weights)?;
     let w = weights;
     let t = w.period_s;
@@ -365,7 +365,7 @@ pub fn design(
         .lu()
         .solve(&plant.b)
         .map(|v| -v)
-        .ok_or(FrameError::NoEquilibrium)?;
+        .ok_or(DiscreteError::NoEquilibrium)?;
     let mut xi_eq = DVector::zeros(n);
     xi_eq.rows_mut(0, np).copy_from(&x_eq);
     for (j, c) in outputs.iter().enumerate() {
@@ -395,11 +395,11 @@ pub fn design(
     let p = dare(&f.transpose(), &hh, &qd, "filter")?;
     let s = &h * &p * h.transpose() + DMatrix::<f64>::identity(stations, stations) * r_nominal;
     let gain_steady = (&p * h.transpose())
-        * s.try_inverse().ok_or_else(|| FrameError::Riccati {
+        * s.try_inverse().ok_or_else(|| DiscreteError::Riccati {
             which: "filter",
             why: "singular innovation covariance".into(),
         })?;
-    Ok(FrameLaw {
+    Ok(DiscreteLaw {
         period_s: t,
         delay_s: w.delay_s,
         plant_states: np,

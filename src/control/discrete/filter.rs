@@ -1,16 +1,16 @@
-//! The running estimator and regulator of a [`FrameLaw`] (the module doc of [`super`]).
+//! The running estimator and regulator of a [`DiscreteLaw`] (the module doc of [`super`]).
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::{FrameLaw, MAX_CONSECUTIVE_GATED};
+use super::{DiscreteLaw, MAX_CONSECUTIVE_GATED};
 
 /// Weight of the latest frame in the innovations' running scale (about the last 20 frames).
 const SCALE_WEIGHT: f64 = 0.05;
 use crate::control::Reference;
 
-/// A frame as the filter receives it.
+/// A station's reading of one frame, as the filter receives it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Frame {
+pub enum Reading {
     /// A valid measurement (rad) with its own sigma (rad), or None for the design's.
     Measured {
         /// The measured differential twist (rad).
@@ -33,10 +33,10 @@ pub struct FilterStats {
     pub gated: usize,
 }
 
-/// The running estimator and regulator of a [`FrameLaw`].
+/// The running estimator and regulator of a [`DiscreteLaw`].
 #[derive(Debug, Clone)]
-pub struct FrameFilter<'a> {
-    law: &'a FrameLaw,
+pub struct DiscreteFilter<'a> {
+    law: &'a DiscreteLaw,
     reference: Reference,
     /// A sine maneuver's forced response per unit amplitude (the phasor of xi).
     phasor: Option<DVector<Complex<f64>>>,
@@ -65,9 +65,9 @@ pub struct Update {
     pub gated: usize,
 }
 
-impl<'a> FrameFilter<'a> {
+impl<'a> DiscreteFilter<'a> {
     /// A filter at rest with the steady-state covariance, for a run following `reference`.
-    pub fn new(law: &'a FrameLaw, reference: &Reference) -> Self {
+    pub fn new(law: &'a DiscreteLaw, reference: &Reference) -> Self {
         Self {
             law,
             reference: *reference,
@@ -116,14 +116,14 @@ impl<'a> FrameFilter<'a> {
     /// reference's value in the middle of the coming interval. The stations are taken one after
     /// the other (their noises are independent, so the sequential update is the joint one), each
     /// with its own gate.
-    pub fn update(&mut self, readings: &[Frame], t_s: f64) -> Update {
+    pub fn update(&mut self, readings: &[Reading], t_s: f64) -> Update {
         let law = self.law;
         let ref_mean_rad = self.reference.theta_ref(t_s + 0.5 * law.period_s);
         self.stats.updates += 1;
         let mut innovation = 0.0;
         let mut gated = 0;
         for j in 0..law.stations {
-            let (nu, was_gated) = self.take(j, readings.get(j).copied().unwrap_or(Frame::Lost));
+            let (nu, was_gated) = self.take(j, readings.get(j).copied().unwrap_or(Reading::Lost));
             if j == 0 {
                 innovation = nu;
             }
@@ -142,9 +142,9 @@ impl<'a> FrameFilter<'a> {
 
     /// Station `j`'s reading into the estimate: its innovation (0 when lost) and whether it was
     /// gated.
-    fn take(&mut self, j: usize, reading: Frame) -> (f64, bool) {
+    fn take(&mut self, j: usize, reading: Reading) -> (f64, bool) {
         let law = self.law;
-        let Frame::Measured { y_rad, sigma_rad } = reading else {
+        let Reading::Measured { y_rad, sigma_rad } = reading else {
             self.stats.lost += 1;
             return (0.0, false);
         };

@@ -3,7 +3,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::{frame_model, FrameLaw};
+use super::{frame_model, DiscreteLaw};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{ManeuverKind, Reference};
 
@@ -22,7 +22,7 @@ pub struct SampledLoop {
     pub plant_states: usize,
 }
 
-impl FrameLaw {
+impl DiscreteLaw {
     /// A sine maneuver's steady forced response of the model per unit amplitude, with the input
     /// sampled mid-interval: `(e^{j w T} I - F)^-1 g e^{j w T / 2}`; None for a held pitch (or a
     /// resonance of the model, where it has none).
