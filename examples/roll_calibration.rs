@@ -2,8 +2,8 @@
 //! the mount estimated from an untwisted frame (roll, yaw and tilt fitted, or the roll alone with
 //! `--hold yaw,tilt`'s setting), and a twisted frame's error measured without and with each
 //! calibration. Run: `cargo run --release --example roll_calibration`.
+use heliotwist::calibrate::mount::{MountCalibrator, MountFit};
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::calibrate::{MountCalibrator, MountFit};
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 

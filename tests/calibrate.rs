@@ -4,8 +4,8 @@
 //! it. The principal point is not fitted: a shifted one is absorbed as yaw (and tilt), which is
 //! all the twist needs.
 
+use heliotwist::calibrate::mount::{MountCalibrator, ReferenceTwist};
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::calibrate::{MountCalibrator, ReferenceTwist};
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
@@ -57,7 +57,7 @@ fn the_mount_is_recovered_and_removes_the_twist_bias() {
             let mut cam = truth.camera_model().expect("camera");
             cam.cx += shift_px;
             let path = dir.path().join("shifted.yaml");
-            heliotwist::measure::lens::save_camera(&path, &cam, None, "").expect("saved");
+            heliotwist::camera::storage::save_camera(&path, &cam, None, "").expect("saved");
             truth.camera.model = path.display().to_string();
             Some(dir)
         } else {

@@ -3,8 +3,8 @@
 
 use heliotwist::analysis::resolution::{resolution_report, station_resolution, visible_span_m};
 use heliotwist::camera::{Distortion, MountedCamera};
+use heliotwist::cv::project_points_px;
 use heliotwist::geometry::{BladeGeometry, DeformedBlade, TwistProfile};
-use heliotwist::measure::cv::project_points_px;
 use heliotwist::scenario::Scenario;
 use nalgebra::{Point2, Point3};
 
@@ -59,8 +59,13 @@ fn projection_matches_opencv_project_points() {
             .iter()
             .map(|p| cam.pixel_from_blade_unbounded(p).expect("in front"))
             .collect();
-        let theirs =
-            project_points_px(&points, &cam.mount.camera_from_blade(), &cam.model).expect("opencv");
+        let theirs = project_points_px(
+            &points,
+            &cam.mount.camera_from_blade(),
+            &cam.model.k_matrix(),
+            &cam.model.distortion.to_opencv(),
+        )
+        .expect("opencv");
         let worst = ours
             .iter()
             .zip(&theirs)

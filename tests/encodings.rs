@@ -116,7 +116,7 @@ fn rggb_mosaics_measure_balanced_and_demosaiced() {
 /// the rounding (1 DN) and measures the same twist within 0.001 deg (the noise is the same draw).
 #[test]
 fn dark_and_flat_correction_gives_back_the_clean_frame() {
-    use heliotwist::measure::flat::correct;
+    use heliotwist::calibrate::flat::correct;
     use heliotwist::render::noise::counter_bits;
     let s = heliotwist::scenario::Scenario::default();
     let camera = s.mounted_camera().expect("camera");
@@ -169,13 +169,13 @@ fn dark_and_flat_correction_gives_back_the_clean_frame() {
 /// The renderer's own fixed pattern (`[render] prnu_percent = 2`, `hot_pixels = 20000` of 100-300
 /// DN, so that none saturates on the 600 DN membrane: a saturated pixel's signal is lost, and
 /// 20000 hot pixels of 400 DN moved the twist by 0.0009 deg), noiseless so the frames are exact: the
-/// blade frame, a dark frame and a flat frame of the same sensor; `measure::flat::correct` gives
+/// blade frame, a dark frame and a flat frame of the same sensor; `calibrate::flat::correct` gives
 /// back the pattern-free frame within the rounding (1 DN) and the same twist within 5e-4 deg: the
 /// pattern's and the correction's two roundings leave about 0.4 DN rms per pixel, a fifth of the
 /// read noise alone, whose twist sigma is 0.002 deg (measured: 1.5e-4).
 #[test]
 fn the_renderers_dark_and_flat_frames_take_its_pattern_out() {
-    use heliotwist::measure::flat::correct;
+    use heliotwist::calibrate::flat::correct;
     use heliotwist::render::{render_calibration_frame, render_frame};
     let mut s = heliotwist::scenario::Scenario::default();
     let camera = s.mounted_camera().expect("camera");

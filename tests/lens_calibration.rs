@@ -3,8 +3,12 @@
 //! `cornerSubPix` and `calibrateCamera` recover the focal length, principal point and k1, checked
 //! against the truth the renderer used (which OpenCV never sees).
 
+mod cli;
+
+use cli::assert_success;
+
+use heliotwist::calibrate::lens::calibrate_lens;
 use heliotwist::camera::CameraModel;
-use heliotwist::measure::lens::calibrate_lens;
 use heliotwist::render::noise::SensorNoise;
 use heliotwist::render::target::{
     calibration_views, render_checkerboard, Checkerboard, TargetLight,
@@ -123,11 +127,7 @@ fn render_target_calibrate_lens_and_use_the_yaml() {
         .arg(dir.path())
         .output()
         .expect("test step");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let truth: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("truth.json")).expect("test step"),
     )
@@ -145,11 +145,7 @@ fn render_target_calibrate_lens_and_use_the_yaml() {
         .arg(&yaml)
         .output()
         .expect("test step");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let cal: serde_json::Value = serde_json::from_slice(&out.stdout).expect("test step");
     let fx = cal["camera"]["fx"].as_f64().expect("test step");
     let truth_fx = truth["camera"]["fx"].as_f64().expect("test step");
@@ -171,11 +167,7 @@ fn render_target_calibrate_lens_and_use_the_yaml() {
         .arg(&frame)
         .output()
         .expect("test step");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let out = bin()
         .arg("--config")
         .arg(&config)
@@ -183,11 +175,7 @@ fn render_target_calibrate_lens_and_use_the_yaml() {
         .arg(&frame)
         .output()
         .expect("test step");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).expect("test step");
     let twist = m["differential_twist_deg"].as_f64().expect("test step");
     let truth: serde_json::Value = serde_json::from_str(

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use heliotwist::cv::project_points_px;
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::cv::project_points_px;
 use heliotwist::render::noise::{Rng, SensorNoise};
 use heliotwist::render::raster::Coverage;
 use heliotwist::render::truth::FrameTruth;
@@ -166,7 +166,13 @@ fn truth_agrees_with_opencv_projection() {
     cam.fy = truth.cam_k[4];
     cam.cx = truth.cam_k[2];
     cam.cy = truth.cam_k[5];
-    let px = project_points_px(&[edges.leading, edges.trailing], &pose, &cam).expect("opencv");
+    let px = project_points_px(
+        &[edges.leading, edges.trailing],
+        &pose,
+        &cam.k_matrix(),
+        &cam.distortion.to_opencv(),
+    )
+    .expect("opencv");
     let [le_t, te_t] = truth.station.edges.both().expect("in view");
     assert!((px[0] - le_t).norm() < 1e-6);
     assert!((px[1] - te_t).norm() < 1e-6);

@@ -1,10 +1,10 @@
-//! The camera's attitude from the star field (`measure::stars`, issue 25 item 1's stretch),
+//! The camera's attitude from the star field (`calibrate::stars`, issue 25 item 1's stretch),
 //! checked against the mount the frames were rendered through, and through the twist measured
 //! with the attitude found.
 
+use heliotwist::calibrate::stars::{attitude_from_stars, StarAttitude, StarFailure};
 use heliotwist::camera::MountedCamera;
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
-use heliotwist::measure::stars::{attitude_from_stars, StarAttitude, StarFailure};
 use heliotwist::render::render_frame;
 use heliotwist::render::starfield::{render_star_frame, synthetic_catalog};
 use heliotwist::scenario::Scenario;

@@ -1,6 +1,6 @@
 //! Arbitrary bytes as the camera's files: `read_camera_frame` on RAW10 (MIPI-packed), RAW10 in
 //! 16 bits and the camera's JPEG, and OpenCV FileStorage camera files through
-//! `measure::lens::load_camera`. None may panic; a raw frame comes back at the size asked for; a
+//! `camera::storage::load_camera`. None may panic; a raw frame comes back at the size asked for; a
 //! decoded frame of the camera's size is measured.
 //! Byte 0 chooses the format (0: .raw10, 1: .raw, 2: .jpg, 3: .yaml), bytes 1-2 the frame's width
 //! and height (1 to 64 px, or the camera's 2048 x 1536 when 0); `HELIOTWIST_FUZZ_FORMAT=N` holds
@@ -46,7 +46,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     if ext == "yaml" {
-        let _ = heliotwist::measure::lens::load_camera(&path);
+        let _ = heliotwist::camera::storage::load_camera(&path);
         return;
     }
     if let Ok(frame) = heliotwist::measure::read_camera_frame(&path, width, height, 1023) {

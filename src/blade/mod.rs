@@ -111,11 +111,6 @@ impl BladeParams {
         let line_density = self.density_kg_m3 * self.thickness_m * self.chord_m;
         self.spin_rate_rad_s * (0.5 * r * r + self.tip_mass_kg * r / line_density).sqrt()
     }
-
-    /// Mass of the membrane (kg), without the tip mass.
-    pub fn membrane_mass_kg(&self) -> f64 {
-        self.density_kg_m3 * self.thickness_m * self.chord_m * self.span_m
-    }
 }
 
 /// Table 2.1's spin rate, 1/3 rpm (one revolution in 3 minutes).

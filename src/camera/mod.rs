@@ -26,6 +26,7 @@ mod distortion;
 mod file;
 pub mod mount;
 mod projector;
+pub mod storage;
 
 use nalgebra::{Point2, Point3, Vector3};
 use serde::{Deserialize, Serialize};

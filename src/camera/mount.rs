@@ -24,7 +24,7 @@
 //! `R_z(roll) = [[cos, sin, 0], [-sin, cos, 0], [0, 0, 1]]`: the whole image turns about the
 //! principal point by `roll`. A camera yawed by `yaw` about its own y axis has
 //! `R = R_z(roll) R_y(yaw) R_BN`, `R_y(yaw) = [[cos, 0, -sin], [0, 1, 0], [sin, 0, cos]]`: the image
-//! moves sideways by about `fx yaw` px. `measure::calibrate` estimates roll, yaw and tilt.
+//! moves sideways by about `fx yaw` px. `calibrate::mount` estimates roll, yaw and tilt.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;

@@ -2,10 +2,10 @@
 
 use nalgebra::{Point2, Vector2};
 
-use super::cv::fit_line_px;
 use super::model::Measurer;
 use super::sample::{inside_frame, median, sample_profile, ReadLimit};
 use super::types::{Edge, Params, PROFILE_STEP_PX};
+use crate::cv::fit_line_px;
 use crate::render::Frame;
 
 /// The straight line one edge's profiles are laid along: the predicted station point, the unit

@@ -11,8 +11,9 @@
 //! only those (the closed loop renders just them). Below them all are the shared types (`Edge`,
 //! the fitted parameters, the profile step, [`SigmaMethod`]) and [`sample`] (the one bilinear
 //! sampler): no file of `measure/` imports one that imports it back (`tests/architecture.rs`).
-//! OpenCV is reached only through [`cv`], which takes and returns the crate's own types (slices of
-//! [`nalgebra::Point2`], plain structs), never `opencv::core::Mat`.
+//! OpenCV is reached only through [`crate::cv`], which takes and returns plain values (slices of
+//! [`nalgebra::Point2`], plain structs), never `opencv::core::Mat`. Calibration (the mount, the
+//! star field, the lens, dark and flat frames) is [`crate::calibrate`]'s.
 //!
 //! # Example
 //!
@@ -45,8 +46,7 @@
 //! assert!((measured.differential_twist_rad - truth).abs().to_degrees() < 0.05);
 //! ```
 
-// The leaves: the shared vocabulary, the sampler, the results, the solver, the OpenCV adapter.
-pub mod cv;
+// The leaves: the shared vocabulary, the sampler, the results, the solver.
 pub mod estimate;
 pub mod lm;
 pub mod sample;
@@ -66,14 +66,10 @@ pub mod systematic;
 // The pipeline that runs the stages in order, and the windowed measurement built on it.
 pub mod pipeline;
 pub mod window;
-// Apart from the pipeline: the camera's roll from an untwisted frame; a Bayer mosaic made mono.
-pub mod calibrate;
+// Apart from the pipeline: the Cramer-Rao bound, the intensity fit, a Bayer mosaic made mono.
 pub mod crlb;
-pub mod flat;
 pub mod intensity;
-pub mod lens;
 pub mod mosaic;
-pub mod stars;
 
 pub use estimate::{
     IntensityFailure, IntensityFit, IntensityOutcome, InvalidReason, MeasureReport, MeasureResult,

@@ -6,7 +6,7 @@
 
 use std::borrow::Cow;
 
-use super::cv::{demosaic_rggb_to_grey, CvError};
+use crate::cv::{demosaic_rggb_to_grey, CvError};
 use crate::render::scene::ColorFilter;
 use crate::render::Frame;
 use crate::validate::Named;

@@ -101,7 +101,7 @@ pub fn bilinear<T: Copy + Into<f64>>(
 }
 
 /// The median of `v` (0 when empty); `v` is left partly ordered.
-pub(super) fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }

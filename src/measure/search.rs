@@ -1,10 +1,10 @@
 //! The whole-region search: when the prior does not find the edges, the best (twist, coning) by
 //! OpenCV's Sobel gradient along the predicted edges, coarse to fine.
 
-use super::cv::{sobel_magnitude, sobel_magnitude_decimated, GradientWindow, PixelWindow};
 use super::estimate::Prior;
 use super::model::Measurer;
 use super::types::{Edge, Params};
+use crate::cv::{sobel_magnitude, sobel_magnitude_decimated, GradientWindow, PixelWindow};
 use crate::render::Frame;
 
 impl Measurer {
@@ -192,5 +192,20 @@ impl Measurer {
         scored.sort_by(|a, b| b.0.total_cmp(&a.0));
         scored.truncate(keep);
         scored
+    }
+}
+
+/// The gradient window sampled where the search scores a candidate.
+impl GradientWindow {
+    /// Bilinear sample at frame coordinates (u, v); 0 outside.
+    pub fn sample(&self, u: f64, v: f64) -> f64 {
+        super::sample::bilinear(
+            &self.magnitude,
+            self.width,
+            self.height,
+            (u - self.x0 as f64) / self.scale,
+            (v - self.y0 as f64) / self.scale,
+        )
+        .unwrap_or(0.0)
     }
 }

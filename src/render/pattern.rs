@@ -51,7 +51,6 @@ fn unit(bits: u64) -> f64 {
 mod tests {
     use super::*;
     use crate::render::scene::FixedPattern;
-    use crate::render::Frame;
 
     fn scene(p: FixedPattern) -> Scene {
         let mut s = Scene::thesis(1023);
@@ -114,6 +113,5 @@ mod tests {
         };
         fixed_pattern_into(&s, &[rect], w, &mut window);
         assert_eq!(window[200 * w + 120], data[200 * w + 120]);
-        let _ = Frame::new(1, 1);
     }
 }

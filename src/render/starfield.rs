@@ -2,7 +2,7 @@
 //! directions in the blade frame N (known on board from the vehicle's attitude, a star catalog and
 //! the root's angle), drawn where the mounted camera sees them. Unlike the scene's decorative
 //! stars (`Scene::stars`, seeded pixel positions), these move with the camera's attitude, so a
-//! frame of them tells the mount's roll, yaw and tilt (`measure::stars`).
+//! frame of them tells the mount's roll, yaw and tilt (`calibrate::stars`).
 
 use nalgebra::{Point2, Vector3};
 use serde::{Deserialize, Serialize};

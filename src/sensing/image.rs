@@ -159,11 +159,6 @@ impl<'a> ImageSensor<'a> {
         self
     }
 
-    /// Call `hook` with every rendered frame (which makes every frame whole).
-    pub fn with_hook(self, hook: FrameHook<'a>) -> Self {
-        self.with_hook_every(hook, 1)
-    }
-
     /// Call `hook` with every `every`-th frame (index a multiple of it), rendered whole; the
     /// others keep the windowed path (a recording that logs one frame in 300).
     pub fn with_hook_every(mut self, hook: FrameHook<'a>, every: u64) -> Self {

@@ -4,11 +4,12 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use heliotwist::geometry::TwistProfile;
-use heliotwist::measure::calibrate::{
+use heliotwist::calibrate::mount::{
     Combined, MountCalibrator, MountEstimate, MountFit, ReferenceTwist,
 };
+use heliotwist::geometry::TwistProfile;
 use heliotwist::measure::read_camera_frame;
+use heliotwist::scenario::MountFragment;
 
 use super::{parse_twist_deg, Context, JsonFlag, UsageError};
 
@@ -115,14 +116,11 @@ impl Args {
             } else {
                 0.0
             };
-            let text = format!(
+            let comment = format!(
                 "# Written by `heliotwist calibrate` from {} frame(s) of a reference blade ({} deg {:?}):\n\
                  # the camera's mount, roll {:.5} +/- {:.5}, yaw {:.5} +/- {:.5}, tilt {:.5} +/- {:.5} deg.\n\
                  # Pass with --config (other keys keep their defaults). The sigmas feed the\n\
-                 # measurement's systematic_sigma_deg; the principal point is absorbed by the yaw and the tilt.\n\
-                 [camera]\nroll_deg = {:.7}\nyaw_deg = {:.7}\ntilt_deg = {:.7}\n\
-                 roll_sigma_deg = {:.3e}\nyaw_sigma_deg = {:.3e}\ntilt_sigma_deg = {:.3e}\n\
-                 principal_point_sigma_px = {:?}\n",
+                 # measurement's systematic_sigma_deg; the principal point is absorbed by the yaw and the tilt.\n",
                 frames.len(),
                 self.reference_twist_deg,
                 self.reference_profile,
@@ -132,14 +130,17 @@ impl Args {
                 yaw.sigma_deg,
                 tilt.value_deg,
                 tilt.sigma_deg,
-                roll.value_deg,
-                yaw.value_deg,
-                tilt.value_deg,
-                known("roll", roll.sigma_deg, c.roll_sigma_deg),
-                known("yaw", yaw.sigma_deg, c.yaw_sigma_deg),
-                known("tilt", tilt.sigma_deg, c.tilt_sigma_deg),
-                principal_point,
             );
+            let text = MountFragment {
+                angles_deg: [roll.value_deg, yaw.value_deg, tilt.value_deg],
+                sigmas_deg: [
+                    known("roll", roll.sigma_deg, c.roll_sigma_deg),
+                    known("yaw", yaw.sigma_deg, c.yaw_sigma_deg),
+                    known("tilt", tilt.sigma_deg, c.tilt_sigma_deg),
+                ],
+                principal_point_sigma_px: principal_point,
+            }
+            .to_toml(&comment);
             std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         }
         let out = Output {

@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use heliotwist::measure::lens::{calibrate_lens, save_camera, LensCalibration};
+use heliotwist::calibrate::lens::{calibrate_lens, LensCalibration};
+use heliotwist::camera::storage::save_camera;
 use heliotwist::measure::read_camera_frame;
 use heliotwist::render::target::{
     calibration_views, render_checkerboard, Checkerboard, TargetLight,

@@ -67,7 +67,7 @@ impl Args {
             self.flat.as_ref().map(read).transpose()?,
         );
         let frame = if dark.is_some() || flat.is_some() {
-            heliotwist::measure::flat::correct(
+            heliotwist::calibrate::flat::correct(
                 &frame,
                 dark.as_ref(),
                 flat.as_ref(),

@@ -119,9 +119,9 @@ from_library!(
     heliotwist::sim::SimError,
     heliotwist::sim::record::CsvError,
     heliotwist::blade::BladeError,
-    heliotwist::measure::cv::CvError,
-    heliotwist::measure::flat::FlatError,
-    heliotwist::measure::stars::StarFailure,
+    heliotwist::cv::CvError,
+    heliotwist::calibrate::flat::FlatError,
+    heliotwist::calibrate::stars::StarFailure,
 );
 
 /// Errors of the run itself: I/O, serialisation, and whatever the CLI wrapped with context.

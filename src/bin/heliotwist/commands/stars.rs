@@ -4,9 +4,10 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
+use heliotwist::calibrate::stars::attitude_from_stars;
 use heliotwist::measure::read_camera_frame;
-use heliotwist::measure::stars::attitude_from_stars;
 use heliotwist::render::starfield::{render_star_frame, synthetic_catalog, Star};
+use heliotwist::scenario::MountFragment;
 
 use super::{Context, JsonFlag, UsageError};
 
@@ -122,22 +123,23 @@ impl CalibrateArgs {
         let found = attitude_from_stars(&frame, &camera, &catalog, self.search_px)?;
         let deg = f64::to_degrees;
         if let Some(path) = &self.out {
-            let text = format!(
+            let comment = format!(
                 "# Written by `heliotwist calibrate-stars` from {} of {} catalog stars in {}.\n\
-                 # Pass with --config; the principal point is absorbed by the yaw and the tilt.\n\
-                 [camera]\nroll_deg = {:.7}\nyaw_deg = {:.7}\ntilt_deg = {:.7}\n\
-                 roll_sigma_deg = {:.3e}\nyaw_sigma_deg = {:.3e}\ntilt_sigma_deg = {:.3e}\n\
-                 principal_point_sigma_px = 0.0\n",
+                 # Pass with --config; the principal point is absorbed by the yaw and the tilt.\n",
                 found.stars_used,
                 found.stars_sought,
                 self.frame.display(),
-                deg(found.roll_rad),
-                deg(found.yaw_rad),
-                deg(found.tilt_rad),
-                deg(found.sigma_rad[0]),
-                deg(found.sigma_rad[1]),
-                deg(found.sigma_rad[2]),
             );
+            let text = MountFragment {
+                angles_deg: [deg(found.roll_rad), deg(found.yaw_rad), deg(found.tilt_rad)],
+                sigmas_deg: [
+                    deg(found.sigma_rad[0]),
+                    deg(found.sigma_rad[1]),
+                    deg(found.sigma_rad[2]),
+                ],
+                principal_point_sigma_px: 0.0,
+            }
+            .to_toml(&comment);
             std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         }
         if self.json.json {

@@ -1,7 +1,7 @@
 //! The camera's attitude on its mount from the star field (issue 25, item 1's stretch): the
 //! stars' directions in the blade frame N are known on board (a catalog, the vehicle's attitude
 //! and the root's angle), so where the camera sees them gives the camera's rotation from N - its
-//! roll, yaw and tilt - without a reference frame of a known twist (`measure::calibrate`).
+//! roll, yaw and tilt - without a reference frame of a known twist (`calibrate::mount`).
 //!
 //! Each catalog star is looked for within `search_px` of where the nominal camera puts it: the
 //! brightest pixel there, if it stands `MIN_PEAK_SIGMAS` above the read noise, and the
@@ -153,9 +153,9 @@ fn dark_level(frame: &Frame) -> (f64, f64) {
         .step_by(97)
         .map(|&v| f64::from(v))
         .collect();
-    let median = super::sample::median(&mut sample);
+    let median = crate::measure::sample::median(&mut sample);
     let mut dev: Vec<f64> = sample.iter().map(|v| (v - median).abs()).collect();
-    let mad = super::sample::median(&mut dev);
+    let mad = crate::measure::sample::median(&mut dev);
     (median, (1.4826 * mad).max(0.5))
 }
 
@@ -205,8 +205,8 @@ pub fn attitude_from_stars(
         .collect();
     let (mut du, mut dv): (Vec<f64>, Vec<f64>) = offsets.iter().map(|d| (d.x, d.y)).unzip();
     let shift = nalgebra::Vector2::new(
-        super::sample::median(&mut du),
-        super::sample::median(&mut dv),
+        crate::measure::sample::median(&mut du),
+        crate::measure::sample::median(&mut dv),
     );
     let (jtj, jtr, _) = normal_equations(&found, &with, &x, Some(shift));
     x += jtj.try_inverse().ok_or(StarFailure::Singular)? * jtr;

@@ -9,15 +9,14 @@ use opencv::core::{
 use opencv::prelude::*;
 
 use super::CvError;
-use crate::camera::Distortion;
 
 /// What `calibrateCameraExtended` recovered.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LensFit {
     /// The intrinsic matrix K (px).
     pub k: Matrix3<f64>,
-    /// The distortion (k1, k2, p1, p2, k3).
-    pub distortion: Distortion,
+    /// OpenCV's distortion coefficients (k1, k2, p1, p2, k3).
+    pub distortion: Vec<f64>,
     /// RMS reprojection error over every corner of every view (px).
     pub rms_px: f64,
     /// OpenCV's standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3 (px and dimensionless;
@@ -215,7 +214,7 @@ pub fn calibrate_camera(
     }
     Ok(LensFit {
         k: kv,
-        distortion: Distortion::from_opencv(&d),
+        distortion: d,
         rms_px: rms,
         std_dev,
         per_view_rms_px: mat_values(&per_view).map_err(err)?,
@@ -288,19 +287,28 @@ pub fn write_camera_storage(path: &std::path::Path, camera: &StoredCamera) -> Re
     fs.release().map_err(err)
 }
 
-/// Read a FileStorage camera file. `Ok(Err(key))` names a required key the file lacks.
-pub fn read_camera_storage(
-    path: &std::path::Path,
-) -> Result<Result<StoredCamera, &'static str>, CvError> {
+/// Why a FileStorage camera file cannot be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StorageError {
+    /// OpenCV could not open or parse the file.
+    #[error(transparent)]
+    Cv(#[from] CvError),
+    /// A required key is missing or malformed.
+    #[error("{0} is missing or malformed")]
+    MissingKey(&'static str),
+}
+
+/// Read a FileStorage camera file.
+pub fn read_camera_storage(path: &std::path::Path) -> Result<StoredCamera, StorageError> {
     let op = "FileStorage (read)";
     let err = |e| CvError::from_cv(op, e);
     let name = path.to_string_lossy();
     let fs = FileStorage::new(name.as_ref(), opencv::core::FileStorage_READ, "").map_err(err)?;
     if !fs.is_opened().map_err(err)? {
-        return Err(CvError {
+        return Err(StorageError::Cv(CvError {
             operation: op,
             message: format!("cannot open {name}"),
-        });
+        }));
     }
     let node = |key: &str| -> opencv::Result<Option<opencv::core::FileNode>> {
         let n = fs.get(key)?;
@@ -319,14 +327,14 @@ pub fn read_camera_storage(
             "distortion_coefficients",
         ] {
             if node(key).map_err(err)?.is_none() {
-                return Ok(Err(key));
+                return Err(StorageError::MissingKey(key));
             }
         }
         unreachable!("one of the four keys is missing");
     };
     let k = k.mat().map_err(err)?;
     if k.rows() != 3 || k.cols() != 3 {
-        return Ok(Err("camera_matrix"));
+        return Err(StorageError::MissingKey("camera_matrix"));
     }
     let mut k64 = Mat::default();
     k.convert_to(&mut k64, opencv::core::CV_64F, 1.0, 0.0)
@@ -336,7 +344,7 @@ pub fn read_camera_storage(
         .map_err(err)?
         .convert_to(&mut d64, opencv::core::CV_64F, 1.0, 0.0)
         .map_err(err)?;
-    Ok(Ok(StoredCamera {
+    Ok(StoredCamera {
         width_px: w.to_i32().map_err(err)?,
         height_px: h.to_i32().map_err(err)?,
         k: matrix3(&k64).map_err(err)?,
@@ -361,5 +369,5 @@ pub fn read_camera_storage(
             .map(|n| n.to_f64())
             .transpose()
             .map_err(err)?,
-    }))
+    })
 }

@@ -1,16 +1,16 @@
 //! The OpenCV adapter: the only module that touches the `opencv` crate.
 //!
-//! Functions here take the crate's own types and convert at the boundary, so the rest of heliotwist
-//! speaks nalgebra and `image`. OpenCV objects (`Mat`, `Vector`) are created and dropped inside each
+//! Functions here take plain values (nalgebra matrices and points, slices of samples) and convert at
+//! the boundary, so the rest of heliotwist speaks nalgebra and `image`; the adapter imports nothing
+//! of the crate but `validate`, so the camera files, the measurement and the calibrations can all
+//! use it. OpenCV objects (`Mat`, `Vector`) are created and dropped inside each
 //! call; they are not `Sync` and never leave the calling thread.
 
 pub mod calib;
 
-use nalgebra::{Isometry3, Point2, Point3, Vector2};
+use nalgebra::{Isometry3, Matrix3, Point2, Point3, Vector2};
 use opencv::core::{Mat, Point2d, Point2f, Point3d, Vec4f, Vector};
 use opencv::prelude::*;
-
-use crate::camera::CameraModel;
 
 /// An error from OpenCV, with the operation that raised it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -89,12 +89,14 @@ pub fn fit_line_px(points: &[Point2<f64>]) -> Result<PixelLine, CvError> {
 }
 
 /// Project blade-frame points to pixels with OpenCV's `projectPoints`, given the camera pose
-/// `camera_from_blade` and the camera's intrinsics and distortion. Used to check
-/// [`crate::camera::MountedCamera`] against OpenCV; the crate's own projection is the one in use.
+/// `camera_from_blade`, the intrinsic matrix `k` (px) and OpenCV's distortion coefficients
+/// (k1, k2, p1, p2, k3). Used to check `camera::MountedCamera` against OpenCV; the crate's own
+/// projection is the one in use.
 pub fn project_points_px(
     points_in_blade: &[Point3<f64>],
     camera_from_blade: &Isometry3<f64>,
-    camera: &CameraModel,
+    k: &Matrix3<f64>,
+    distortion: &[f64],
 ) -> Result<Vec<Point2<f64>>, CvError> {
     let err = |e| CvError::from_cv("projectPoints", e);
     let object: Vector<Point3d> = points_in_blade
@@ -106,12 +108,12 @@ pub fn project_points_px(
     let rvec = Vector::<f64>::from_slice(&[rvec_na.x, rvec_na.y, rvec_na.z]);
     let tvec = Vector::<f64>::from_slice(&[t.x, t.y, t.z]);
     let k = Mat::from_slice_2d(&[
-        [camera.fx, 0.0, camera.cx],
-        [0.0, camera.fy, camera.cy],
-        [0.0, 0.0, 1.0],
+        [k[(0, 0)], k[(0, 1)], k[(0, 2)]],
+        [k[(1, 0)], k[(1, 1)], k[(1, 2)]],
+        [k[(2, 0)], k[(2, 1)], k[(2, 2)]],
     ])
     .map_err(err)?;
-    let dist = Vector::<f64>::from_slice(&camera.distortion.to_opencv());
+    let dist = Vector::<f64>::from_slice(distortion);
     let mut image: Vector<Point2d> = Vector::new();
     opencv::calib3d::project_points_def(&object, &rvec, &tvec, &k, &dist, &mut image)
         .map_err(err)?;
@@ -133,20 +135,6 @@ pub struct GradientWindow {
     pub magnitude: Vec<f32>,
     /// Frame pixels per magnitude sample (1; 2^levels for a decimated window).
     pub scale: f64,
-}
-
-impl GradientWindow {
-    /// Bilinear sample at frame coordinates (u, v); 0 outside.
-    pub fn sample(&self, u: f64, v: f64) -> f64 {
-        super::sample::bilinear(
-            &self.magnitude,
-            self.width,
-            self.height,
-            (u - self.x0 as f64) / self.scale,
-            (v - self.y0 as f64) / self.scale,
-        )
-        .unwrap_or(0.0)
-    }
 }
 
 /// A rectangle of a frame, in whole pixels.
