@@ -30,6 +30,12 @@ fn friction(name: &str) -> Scenario {
 }
 
 fn main() {
+    table();
+    micro_motion();
+}
+
+/// Every friction model x compensation, as a markdown table.
+fn table() {
     let comps: [(&str, CompensationKind, f64, f64); 9] = [
         ("none", CompensationKind::None, 0.0, 1.0),
         ("integral, k_I 0.05", CompensationKind::Integral, 0.05, 1.0),
@@ -92,8 +98,10 @@ fn main() {
             );
         }
     }
+}
 
-    // Micro-motion: theta_ref and theta_1 in micro-radians.
+/// Micro-motion: theta_ref and theta_1 in micro-radians, plotted to docs/img.
+fn micro_motion() {
     let mut series = Vec::new();
     let colours: [RGBColor; 3] = [BLUE, RED, BLACK];
     for (k, (label, kind)) in [
@@ -111,7 +119,7 @@ fn main() {
     .enumerate()
     {
         let mut s = friction("lugre");
-        s.controller.outer_gain = 0.0;
+        s.controller.designs.smith_thesis.outer_gain = 0.0;
         s.controller.friction_compensation = kind.unwrap_or(CompensationKind::None);
         s.maneuver.kind = ManeuverKind::HalfP;
         s.maneuver.amplitude_deg = 1e-4f64.to_degrees();

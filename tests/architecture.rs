@@ -1,6 +1,7 @@
 //! The layout ARCHITECTURE.md describes, enforced: which module may import which, that only the
 //! scenario, the experiments and the binary read the scenario, that the files of one folder import
-//! each other without a circle, that no source file passes 600 lines and no function 120. It reads
+//! each other without a circle, that no file passes 600 lines and no function 120 in `src/`,
+//! `tests/`, `benches/`, `examples/` and `python/src/`. It reads
 //! the sources (every `crate::<module>` path and `use super::super` is counted), so a new import
 //! that breaks the layering fails here with the file and the module it reached.
 
@@ -11,11 +12,19 @@ use std::path::{Path, PathBuf};
 /// `validate`, the ground floor, is open to every module.
 const ALLOWED: &[(&str, &[&str])] = &[
     ("validate", &[]),
+    ("cv", &["validate"]),
     ("blade", &["validate"]),
     ("geometry", &["validate"]),
-    ("camera", &["validate", "geometry"]),
+    ("camera", &["validate", "geometry", "cv"]),
     ("render", &["validate", "camera", "geometry"]),
-    ("measure", &["validate", "camera", "geometry", "render"]),
+    (
+        "measure",
+        &["validate", "camera", "geometry", "render", "cv"],
+    ),
+    (
+        "calibrate",
+        &["validate", "camera", "geometry", "render", "measure", "cv"],
+    ),
     ("actuator", &["validate"]),
     ("control", &["validate"]),
     (
@@ -66,6 +75,27 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 fn src() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// Every Rust file the size rules hold for: the library and binary, the integration tests, the
+/// benches, the examples and the Python module's Rust, each with its path from the repository.
+fn all_rust_files() -> Vec<(String, PathBuf)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "tests", "benches", "examples", "python/src"] {
+        rust_files(&root.join(dir), &mut files);
+    }
+    files
+        .into_iter()
+        .map(|f| {
+            let rel = f
+                .strip_prefix(root)
+                .expect("under the repository")
+                .to_string_lossy()
+                .replace('\\', "/");
+            (rel, f)
+        })
+        .collect()
 }
 
 /// The top-level module a file under src/ belongs to (`None` for lib.rs and the binary).
@@ -150,16 +180,14 @@ fn only_scenario_experiment_and_the_binary_read_the_scenario() {
 
 #[test]
 fn no_source_file_passes_600_lines() {
-    let mut files = Vec::new();
-    rust_files(&src(), &mut files);
-    let long: Vec<String> = files
+    let long: Vec<String> = all_rust_files()
         .iter()
-        .filter_map(|f| {
+        .filter_map(|(rel, f)| {
             let n = std::fs::read_to_string(f)
                 .expect("readable")
                 .lines()
                 .count();
-            (n > 600).then(|| format!("{}: {n} lines", f.display()))
+            (n > 600).then(|| format!("{rel}: {n} lines"))
         })
         .collect();
     assert!(long.is_empty(), "{}", long.join("\n"));
@@ -356,10 +384,35 @@ fn the_circle_finder_finds_circles() {
     assert_eq!(sibling_imports(code, &deep, "x", &siblings), ["render"]);
 }
 
-/// The longest a function may be, and the one file exempt: the scenario's validation, a table of
-/// one check per key.
+/// The longest a function may be, anywhere (no file is exempt).
 const MAX_FUNCTION_LINES: usize = 120;
-const FUNCTION_LENGTH_EXEMPT: &[&str] = &["scenario/validation.rs"];
+
+/// `line` without the qualifiers a function's signature may start with (`pub`, `pub(crate)`,
+/// `pub(in some::path)`, `const`, `async`, `unsafe`, `extern "C"`), then without `fn `: the
+/// name and the rest, if the line declares a function.
+fn function_signature(line: &str) -> Option<&str> {
+    let mut rest = line.trim_start();
+    loop {
+        let before = rest;
+        if let Some(r) = rest.strip_prefix("pub(") {
+            rest = r.split_once(')').map_or(r, |(_, after)| after).trim_start();
+        }
+        for qualifier in [
+            "pub ",
+            "const ",
+            "async ",
+            "unsafe ",
+            "extern \"C\" ",
+            "default ",
+        ] {
+            rest = rest.strip_prefix(qualifier).unwrap_or(rest);
+        }
+        if rest == before {
+            break;
+        }
+    }
+    rest.strip_prefix("fn ")
+}
 
 /// Each function's name, first line (1-based) and length in lines, in rustfmt's layout: the body
 /// ends at the first line that is the signature's indentation and a lone `}`.
@@ -369,18 +422,7 @@ fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
     for (i, line) in lines.iter().enumerate() {
         let trimmed = line.trim_start();
         let indent = &line[..line.len() - trimmed.len()];
-        let mut rest = trimmed;
-        for qualifier in [
-            "pub(crate) ",
-            "pub(super) ",
-            "pub ",
-            "const ",
-            "async ",
-            "unsafe ",
-        ] {
-            rest = rest.strip_prefix(qualifier).unwrap_or(rest);
-        }
-        let Some(signature) = rest.strip_prefix("fn ") else {
+        let Some(signature) = function_signature(line) else {
             continue;
         };
         let name: String = signature
@@ -412,19 +454,9 @@ fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
 
 #[test]
 fn no_function_passes_120_lines() {
-    let mut files = Vec::new();
-    rust_files(&src(), &mut files);
     let mut long = Vec::new();
-    for file in &files {
-        let rel = file
-            .strip_prefix(src())
-            .expect("under src")
-            .to_string_lossy()
-            .replace('\\', "/");
-        if FUNCTION_LENGTH_EXEMPT.contains(&rel.as_str()) {
-            continue;
-        }
-        let text = std::fs::read_to_string(file).expect("readable");
+    for (rel, file) in all_rust_files() {
+        let text = std::fs::read_to_string(&file).expect("readable");
         for (name, line, n) in function_lengths(&text) {
             if n > MAX_FUNCTION_LINES {
                 long.push(format!("{rel}:{line}: fn {name} is {n} lines"));
@@ -438,11 +470,28 @@ fn no_function_passes_120_lines() {
 #[test]
 fn the_function_counter_counts_lines() {
     let text = "impl A {\n    pub fn f(\n        x: u8,\n    ) -> u8 {\n        x\n    }\n}\n\
-                trait T {\n    fn g(&self);\n}\nfn h() {}\n";
+                trait T {\n    fn g(&self);\n}\nfn h() {}\n\
+                pub(in crate::a) fn i() {\n    1;\n}\npub(crate) const unsafe fn j() {}\n";
     assert_eq!(
         function_lengths(text),
-        vec![("f".to_string(), 2, 5), ("h".to_string(), 11, 1)]
+        vec![
+            ("f".to_string(), 2, 5),
+            ("h".to_string(), 11, 1),
+            ("i".to_string(), 12, 3),
+            ("j".to_string(), 15, 1)
+        ]
     );
+    // A function over the limit is caught, in any of the folders the rule reads.
+    let body = "    x += 1;\n".repeat(MAX_FUNCTION_LINES);
+    let long = format!("pub(super) fn long() {{\n{body}}}\n");
+    assert_eq!(function_lengths(&long)[0].2, MAX_FUNCTION_LINES + 2);
+    let read: Vec<String> = all_rust_files().into_iter().map(|(rel, _)| rel).collect();
+    for dir in ["src/", "tests/", "benches/", "examples/", "python/src/"] {
+        assert!(
+            read.iter().any(|r| r.starts_with(dir)),
+            "reads no file of {dir}"
+        );
+    }
 }
 
 /// The checker itself: it finds a path in code and ignores one in a comment.
@@ -456,7 +505,7 @@ fn the_import_scanner_sees_code_not_comments() {
     );
 }
 
-/// OpenCV and rerun each behind one adapter: only files under `measure/cv/` name `opencv::`, only
+/// OpenCV and rerun each behind one adapter: only files under `cv/` name `opencv::`, only
 /// files under `viz/rerun_adapter/` name `rerun::` (comments aside).
 #[test]
 fn opencv_and_rerun_each_stay_behind_their_adapter() {
@@ -475,10 +524,7 @@ fn opencv_and_rerun_each_stay_behind_their_adapter() {
             .map(|l| l.split("//").next().unwrap_or(""))
             .collect::<Vec<_>>()
             .join("\n");
-        for (krate, adapter) in [
-            ("opencv::", "measure/cv/"),
-            ("rerun::", "viz/rerun_adapter/"),
-        ] {
+        for (krate, adapter) in [("opencv::", "cv/"), ("rerun::", "viz/rerun_adapter/")] {
             let names = code.match_indices(krate).any(|(i, _)| {
                 i == 0 || !code[..i].ends_with(|c: char| c.is_ascii_alphanumeric() || c == '_')
             });
