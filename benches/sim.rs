@@ -8,8 +8,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use heliotwist::scenario::Scenario;
-use heliotwist::sensing::IdealSensor;
-use heliotwist::sim::{run, RunOptions};
+use heliotwist::sim::{run_ideal, RunOptions};
 
 fn sim(c: &mut Criterion) {
     let s = Scenario::default();
@@ -23,16 +22,7 @@ fn sim(c: &mut Criterion) {
             ..s.run_options()
         };
         group.bench_function(format!("half_p_{duration}s_ideal"), |b| {
-            b.iter(|| {
-                black_box(run(
-                    &system,
-                    &reference,
-                    &mut IdealSensor::default(),
-                    &opts,
-                    None,
-                    &mut |_| {},
-                ))
-            })
+            b.iter(|| black_box(run_ideal(&system, &reference, &opts)))
         });
     }
     group.finish();

@@ -6,8 +6,7 @@ use heliotwist::actuator::StictionKind;
 use heliotwist::control::{CompensationKind, ManeuverKind};
 use heliotwist::experiment::simulate::{simulate, SensorChoice};
 use heliotwist::scenario::Scenario;
-use heliotwist::sensing::IdealSensor;
-use heliotwist::sim::run;
+use heliotwist::sim::run_ideal;
 use heliotwist::viz::plot::{write_chart, Chart, Series};
 use plotters::style::{RGBColor, BLACK, BLUE, RED};
 
@@ -127,14 +126,7 @@ fn micro_motion() {
         let reference = s.reference();
         let mut opts = s.run_options();
         opts.duration_s = 2.0 * reference.period_s();
-        let out = run(
-            &s.closed_loop(),
-            &reference,
-            &mut IdealSensor::default(),
-            &opts,
-            None,
-            &mut |_| {},
-        );
+        let out = run_ideal(&s.closed_loop(), &reference, &opts);
         let rec = out.record;
         let y = if kind.is_none() {
             &rec.theta_ref_rad

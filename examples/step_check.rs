@@ -3,8 +3,7 @@
 //!
 //! Run: `cargo run --release --example step_check`
 use heliotwist::scenario::Scenario;
-use heliotwist::sensing::IdealSensor;
-use heliotwist::sim::{run, RunOptions};
+use heliotwist::sim::{run_ideal, RunOptions};
 
 fn main() {
     for (outer, limit) in [(0.0, 0.9), (0.0, 100.0), (0.4, 100.0), (0.4, 0.9)] {
@@ -20,15 +19,7 @@ fn main() {
                 step_s: h,
                 delay_s: 0.0,
             };
-            let rec = run(
-                &system,
-                &reference,
-                &mut IdealSensor::default(),
-                &opts,
-                None,
-                &mut |_| {},
-            )
-            .record;
+            let rec = run_ideal(&system, &reference, &opts).record;
             if let Some(p) = &prev {
                 let worst = p
                     .t_s

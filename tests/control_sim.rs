@@ -8,8 +8,7 @@ use common::{short_decay as shortened, simulate_for};
 use heliotwist::analysis::loops::{analyze_loop, LoopKind};
 use heliotwist::experiment::simulate::{SensorChoice, SimulationReport};
 use heliotwist::scenario::Scenario;
-use heliotwist::sensing::IdealSensor;
-use heliotwist::sim::{run, summarise, RunOptions};
+use heliotwist::sim::{run_ideal, summarise, RunOptions};
 
 fn sim(s: &Scenario, quantised: bool) -> SimulationReport {
     let choice = if quantised {
@@ -37,15 +36,7 @@ fn step_halving_converges() {
             step_s: h,
             delay_s: 0.0,
         };
-        let rec = run(
-            &system,
-            &reference,
-            &mut IdealSensor::default(),
-            &opts,
-            None,
-            &mut |_| {},
-        )
-        .record;
+        let rec = run_ideal(&system, &reference, &opts).record;
         runs.push(rec);
     }
     let (a, b) = (&runs[0], &runs[1]);
@@ -75,15 +66,7 @@ fn friction_does_not_chatter() {
     let system = s.closed_loop();
     let reference = s.reference();
     let opts = s.run_options();
-    let rec = run(
-        &system,
-        &reference,
-        &mut IdealSensor::default(),
-        &opts,
-        None,
-        &mut |_| {},
-    )
-    .record;
+    let rec = run_ideal(&system, &reference, &opts).record;
     let sign_changes = rec
         .friction_nm
         .windows(2)
@@ -164,15 +147,7 @@ fn root_tracking_matches_first_order_closed_form() {
     let reference = s.reference();
     let mut opts = s.run_options();
     opts.duration_s = 1800.0;
-    let rec = run(
-        &system,
-        &reference,
-        &mut IdealSensor::default(),
-        &opts,
-        None,
-        &mut |_| {},
-    )
-    .record;
+    let rec = run_ideal(&system, &reference, &opts).record;
     let sim = summarise(&rec, &reference).root_tracking_error_rad;
     let w = reference.omega_rad_s;
     let closed = reference.amplitude_rad * w / (w * w + wc * wc).sqrt();

@@ -9,8 +9,7 @@ use heliotwist::actuator::StictionKind;
 use heliotwist::control::{CompensationKind, ManeuverKind};
 use heliotwist::experiment::simulate::{SensorChoice, SimulationReport};
 use heliotwist::scenario::Scenario;
-use heliotwist::sensing::IdealSensor;
-use heliotwist::sim::run;
+use heliotwist::sim::run_ideal;
 
 fn stiction_scenario() -> Scenario {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stiction.toml");
@@ -33,14 +32,7 @@ fn micro_motion_ratio(mut s: Scenario, amplitude_rad: f64) -> (f64, f64) {
     let reference = s.reference();
     let mut opts = s.run_options();
     opts.duration_s = 3.0 * reference.period_s();
-    let out = run(
-        &system,
-        &reference,
-        &mut IdealSensor::default(),
-        &opts,
-        None,
-        &mut |_| {},
-    );
+    let out = run_ideal(&system, &reference, &opts);
     let rec = &out.record;
     let start = rec.t_s.len() - (reference.period_s() / opts.step_s) as usize;
     let span = |v: &[f64]| {

@@ -43,7 +43,7 @@ use crate::control::law::{OuterLaw, RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_R
 use crate::control::plant::InnerLoopPlant;
 use crate::control::FrictionCompensation;
 pub use record::{Record, SimulationRecords};
-pub use stepper::{loop_is_linear, run, RunOptions, RunOutput};
+pub use stepper::{loop_is_linear, run, run_ideal, RunOptions, RunOutput};
 pub use summary::{summarise, RunSummary};
 
 /// Why a simulation cannot run.

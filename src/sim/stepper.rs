@@ -79,6 +79,19 @@ pub struct RunOptions {
     pub delay_s: f64,
 }
 
+/// [`run`] with the ideal sensor sampling at every step, from rest and without a progress
+/// callback: the run most tests, benches and studies of the loop itself make.
+pub fn run_ideal(system: &ClosedLoop, reference: &Reference, opts: &RunOptions) -> RunOutput {
+    run(
+        system,
+        reference,
+        &mut crate::sensing::IdealSensor::default(),
+        opts,
+        None,
+        &mut |_| {},
+    )
+}
+
 /// Run the closed loop from `x0` (None: at rest) following `reference`, sensing with `sensor`.
 /// `progress` is called with the completed fraction now and then. A run that diverges stops
 /// there and says when ([`RunOutput::diverged_at_s`]).
