@@ -1,4 +1,4 @@
-//! The accuracy of the camera's own encodings (docs/validation.md, "Frames as the camera delivers
+//! The accuracy of the camera's own encodings (docs/validation/camera.md, "Frames as the camera delivers
 //! them"): COUNT frames of the default scene (collective and cyclic profiles, amplitude uniform in
 //! +/-30 deg, a new noise seed each), each written as 16-bit PNG, RAW10 packed and unpacked, and
 //! the on-board 8-bit JPEG at quality 95 / 90 / 85 / 75, read back as `measure` reads a file and

@@ -6,7 +6,9 @@
 //! edge locator, the renderer, the model); a noisy frame's error minus it is the noise's part.
 //! `PSF=<px>` overrides the scenario's PSF. Run:
 //! `cargo run --release --example error_budget -- COUNT AMP_DEG CONING SEEDS` (defaults 200 30 0 4).
-//! docs/validation.md, "Honest uncertainty", has the table.
+//! docs/validation/measurement.md, "Honest uncertainty", has the table.
+
+mod common;
 use heliotwist::experiment::accuracy::population_blade;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
@@ -23,12 +25,7 @@ struct Blade {
 static REJECTED: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
 
 fn main() {
-    let arg = |i: usize, default: f64| {
-        std::env::args()
-            .nth(i)
-            .and_then(|a| a.parse().ok())
-            .unwrap_or(default)
-    };
+    let arg = common::arg;
     let (count, amplitude_deg, coning, seeds) = (
         arg(1, 200.0) as u64,
         arg(2, 30.0),

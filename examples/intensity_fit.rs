@@ -6,7 +6,7 @@
 //! FILTER (box, blackman-harris, mitchell, gaussian) the frames are made by `render::filtered`
 //! instead (4 x 4 sub-pixels): what the intensity fit does on pixels another model made. Run:
 //! `cargo run --release --example intensity_fit -- COUNT AMP_DEG [PSF_PX [FILTER]]` (defaults
-//! 200 45, the scenario's PSF, the renderer's own pixel). docs/validation.md, "The resolution
+//! 200 45, the scenario's PSF, the renderer's own pixel). docs/validation/measurement.md, "The resolution
 //! limit", quotes its table.
 use std::time::Instant;
 

@@ -4,7 +4,7 @@
 //! edges (or, with `told`, the rendered depth), with the scallop gate lifted so every frame gives
 //! a number. Prints the distribution of |z| (`Quality::scallop_z`), the RMS error and the RMS of
 //! error / sigma. Run: `cargo run --release --example scallop_test -- COUNT DEPTH_MM [told] [AMP_DEG]`
-//! (defaults 300 0 - 30). docs/validation.md, "Harder scenes", has the table.
+//! (defaults 300 0 - 30). docs/validation/measurement.md, "Harder scenes", has the table.
 use heliotwist::geometry::{DeformedBlade, TwistProfile};
 use heliotwist::render::noise::Rng;
 use heliotwist::render::render_frame;

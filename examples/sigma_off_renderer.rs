@@ -8,7 +8,9 @@
 //! `cargo run --release --example sigma_off_renderer -- COUNT AMP_DEG [PSF_PX [NOISE [ESTIMATOR]]]`
 //! (defaults 100 20, the scenario's PSF, noise on, the scenario's estimator; ESTIMATOR
 //! `edge-fit` or `intensity-fit`).
-//! docs/validation.md, "A sigma that holds off our renderer", quotes its table.
+//! docs/validation/measurement.md, "A sigma that holds off our renderer", quotes its table.
+
+mod common;
 use heliotwist::experiment::accuracy::population_blade;
 use heliotwist::render::filtered::{render_filtered, PixelFilter};
 use heliotwist::render::render_frame;
@@ -27,12 +29,7 @@ fn percentile(mut v: Vec<f64>, q: f64) -> f64 {
 }
 
 fn main() {
-    let arg = |i: usize, default: f64| {
-        std::env::args()
-            .nth(i)
-            .and_then(|a| a.parse().ok())
-            .unwrap_or(default)
-    };
+    let arg = common::arg;
     let (count, amplitude_deg, psf) = (arg(1, 100.0) as u64, arg(2, 20.0), arg(3, -1.0));
     let mut s = Scenario::default();
     if psf >= 0.0 {

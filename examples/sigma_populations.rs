@@ -3,19 +3,16 @@
 //! profiles of amplitude uniform in +/-AMP_DEG, the coning either the scenario's or (CONING > 0)
 //! from a solar pressure uniform in [0, CONING] x the physical 1 AU pressure, measured without a
 //! prior. Run: `cargo run --release --example sigma_populations -- COUNT AMP_DEG CONING`
-//! (defaults 400 30 0). docs/validation.md, "Honest uncertainty", lists the populations studied.
+//! (defaults 400 30 0). docs/validation/measurement.md, "Honest uncertainty", lists the populations studied.
+
+mod common;
 use heliotwist::experiment::accuracy::population_blade;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 use rayon::prelude::*;
 
 fn main() {
-    let arg = |i: usize, default: f64| {
-        std::env::args()
-            .nth(i)
-            .and_then(|a| a.parse().ok())
-            .unwrap_or(default)
-    };
+    let arg = common::arg;
     let (count, amplitude_deg, coning) = (arg(1, 400.0) as u64, arg(2, 30.0), arg(3, 0.0));
     let s = Scenario::default();
     let measurer = s.measurer().expect("default scenario");

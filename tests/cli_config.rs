@@ -3,7 +3,7 @@
 
 mod cli;
 
-use cli::{assert_success, heliotwist, run_with, scenario_file};
+use cli::{assert_exit, assert_success, heliotwist, run_with, scenario_file};
 
 #[test]
 fn print_default_round_trips() {
@@ -117,11 +117,10 @@ fn bad_flags_exit_2() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let out = heliotwist()
-        .args(["--config", "/nonexistent/s.toml", "modes"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    let out = assert_exit(
+        heliotwist().args(["--config", "/nonexistent/s.toml", "modes"]),
+        2,
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/s.toml"));
 }
 
@@ -158,11 +157,7 @@ fn bad_control_values_exit_2() {
         assert_eq!(code, 2, "{text}: {err}");
         assert!(err.contains(key), "{key}: {err}");
     }
-    let out = heliotwist()
-        .args(["simulate", "--duration", "-5"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    assert_exit(heliotwist().args(["simulate", "--duration", "-5"]), 2);
 }
 
 /// A scenario file outside the checkout still finds the shipped camera (compiled in), and the

@@ -3,7 +3,7 @@
 
 mod cli;
 
-use cli::{assert_success, heliotwist, run_with, scenario_file};
+use cli::{assert_exit, assert_success, heliotwist, run_with, scenario_file};
 
 #[test]
 fn render_writes_frame_and_truth() {
@@ -172,12 +172,7 @@ fn measure_json_keys_error_and_rrd() {
     }
     let bad = dir.path().join("bad.png");
     std::fs::write(&bad, b"garbage").expect("write");
-    let out = heliotwist()
-        .arg("measure")
-        .arg(&bad)
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    assert_exit(heliotwist().arg("measure").arg(&bad), 2);
 }
 
 /// `calibrate` on a frame rendered with a 0.2 deg roll writes a fragment that `--config` takes,
@@ -237,12 +232,7 @@ fn calibrate_writes_a_fragment_that_measure_uses() {
     image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(2048, 1536, image::Luma([20]))
         .save(&blank)
         .expect("save");
-    let out = heliotwist()
-        .arg("calibrate")
-        .arg(&blank)
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    assert_exit(heliotwist().arg("calibrate").arg(&blank), 2);
 }
 
 /// `render-stars` through a yawed and rolled mount, then `calibrate-stars` with the nominal one:

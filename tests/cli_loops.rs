@@ -3,7 +3,7 @@
 
 mod cli;
 
-use cli::{assert_success, heliotwist, scenario_file};
+use cli::{assert_exit, assert_success, heliotwist, scenario_file};
 
 #[test]
 fn simulate_json_keys_and_csv() {
@@ -133,14 +133,14 @@ fn sweep_from_the_command_line() {
     let dir = tempfile::tempdir().expect("dir");
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "[grid]\n\"controller.outer_gian\" = [0.4]\n").expect("write");
-    let out = heliotwist()
-        .args(["sweep", "--plan"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(dir.path().join("x"))
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    let out = assert_exit(
+        heliotwist()
+            .args(["sweep", "--plan"])
+            .arg(&bad)
+            .arg("--out")
+            .arg(dir.path().join("x")),
+        2,
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("controller.outer_gian"));
     let plan = dir.path().join("plan.toml");
     std::fs::write(
@@ -235,16 +235,11 @@ fn compare_json_has_every_controller_and_friction() {
 /// naming the flag it needs; an unknown design is one too, listing the names.
 #[test]
 fn compare_design_needs_robustness_and_a_known_name() {
-    let out = heliotwist()
-        .args(["compare", "--design", "lqg"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    let out = assert_exit(heliotwist().args(["compare", "--design", "lqg"]), 2);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--robustness"));
-    let out = heliotwist()
-        .args(["compare", "--robustness", "--design", "pid"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    let out = assert_exit(
+        heliotwist().args(["compare", "--robustness", "--design", "pid"]),
+        2,
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame-lqg"));
 }

@@ -3,7 +3,7 @@
 
 mod cli;
 
-use cli::{assert_success, heliotwist, scenario_file};
+use cli::{assert_exit, assert_success, heliotwist, scenario_file};
 
 #[test]
 fn modes_json_has_the_documented_keys() {
@@ -158,11 +158,10 @@ fn resolution_bad_stations_and_cameras_exit_2() {
         assert_eq!(out.status.code(), Some(2), "{field}: {err}");
         assert!(err.contains(field), "{field}: {err}");
     }
-    let out = heliotwist()
-        .args(["resolution", "--camera", "/nonexistent/cam.toml"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    assert_exit(
+        heliotwist().args(["resolution", "--camera", "/nonexistent/cam.toml"]),
+        2,
+    );
 }
 
 #[test]
@@ -186,9 +185,5 @@ fn project_lists_every_rung_and_draws_the_view() {
     assert!((le[1].as_f64().expect("v") - te[1].as_f64().expect("v")).abs() < 1e-9);
     let img = image::open(&png).expect("png");
     assert_eq!((img.width(), img.height()), (2048, 1536));
-    let out = heliotwist()
-        .args(["project", "--twist-deg", "400"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
+    assert_exit(heliotwist().args(["project", "--twist-deg", "400"]), 2);
 }

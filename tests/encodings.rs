@@ -157,13 +157,7 @@ fn dark_and_flat_correction_gives_back_the_clean_frame() {
         .filter(|((a, b), h)| **h + 620.0 < 1003.0 && a.abs_diff(**b) > 1)
         .count();
     assert_eq!(off, 0, "{off} pixels off by more than 1 DN");
-    let m = s.measurer().expect("measurer");
-    let twist = |f: &heliotwist::render::Frame| {
-        m.measure(f, None)
-            .map(|t| t.differential_twist_rad.to_degrees())
-    };
-    let (a, b) = (twist(&clean).expect("valid"), twist(&fixed).expect("valid"));
-    assert!((a - b).abs() < 1e-3, "clean {a}, corrected {b}");
+    assert_same_twist(&s, &clean, &fixed, 1e-3);
 }
 
 /// The renderer's own fixed pattern (`[render] prnu_percent = 2`, `hot_pixels = 20000` of 100-300
@@ -205,11 +199,22 @@ fn the_renderers_dark_and_flat_frames_take_its_pattern_out() {
         .filter(|&i| fixed.as_raw()[i].abs_diff(clean.as_raw()[i]) > 1)
         .count();
     assert_eq!(off, 0, "{off} pixels off by more than 1 DN");
+    assert_same_twist(&s, &clean, &fixed, 5e-4);
+}
+
+/// The clean frame and the corrected one measure the same twist, within `tolerance_deg`.
+fn assert_same_twist(
+    s: &heliotwist::scenario::Scenario,
+    clean: &heliotwist::render::Frame,
+    fixed: &heliotwist::render::Frame,
+    tolerance_deg: f64,
+) {
     let m = s.measurer().expect("measurer");
     let twist = |f: &heliotwist::render::Frame| {
         m.measure(f, None)
             .map(|t| t.differential_twist_rad.to_degrees())
+            .expect("valid")
     };
-    let (a, b) = (twist(&clean).expect("valid"), twist(&fixed).expect("valid"));
-    assert!((a - b).abs() < 5e-4, "clean {a}, corrected {b}");
+    let (a, b) = (twist(clean), twist(fixed));
+    assert!((a - b).abs() < tolerance_deg, "clean {a}, corrected {b}");
 }

@@ -28,7 +28,7 @@ fn truth_camera() -> CameraModel {
 /// px). The principal point of a 10 deg lens is weakly observed (only the views' perspective and
 /// the distortion's centre tell it from the board's pose): it is checked against OpenCV's own
 /// standard deviation (within 3 sigma), and that sigma is itself bounded (5 px). The 0.5 px
-/// is out of reach of 12 views at this noise (docs/validation.md, "Lens calibration").
+/// is out of reach of 12 views at this noise (docs/validation/calibration.md, "Lens calibration").
 #[test]
 fn opencv_recovers_the_rendered_lens() {
     let truth = truth_camera();

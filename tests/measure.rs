@@ -459,7 +459,7 @@ fn the_scallop_test_has_no_false_alarms() {
 /// the truth) must be above it, and so must the sigma it reports; the bound with the nuisance
 /// parameters is above the one with them known. Measured: bound 0.00139 deg over the 1477
 /// pixels of the band the measurement reads, the twist alone 0.00079, the edge fit's RMS 0.0027
-/// here, 0.0022 over 400 frames of -45..45 deg (docs/validation.md, "The resolution limit").
+/// here, 0.0022 over 400 frames of -45..45 deg (docs/validation/measurement.md, "The resolution limit").
 #[test]
 fn the_measurement_does_not_beat_the_cramer_rao_bound() {
     use heliotwist::experiment::accuracy::twist_bound;

@@ -297,7 +297,7 @@ pub(super) fn peak_window(g: &[f64], imax: usize, h: usize) -> Option<usize> {
 /// logarithms of the `2 h + 1` samples around it, each weighted by its value squared (the
 /// logarithm's noise falls as 1 / g). Exact for a Gaussian; over +/-1.5 px it averages the
 /// staircase that bilinear sampling leaves in a sharp edge's gradient, which the three samples
-/// at the peak alone follow (docs/validation.md, "Where the error comes from"). Where the profile
+/// at the peak alone follow (docs/validation/measurement.md, "Where the error comes from"). Where the profile
 /// ends or the gradient is not positive within `h` samples (the other edge or an occluder close
 /// by), the window narrows to the widest that holds, down to the three samples at the peak.
 /// `None` when not even those hold or the fit has no maximum. The offset is in samples, within

@@ -21,7 +21,7 @@
 //! It needs what the edge fit does not: the blade's appearance ([`IntensityModel`]: the scene's
 //! signals, edge tapes, batten, scallop, the sensor's noise), which is why it is an option
 //! (`[sensing] twist_estimator = "intensity-fit"`), not the default; the frames it has been
-//! checked on are in docs/validation.md, "The resolution limit".
+//! checked on are in docs/validation/measurement.md, "The resolution limit".
 
 use nalgebra::{Point2, SMatrix, SVector};
 

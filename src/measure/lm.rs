@@ -127,21 +127,12 @@ pub fn levenberg_marquardt_with_jacobian<P: Copy, A>(
                 cost = cq;
                 aux = aq;
                 lambda = (lambda * 0.3).max(1e-9);
-                improved = true;
-                if converged {
-                    return LmResult {
-                        params: p,
-                        rms: rms(cost, r.len()),
-                        iterations,
-                        residuals: r,
-                        normal_matrix,
-                        jacobian: last_jacobian,
-                    };
-                }
+                improved = !converged;
                 break;
             }
             lambda *= 10.0;
         }
+        // Ended: no step improved the cost, or the one taken improved it by less than the stop.
         if !improved {
             break;
         }

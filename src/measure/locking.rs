@@ -6,7 +6,7 @@
 //! 0.05-0.095 px in the renderer's frames, and a blurred step integrated over each pixel gives the
 //! same). Along a long window that crosses many phases the bias averages out of the twist; on the
 //! far stations' short windows (+/-7-10 px), on an edge running along the pixel rows, it does
-//! not, and it is several times the noise there (docs/validation.md, "Honest uncertainty").
+//! not, and it is several times the noise there (docs/validation/measurement.md, "Honest uncertainty").
 //!
 //! The correction relocates each edge point on a synthetic profile: the same sample positions
 //! through pixels whose values are a straight step through the point, along its edge's normal,

@@ -23,13 +23,7 @@ impl Measurer {
         // Coarse: the gradient on a decimated window (two halvings smooth as a 4 px Gaussian does,
         // on 1/16 of the pixels), as long as the chord stays 12 pyramid pixels wide; at a far
         // station, where it does not, the full-resolution gradient with the 4 px Gaussian.
-        let flat = Params {
-            theta: 0.0,
-            gradient: 0.0,
-            curvature: 0.0,
-            third: 0.0,
-            pressure: self.coning.solar_pressure_pa,
-        };
+        let flat = Params::uniform(0.0, self.coning.solar_pressure_pa);
         let chord_px = match (
             self.edge_px(Edge::Leading, self.station_m, &flat),
             self.edge_px(Edge::Trailing, self.station_m, &flat),
@@ -106,13 +100,7 @@ impl Measurer {
         );
         for &pr in [pressures[0], pressures[pressures.len() - 1]].iter() {
             for &th in thetas {
-                let p = Params {
-                    theta: th,
-                    gradient: 0.0,
-                    curvature: 0.0,
-                    third: 0.0,
-                    pressure: pr,
-                };
+                let p = Params::uniform(th, pr);
                 for edge in [Edge::Leading, Edge::Trailing] {
                     let half = self.span_for_px(edge, &p, 20.0);
                     for r in [self.station_m - half, self.station_m + half] {
@@ -165,13 +153,7 @@ impl Measurer {
         let mut scored: Vec<(f64, Prior)> = Vec::new();
         for &pr in pressures {
             for &th in thetas {
-                let p = Params {
-                    theta: th,
-                    gradient: 0.0,
-                    curvature: 0.0,
-                    third: 0.0,
-                    pressure: pr,
-                };
+                let p = Params::uniform(th, pr);
                 let mut edge_scores = [0.0; 2];
                 for (e, edge) in [Edge::Leading, Edge::Trailing].into_iter().enumerate() {
                     let mut n = 0;

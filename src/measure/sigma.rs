@@ -12,7 +12,7 @@
 //! both ways: profiles 0.5 px apart share pixels, so the points' errors are correlated and a wide
 //! blur's few independent pixels make the twist noisier than the residuals' scatter says; and at
 //! a sharp edge the residuals are mostly the locator's deterministic pattern, which it counts as
-//! noise (docs/validation.md, "Honest uncertainty").
+//! noise (docs/validation/measurement.md, "Honest uncertainty").
 
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 

@@ -55,6 +55,18 @@ pub(super) struct Params {
 }
 
 impl Params {
+    /// A uniform twist `theta` (no gradient, curvature or third derivative) on the coning of
+    /// `pressure`: a point of the whole-region search's grid.
+    pub(super) fn uniform(theta: f64, pressure: f64) -> Self {
+        Self {
+            theta,
+            gradient: 0.0,
+            curvature: 0.0,
+            third: 0.0,
+            pressure,
+        }
+    }
+
     /// The parameters a prior starts the fit from.
     pub(super) fn from_prior(prior: &Prior) -> Self {
         Self {
@@ -87,7 +99,7 @@ pub(super) const PRESSURE_SCALE: f64 = 1e-6;
 #[serde(rename_all = "kebab-case")]
 pub enum TwistEstimator {
     /// The model's edge curves fitted to sub-pixel edge points: needs only the blade's
-    /// outline; 1.5-1.6 times the Cramer-Rao bound (docs/validation.md, "The resolution limit").
+    /// outline; 1.5-1.6 times the Cramer-Rao bound (docs/validation/measurement.md, "The resolution limit").
     #[default]
     EdgeFit,
     /// The edge fit, then the pixels' intensities fitted by the blade rendered with its
@@ -95,7 +107,7 @@ pub enum TwistEstimator {
     /// times it on frames made with other pixel filters at the scenario's lens (the edge fit:
     /// 1.5-1.9); about 6 ms more a frame. Needs the blade's appearance ([`IntensityModel`], the
     /// scenario's `[render]`); not the default until it is checked on every scene the edge fit
-    /// is (docs/validation.md, "The resolution limit").
+    /// is (docs/validation/measurement.md, "The resolution limit").
     IntensityFit,
 }
 
@@ -137,7 +149,7 @@ pub enum SigmaMethod {
     /// Propagated from the sensor's noise model through the edge locator and the fit
     /// (`measure::sigma`): with the locking correction, z-score mean squares of 0.95-1.16 on every
     /// population studied at the sensing station, 1.3-1.5 at the far rungs 10-14, where the rest
-    /// of the locator's pixel-phase bias is not averaged out (docs/validation.md, "Honest
+    /// of the locator's pixel-phase bias is not averaged out (docs/validation/measurement.md, "Honest
     /// uncertainty"); about 0.1 ms a frame.
     #[default]
     FromPixels,

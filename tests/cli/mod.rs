@@ -41,3 +41,15 @@ pub fn assert_success(out: &std::process::Output) {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// Run a command and check its exit status (with its stderr as the failure's message); its output.
+pub fn assert_exit(cmd: &mut Command, code: i32) -> std::process::Output {
+    let out = cmd.output().expect("runs");
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
