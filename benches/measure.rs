@@ -8,18 +8,14 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
 fn measure(c: &mut Criterion) {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        20f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 20f64.to_radians());
     let frame = render_frame(&camera, &blade, &s.scene(1023, true), s.station_m(), 9);
     let m = s.measurer().expect("measurer");
     let prior = m.measure(&frame, None).expect("valid").as_prior();

@@ -5,7 +5,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::{render_signal, Frame, Renderer};
 use heliotwist::scenario::Scenario;
 
@@ -13,11 +13,7 @@ fn render(c: &mut Criterion) {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
     let scene = s.scene(1023, true);
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        20f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 20f64.to_radians());
     let station = s.station_m();
     let mut seed = 0u64;
     let mut renderer = Renderer::new();

@@ -3,7 +3,7 @@
 //! the twist error per unit of each. Central differences of noiseless frames (+/- the step), so the
 //! table is the measurement's first-order sensitivity at the default scene and at a 10 deg
 //! collective. Run: `cargo run --release --example mount_budget`.
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
@@ -19,11 +19,7 @@ fn error_deg(
     if let Some(c) = camera {
         mounted.model = c;
     }
-    let blade = DeformedBlade::from_profile(
-        &truth.blade_geometry(),
-        TwistProfile::Collective,
-        twist_deg.to_radians(),
-    );
+    let blade = truth.deformed_blade(TwistProfile::Collective, twist_deg.to_radians());
     let scene = truth.scene(mounted.model.max_dn(), false);
     let frame = render_frame(&mounted, &blade, &scene, truth.station_m(), 1);
     let m = nominal

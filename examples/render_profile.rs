@@ -2,18 +2,14 @@
 //! reused renderer as the closed loop uses it. Run: `cargo run --release --example render_profile`.
 use std::time::Instant;
 
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::{Frame, Renderer};
 use heliotwist::scenario::Scenario;
 
 fn main() {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        20f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 20f64.to_radians());
     let station = s.station_m();
     let n = 200;
     let mut renderer = Renderer::new();

@@ -3,7 +3,7 @@
 //! `--hold yaw,tilt`'s setting), and a twisted frame's error measured without and with each
 //! calibration. Run: `cargo run --release --example roll_calibration`.
 use heliotwist::calibrate::mount::{MountCalibrator, MountFit};
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
@@ -28,11 +28,7 @@ fn main() {
         let camera = rolled.mounted_camera().expect("camera");
         let scene = rolled.scene(camera.model.max_dn(), true);
         let render = |deg: f64, seed| {
-            let b = DeformedBlade::from_profile(
-                &s.blade_geometry(),
-                TwistProfile::Collective,
-                f64::to_radians(deg),
-            );
+            let b = s.deformed_blade(TwistProfile::Collective, f64::to_radians(deg));
             (
                 render_frame(&camera, &b, &scene, s.station_m(), seed),
                 b.twist_at(s.station_m()),

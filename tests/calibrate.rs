@@ -5,7 +5,7 @@
 //! all the twist needs.
 
 use heliotwist::calibrate::mount::{MountCalibrator, ReferenceTwist};
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
@@ -13,11 +13,7 @@ use heliotwist::scenario::Scenario;
 /// `twist_deg`; returns the frame and the true differential twist at the station (rad).
 fn frame_of(s: &Scenario, twist_deg: f64, seed: u64) -> (heliotwist::render::Frame, f64) {
     let camera = s.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        twist_deg.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, twist_deg.to_radians());
     let scene = s.scene(camera.model.max_dn(), true);
     let frame = render_frame(&camera, &blade, &scene, s.station_m(), seed);
     (frame, blade.twist_at(s.station_m()))
@@ -130,11 +126,7 @@ fn the_yaw_is_found_against_the_references_known_twist() {
     let mut truth = nominal.clone();
     truth.camera.yaw_deg = 0.01;
     let camera = truth.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &truth.blade_geometry(),
-        TwistProfile::Uniform,
-        2f64.to_radians(),
-    );
+    let blade = truth.deformed_blade(TwistProfile::Uniform, 2f64.to_radians());
     let scene = truth.scene(camera.model.max_dn(), true);
     let reference = render_frame(&camera, &blade, &scene, truth.station_m(), 3);
     let mut calibrator = MountCalibrator::new(

@@ -120,8 +120,7 @@ fn dark_and_flat_correction_gives_back_the_clean_frame() {
     use heliotwist::render::noise::counter_bits;
     let s = heliotwist::scenario::Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let blade = heliotwist::geometry::DeformedBlade::from_profile(
-        &s.blade_geometry(),
+    let blade = s.deformed_blade(
         heliotwist::geometry::TwistProfile::Collective,
         5f64.to_radians(),
     );
@@ -173,8 +172,7 @@ fn the_renderers_dark_and_flat_frames_take_its_pattern_out() {
     use heliotwist::render::{render_calibration_frame, render_frame};
     let mut s = heliotwist::scenario::Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let blade = heliotwist::geometry::DeformedBlade::from_profile(
-        &s.blade_geometry(),
+    let blade = s.deformed_blade(
         heliotwist::geometry::TwistProfile::Collective,
         5f64.to_radians(),
     );

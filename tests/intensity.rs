@@ -19,7 +19,7 @@ fn intensity_measurer(s: &Scenario) -> Measurer {
 }
 
 fn blade(s: &Scenario, profile: TwistProfile, twist_deg: f64) -> DeformedBlade {
-    DeformedBlade::from_profile(&s.blade_geometry(), profile, twist_deg.to_radians())
+    s.deformed_blade(profile, twist_deg.to_radians())
 }
 
 /// 40 noisy frames of a 5 deg collective: the intensity fit's scatter about the truth is at the

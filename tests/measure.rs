@@ -2,7 +2,7 @@
 //! `heliotwist resolution --measured`), response to 0.01 deg steps, and every invalid case.
 
 use heliotwist::experiment::accuracy::{monte_carlo, PriorMode};
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::measure::{InvalidReason, Prior};
 use heliotwist::render::{render_frame, Frame};
 use heliotwist::scenario::Scenario;
@@ -26,8 +26,7 @@ fn accuracy_targets_on_rendered_frames() {
 fn frame_with(theta_deg: f64, seed: u64, noise: bool) -> (Frame, f64) {
     let s = Scenario::default();
     let cam = s.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
+    let blade = s.deformed_blade(
         TwistProfile::Uniform,
         (theta_deg * 200.0 / s.station_m()).to_radians(),
     );
@@ -104,7 +103,7 @@ fn blank_saturated_wrong_size_and_bit_depth_are_invalid() {
 #[test]
 fn out_of_view_and_weak_edges_are_invalid() {
     let mut s = Scenario::default();
-    let blade = DeformedBlade::from_profile(&s.blade_geometry(), TwistProfile::Uniform, 0.1);
+    let blade = s.deformed_blade(TwistProfile::Uniform, 0.1);
     let mut cam = s.mounted_camera().expect("camera");
     cam.mount.tilt_rad = -0.2;
     let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), 3);
@@ -206,7 +205,7 @@ fn the_locking_correction_cuts_the_far_stations_error() {
     let (mut before, mut after, mut n) = (0.0, 0.0, 0);
     for k in -11..=11 {
         let amp = (4.0 * k as f64).to_radians();
-        let blade = DeformedBlade::from_profile(&s.blade_geometry(), TwistProfile::Cyclic, amp);
+        let blade = s.deformed_blade(TwistProfile::Cyclic, amp);
         let truth = blade.twist_at(s.station_m());
         let frame = render_frame(&cam, &blade, &s.scene(1023, false), s.station_m(), 1);
         let (Ok(a), Ok(b)) = (off.measure(&frame, None), on.measure(&frame, None)) else {
@@ -241,7 +240,7 @@ fn all_stations_along_the_span() {
     let cam = s.mounted_camera().expect("camera");
     let stations = s.rung_stations();
     for (profile, seed) in [(TwistProfile::Uniform, 41), (TwistProfile::Cyclic, 42)] {
-        let blade = DeformedBlade::from_profile(&s.blade_geometry(), profile, 10f64.to_radians());
+        let blade = s.deformed_blade(profile, 10f64.to_radians());
         let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), seed);
         let reports = m.measure_stations(&frame, &stations);
         let errors: Vec<f64> = reports
@@ -275,11 +274,7 @@ fn all_stations_along_the_span() {
 fn search_can_be_switched_off() {
     let s = Scenario::default();
     let cam = s.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        60f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 60f64.to_radians());
     let frame = render_frame(&cam, &blade, &s.scene(1023, true), s.station_m(), 8);
     let truth = blade.twist_at(s.station_m());
     let mut m = s.measurer().expect("measurer");
@@ -303,11 +298,7 @@ fn self_occlusion_is_rejected_past_the_derived_limit() {
     let m = s.measurer().expect("measurer");
     let scene = s.scene(m.max_dn, true);
     for (amplitude, visible) in [(65f64, true), (72.0, false)] {
-        let blade = DeformedBlade::from_profile(
-            &s.blade_geometry(),
-            TwistProfile::Collective,
-            amplitude.to_radians(),
-        );
+        let blade = s.deformed_blade(TwistProfile::Collective, amplitude.to_radians());
         let frame = render_frame(&m.camera, &blade, &scene, m.station_m, 4);
         match (m.measure(&frame, None), visible) {
             (Ok(x), true) => {
@@ -340,8 +331,7 @@ fn an_untold_edge_scallop_is_rejected_with_its_depth() {
     let clean = Scenario::default();
     let clean_measurer = clean.measurer().expect("measurer");
     for (k, amplitude) in [(0u64, 12f64), (1, -25.0), (2, 3.0)] {
-        let blade = DeformedBlade::from_profile(
-            &s.blade_geometry(),
+        let blade = s.deformed_blade(
             if k % 2 == 0 {
                 TwistProfile::Collective
             } else {
@@ -409,11 +399,7 @@ fn the_scallop_test_has_no_false_alarms() {
             untold.measurer().expect("measurer"),
         );
         for (k, amplitude) in [(0u64, -11f64), (1, 7.0), (2, 25.0)] {
-            let blade = DeformedBlade::from_profile(
-                &told.blade_geometry(),
-                TwistProfile::Cyclic,
-                amplitude.to_radians(),
-            );
+            let blade = told.deformed_blade(TwistProfile::Cyclic, amplitude.to_radians());
             let truth = blade.twist_at(mt.station_m);
             let frame = render_frame(
                 &mt.camera,
@@ -442,7 +428,7 @@ fn the_scallop_test_has_no_false_alarms() {
     let m = s.measurer().expect("measurer");
     let mut scene = s.scene(m.max_dn, true);
     scene.edge_scallop_m = -3e-3;
-    let blade = DeformedBlade::from_profile(&s.blade_geometry(), TwistProfile::Collective, 0.2);
+    let blade = s.deformed_blade(TwistProfile::Collective, 0.2);
     let frame = render_frame(&m.camera, &blade, &scene, m.station_m, 9);
     match m.measure(&frame, None) {
         Ok(measured) => assert!(measured.quality.scallop_z.abs() > 5.0),
@@ -470,8 +456,7 @@ fn the_measurement_does_not_beat_the_cramer_rao_bound() {
     assert!(bound.sigma_rad > bound.sigma_known_shape_rad);
     assert!(bound.pixels > 1000, "{bound:?}");
     let camera = s.mounted_camera().expect("camera");
-    let blade = heliotwist::geometry::DeformedBlade::from_profile(
-        &s.blade_geometry(),
+    let blade = s.deformed_blade(
         heliotwist::geometry::TwistProfile::Collective,
         5f64.to_radians(),
     );
@@ -520,11 +505,7 @@ fn the_measurement_does_not_beat_the_cramer_rao_bound() {
 fn a_glint_beside_an_edge_is_measured_or_refused_never_taken_for_the_edge() {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        5f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 5f64.to_radians());
     let scene = s.scene(camera.model.max_dn(), true);
     let truth = blade.twist_at(s.station_m());
     let near = camera.edge_pixels(&blade.edges_at(s.station_m()));

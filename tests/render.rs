@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use heliotwist::cv::project_points_px;
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::noise::{Rng, SensorNoise};
 use heliotwist::render::raster::Coverage;
 use heliotwist::render::truth::FrameTruth;
@@ -78,11 +78,7 @@ fn default_frame(seed: u64, twist_deg: f64) -> (Frame, FrameTruth) {
     let s = Scenario::default();
     let camera = s.mounted_camera().expect("camera");
     let scene = s.scene(1023, true);
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        twist_deg.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, twist_deg.to_radians());
     let frame = render_frame(&camera, &blade, &scene, s.station_m(), seed);
     let truth = FrameTruth::new(
         &camera,
@@ -149,11 +145,7 @@ fn same_seed_same_bytes() {
 fn truth_agrees_with_opencv_projection() {
     let (_, truth) = default_frame(1, 30.0);
     let s = Scenario::default();
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        30f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 30f64.to_radians());
     let edges = blade.edges_at(truth.station.span_m);
     let r = Matrix3::from_row_slice(&truth.cam_r_b2c);
     let t = Vector3::from_row_slice(&truth.cam_t_b2c_m);
@@ -283,8 +275,7 @@ fn a_window_equals_the_crop_of_the_full_frame() {
             scene.edge_tape_width_m = 0.05;
             scene.edge_scallop_m = 0.01;
         }
-        let blade =
-            DeformedBlade::from_profile(&s.blade_geometry(), profile, f64::to_radians(twist));
+        let blade = s.deformed_blade(profile, f64::to_radians(twist));
         let full = render_frame(&camera, &blade, &scene, s.station_m(), seed);
         // Each rectangle alone, then two at once (the loop's two edge windows: one outline, two
         // clips; the second pair overlaps).

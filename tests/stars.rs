@@ -4,7 +4,7 @@
 
 use heliotwist::calibrate::stars::{attitude_from_stars, StarAttitude, StarFailure};
 use heliotwist::camera::MountedCamera;
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 use heliotwist::render::render_frame;
 use heliotwist::render::starfield::{render_star_frame, synthetic_catalog};
 use heliotwist::scenario::Scenario;
@@ -33,11 +33,7 @@ fn twist_error_after(
         calibrated.camera.mount.yaw_rad = found.yaw_rad;
         calibrated.camera.mount.tilt_rad = found.tilt_rad;
     }
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        10f64.to_radians(),
-    );
+    let blade = s.deformed_blade(TwistProfile::Collective, 10f64.to_radians());
     let blade_frame = render_frame(truth, &blade, &scene, s.station_m(), seed);
     calibrated
         .measure(&blade_frame, None)

@@ -11,11 +11,7 @@ use heliotwist::render::render_frame;
 use heliotwist::scenario::Scenario;
 
 fn blade_of(s: &Scenario, twist_deg: f64) -> DeformedBlade {
-    DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        TwistProfile::Collective,
-        twist_deg.to_radians(),
-    )
+    s.deformed_blade(TwistProfile::Collective, twist_deg.to_radians())
 }
 
 /// The twist error (deg) and the measurement of a frame rendered through `truth_camera`,

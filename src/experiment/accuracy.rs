@@ -194,11 +194,7 @@ pub fn twist_bound(
 ) -> Result<Option<crate::measure::crlb::TwistBound>, ScenarioError> {
     let camera = scenario.mounted_camera()?;
     let measurer = scenario.measurer()?;
-    let blade = DeformedBlade::from_profile(
-        &scenario.blade_geometry(),
-        TwistProfile::Collective,
-        twist_deg.to_radians(),
-    );
+    let blade = scenario.deformed_blade(TwistProfile::Collective, twist_deg.to_radians());
     let station = scenario.station_m();
     let prior = Prior::new(blade.twist_at(station), blade.coning.solar_pressure_pa);
     let Some(band) = measurer.read_band(prior) else {

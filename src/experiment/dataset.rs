@@ -266,11 +266,7 @@ pub fn render_sample(case: &SampleCase) -> Result<(Frame, FrameTruth), DatasetEr
     let s = Scenario::default();
     let camera = s.mounted_camera()?;
     let scene = s.scene(camera.model.max_dn(), case.noise);
-    let blade = DeformedBlade::from_profile(
-        &s.blade_geometry(),
-        case.profile,
-        case.amplitude_deg.to_radians(),
-    );
+    let blade = s.deformed_blade(case.profile, case.amplitude_deg.to_radians());
     let station = s.station_m();
     let frame = render_frame(&camera, &blade, &scene, station, case.seed);
     let profile = format!("{:?}", case.profile).to_lowercase();

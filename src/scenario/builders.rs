@@ -18,7 +18,7 @@ use crate::control::law::{OuterLaw, RootLaw};
 use crate::control::lqg::LqgError;
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
-use crate::geometry::{BladeGeometry, Coning};
+use crate::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
 use crate::measure::systematic::MountUncertainty;
 use crate::measure::{IntensityModel, Measurer, SigmaMethod, TwistEstimator};
 use crate::render::noise::SensorNoise;
@@ -89,6 +89,11 @@ impl Scenario {
             chord_m: self.blade.chord_m,
             coning: self.coning(),
         }
+    }
+
+    /// This scenario's blade geometry deformed by `profile` of amplitude `amplitude_rad`.
+    pub fn deformed_blade(&self, profile: TwistProfile, amplitude_rad: f64) -> DeformedBlade {
+        DeformedBlade::from_profile(&self.blade_geometry(), profile, amplitude_rad)
     }
 
     /// The camera model path: relative to the scenario file's directory if it exists there, else

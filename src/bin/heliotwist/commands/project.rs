@@ -2,7 +2,7 @@
 
 use anyhow::Context as _;
 use heliotwist::analysis::project::project_blade;
-use heliotwist::geometry::{DeformedBlade, TwistProfile};
+use heliotwist::geometry::TwistProfile;
 
 use super::{parse_twist_deg, CameraFlag, Context, JsonFlag};
 
@@ -29,11 +29,7 @@ impl Args {
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = self.camera.apply(ctx.scenario()?)?;
         let cam = scenario.mounted_camera()?;
-        let blade = DeformedBlade::from_profile(
-            &scenario.blade_geometry(),
-            self.profile,
-            self.twist_deg.to_radians(),
-        );
+        let blade = scenario.deformed_blade(self.profile, self.twist_deg.to_radians());
         let station_m = scenario.station_m();
         let report = project_blade(&cam, &blade, station_m);
         if let Some(path) = &self.plot {
