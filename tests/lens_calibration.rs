@@ -9,10 +9,10 @@ use cli::assert_success;
 
 use heliotwist::calibrate::lens::calibrate_lens;
 use heliotwist::camera::CameraModel;
-use heliotwist::render::noise::SensorNoise;
 use heliotwist::render::target::{
     calibration_views, render_checkerboard, Checkerboard, TargetLight,
 };
+use heliotwist::render::Scene;
 
 fn truth_camera() -> CameraModel {
     CameraModel::from_toml_str(
@@ -36,13 +36,9 @@ fn opencv_recovers_the_rendered_lens() {
     let light = TargetLight {
         white_dn: 600.0,
         black_dn: 40.0,
-        psf_sigma_px: 0.5,
-        sensor: SensorNoise {
-            gain_e_per_dn: 10.0,
-            read_noise_dn: 2.0,
-            dark_offset_dn: 20.0,
-            max_dn: 1023,
-        },
+        // The thesis scene's PSF and sensor (the NanoCam's, 10 bits).
+        psf_sigma_px: Scene::thesis(1023).psf_sigma_px,
+        sensor: Scene::thesis(1023).sensor,
         noise: true,
     };
     let poses = calibration_views(&truth, &board, 2.0, 12, 55.0);

@@ -297,18 +297,15 @@ pub fn render_checkerboard(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::Scene;
 
     fn light(noise: bool) -> TargetLight {
         TargetLight {
             white_dn: 600.0,
             black_dn: 30.0,
-            psf_sigma_px: 0.5,
-            sensor: SensorNoise {
-                gain_e_per_dn: 10.0,
-                read_noise_dn: 2.0,
-                dark_offset_dn: 20.0,
-                max_dn: 1023,
-            },
+            // The thesis scene's PSF and sensor (the NanoCam's, 10 bits).
+            psf_sigma_px: Scene::thesis(1023).psf_sigma_px,
+            sensor: Scene::thesis(1023).sensor,
             noise,
         }
     }
