@@ -150,9 +150,6 @@ macro_rules! designs {
         }
 
         impl DesignTables {
-            /// The table names, `controller.<kind>`.
-            pub const TABLES: &'static [&'static str] = &[$(concat!("controller.", $word),)*];
-
             /// Check every design's table; the first problem found.
             pub fn validate(&self) -> Result<(), InvalidValue> {
                 $(self.$field.validate(concat!("controller.", $word))?;)*
