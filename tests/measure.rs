@@ -86,7 +86,10 @@ fn blank_saturated_wrong_size_and_bit_depth_are_invalid() {
     let small = Frame::from_pixel(640, 480, image::Luma([20]));
     assert!(matches!(
         reason_of(&small),
-        Some(InvalidReason::WrongSize { width: 640, .. })
+        Some(InvalidReason::WrongSize(heliotwist::measure::WrongSize {
+            width: 640,
+            ..
+        }))
     ));
     let (mut frame, _) = frame_with(5.0, 2, true);
     for p in frame.pixels_mut() {

@@ -29,6 +29,7 @@ use serde::Serialize;
 
 use crate::camera::MountedCamera;
 use crate::geometry::{Coning, TwistProfile};
+use crate::measure::WrongSize;
 use crate::render::Frame;
 
 /// The mount found in one frame.
@@ -140,17 +141,8 @@ pub struct ReferenceTwist {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CalibrationError {
     /// The frame's size is not the camera's.
-    #[error("frame is {width} x {height} px; the camera is {expected_width} x {expected_height}")]
-    WrongSize {
-        /// Frame width.
-        width: u32,
-        /// Frame height.
-        height: u32,
-        /// Camera width.
-        expected_width: u32,
-        /// Camera height.
-        expected_height: u32,
-    },
+    #[error(transparent)]
+    WrongSize(WrongSize),
     /// Too few rows with both edges: no blade, or not where the camera model puts it.
     #[error("both blade edges found in only {rows} image rows (need 50): no blade in view, or far from where the model puts it")]
     TooFewRows {
@@ -246,13 +238,9 @@ impl MountCalibrator {
     /// Estimate the mount from a frame of the reference blade.
     pub fn estimate(&self, frame: &Frame) -> Result<MountEstimate, CalibrationError> {
         let model = &self.camera.model;
-        if frame.dimensions() != (model.width_px, model.height_px) {
-            return Err(CalibrationError::WrongSize {
-                width: frame.width(),
-                height: frame.height(),
-                expected_width: model.width_px,
-                expected_height: model.height_px,
-            });
+        if let Some(wrong) = WrongSize::check(frame.dimensions(), (model.width_px, model.height_px))
+        {
+            return Err(CalibrationError::WrongSize(wrong));
         }
         let m = &self.camera.mount;
         let start: MountVector = [

@@ -33,22 +33,39 @@ impl Prior {
     }
 }
 
+/// A frame whose size is not the camera's: the measurement's and the mount calibration's refusal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, thiserror::Error)]
+#[error("frame is {width} x {height} px; the camera is {expected_width} x {expected_height}")]
+pub struct WrongSize {
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Camera width.
+    pub expected_width: u32,
+    /// Camera height.
+    pub expected_height: u32,
+}
+
+impl WrongSize {
+    /// A frame of `dimensions` (width, height) against a camera of `expected`: None when they agree.
+    pub fn check(dimensions: (u32, u32), expected: (u32, u32)) -> Option<Self> {
+        (dimensions != expected).then_some(Self {
+            width: dimensions.0,
+            height: dimensions.1,
+            expected_width: expected.0,
+            expected_height: expected.1,
+        })
+    }
+}
+
 /// Why a frame could not be measured.
 #[derive(Debug, Clone, PartialEq, Serialize, thiserror::Error)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum InvalidReason {
     /// The frame's size is not the camera's.
-    #[error("frame is {width} x {height} px; the camera is {expected_width} x {expected_height}")]
-    WrongSize {
-        /// Frame width.
-        width: u32,
-        /// Frame height.
-        height: u32,
-        /// Camera width.
-        expected_width: u32,
-        /// Camera height.
-        expected_height: u32,
-    },
+    #[error(transparent)]
+    WrongSize(WrongSize),
     /// Values exceed the sensor's range.
     #[error("frame has values up to {max_value}, above the sensor's {bit_depth}-bit range (0 to {max_allowed})")]
     WrongBitDepth {
@@ -541,4 +558,25 @@ pub enum IntensityOutcome {
     Fitted(IntensityFit),
     /// Not made or not believed: the measurement is the edge fit's.
     Failed(IntensityFailure),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The wrong-size refusal in `measure --json`, as written out by hand: its fields beside the kind.
+    #[test]
+    fn a_wrong_size_serialises_with_its_fields_beside_its_kind() {
+        let r =
+            InvalidReason::WrongSize(WrongSize::check((640, 480), (2048, 1536)).expect("differs"));
+        assert_eq!(
+            serde_json::to_string(&r).expect("json"),
+            r#"{"kind":"wrong_size","width":640,"height":480,"expected_width":2048,"expected_height":1536}"#
+        );
+        assert_eq!(
+            r.to_string(),
+            "frame is 640 x 480 px; the camera is 2048 x 1536"
+        );
+        assert_eq!(WrongSize::check((2048, 1536), (2048, 1536)), None);
+    }
 }

@@ -73,7 +73,7 @@ pub mod mosaic;
 
 pub use estimate::{
     IntensityFailure, IntensityFit, IntensityOutcome, InvalidReason, MeasureReport, MeasureResult,
-    Prior, Quality, Rejection, StationReport, TwistMeasurement,
+    Prior, Quality, Rejection, StationReport, TwistMeasurement, WrongSize,
 };
 pub use model::{MeasureConfig, Measurer};
 pub use types::{IntensityModel, SigmaMethod, TwistEstimator};

@@ -46,7 +46,7 @@ use nalgebra::Point2;
 use super::edges::{reject_outliers, EdgeLine, EdgePoints};
 use super::estimate::{
     InvalidReason, MeasureReport, MeasureResult, Prior, Quality, Rejection, StationReport,
-    TwistMeasurement,
+    TwistMeasurement, WrongSize,
 };
 use super::fit::RobustFit;
 use super::lm::LmResult;
@@ -89,18 +89,10 @@ impl Measurer {
 
     /// Measure a frame. `prior` is the last valid estimate (None: the defaults).
     pub fn measure(&self, frame: &Frame, prior: Option<Prior>) -> MeasureResult {
-        let (w, h) = frame.dimensions();
-        let (cw, ch) = (self.camera.model.width_px, self.camera.model.height_px);
-        if (w, h) != (cw, ch) {
-            return reject(
-                InvalidReason::WrongSize {
-                    width: w,
-                    height: h,
-                    expected_width: cw,
-                    expected_height: ch,
-                },
-                Quality::default(),
-            );
+        let model = &self.camera.model;
+        if let Some(wrong) = WrongSize::check(frame.dimensions(), (model.width_px, model.height_px))
+        {
+            return reject(InvalidReason::WrongSize(wrong), Quality::default());
         }
         // Bit depth: every 61st pixel of the frame (a 10-bit frame scaled to 16 bits fails at once).
         let data = frame.as_raw();
