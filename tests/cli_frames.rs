@@ -9,21 +9,7 @@ use cli::{assert_exit, assert_success, heliotwist, run_with, scenario_file};
 fn render_writes_frame_and_truth() {
     let dir = tempfile::tempdir().expect("dir");
     let png = dir.path().join("f.png");
-    let out = heliotwist()
-        .args([
-            "render",
-            "--twist-deg",
-            "15",
-            "--profile",
-            "cyclic",
-            "--seed",
-            "3",
-            "--out",
-        ])
-        .arg(&png)
-        .output()
-        .expect("runs");
-    assert_success(&out);
+    render_cyclic(15.0, 3, &png);
     let img = image::open(&png).expect("png").into_luma16();
     assert_eq!(img.dimensions(), (2048, 1536));
     assert!(img.as_raw().iter().all(|&v| v <= 1023), "10-bit values");
@@ -124,21 +110,7 @@ fn dataset_writes_manifest_and_refuses_to_overwrite() {
 fn measure_json_keys_error_and_rrd() {
     let dir = tempfile::tempdir().expect("dir");
     let png = dir.path().join("f.png");
-    let out = heliotwist()
-        .args([
-            "render",
-            "--twist-deg",
-            "-12",
-            "--profile",
-            "cyclic",
-            "--seed",
-            "5",
-            "--out",
-        ])
-        .arg(&png)
-        .output()
-        .expect("runs");
-    assert!(out.status.success());
+    render_cyclic(-12.0, 5, &png);
     let rrd = dir.path().join("m.rrd");
     let out = heliotwist()
         .arg("measure")
@@ -309,4 +281,18 @@ fn calibrate_stars_writes_a_fragment_that_measure_uses() {
         ],
     );
     assert_eq!(code, 2, "{err}");
+}
+
+/// `heliotwist render` of a cyclic profile of `twist_deg` with `seed` to `png` (and its truth
+/// beside it), checked to succeed.
+fn render_cyclic(twist_deg: f64, seed: u64, png: &std::path::Path) {
+    let (twist, seed) = (twist_deg.to_string(), seed.to_string());
+    assert_success(
+        &heliotwist()
+            .args(["render", "--twist-deg", &twist, "--profile", "cyclic"])
+            .args(["--seed", &seed, "--out"])
+            .arg(png)
+            .output()
+            .expect("runs"),
+    );
 }
