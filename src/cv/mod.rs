@@ -9,6 +9,7 @@
 pub mod calib;
 
 use nalgebra::{Isometry3, Matrix3, Point2, Point3, Vector2};
+use opencv::boxed_ref::BoxedRef;
 use opencv::core::{Mat, Point2d, Point2f, Point3d, Vec4f, Vector};
 use opencv::prelude::*;
 
@@ -182,6 +183,38 @@ fn check_window(
     Ok(())
 }
 
+/// `window` of the frame, checked as [`check_window`] does, given to `f` as a view OpenCV reads
+/// without a copy of the frame.
+fn with_window<R>(
+    frame: &[u16],
+    frame_width: usize,
+    frame_height: usize,
+    window: PixelWindow,
+    min_size: usize,
+    operation: &'static str,
+    f: impl FnOnce(&BoxedRef<'_, Mat>) -> Result<R, CvError>,
+) -> Result<R, CvError> {
+    check_window(
+        frame,
+        frame_width,
+        frame_height,
+        window,
+        min_size,
+        operation,
+    )?;
+    let err = |e| CvError::from_cv(operation, e);
+    let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
+        .map_err(err)?;
+    let PixelWindow {
+        x0,
+        y0,
+        width,
+        height,
+    } = window;
+    let rect = opencv::core::Rect::new(x0 as i32, y0 as i32, width as i32, height as i32);
+    f(&Mat::roi(&full, rect).map_err(err)?)
+}
+
 /// OpenCV's demosaicing of a row-major 16-bit RGGB mosaic (red at even rows and columns) to grey:
 /// `cvtColor` with `COLOR_BayerRGGB2GRAY` (each channel interpolated bilinearly, then
 /// 0.299 R + 0.587 G + 0.114 B), on a view of the caller's buffer. Returns the grey samples.
@@ -217,26 +250,34 @@ pub fn sobel_magnitude(
     window: PixelWindow,
     smooth_sigma_px: f64,
 ) -> Result<GradientWindow, CvError> {
+    let magnitude = with_window(
+        frame,
+        frame_width,
+        frame_height,
+        window,
+        3,
+        "Sobel",
+        |roi| sobel_of(roi, smooth_sigma_px),
+    )?;
+    Ok(GradientWindow {
+        x0: window.x0,
+        y0: window.y0,
+        width: window.width,
+        height: window.height,
+        magnitude,
+        scale: 1.0,
+    })
+}
+
+/// The Sobel gradient magnitude of a window (DN per frame pixel), smoothed by a Gaussian of
+/// `smooth_sigma_px` (0: none).
+fn sobel_of(roi: &BoxedRef<'_, Mat>, smooth_sigma_px: f64) -> Result<Vec<f32>, CvError> {
     let err = |e| CvError::from_cv("Sobel", e);
-    let PixelWindow {
-        x0,
-        y0,
-        width: w,
-        height: h,
-    } = window;
-    check_window(frame, frame_width, frame_height, window, 3, "Sobel")?;
-    let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
-        .map_err(err)?;
-    let roi = Mat::roi(
-        &full,
-        opencv::core::Rect::new(x0 as i32, y0 as i32, w as i32, h as i32),
-    )
-    .map_err(err)?;
     let mut gx = Mat::default();
     let mut gy = Mat::default();
     let border = opencv::core::BORDER_REPLICATE;
     opencv::imgproc::sobel(
-        &roi,
+        roi,
         &mut gx,
         opencv::core::CV_32F,
         1,
@@ -248,7 +289,7 @@ pub fn sobel_magnitude(
     )
     .map_err(err)?;
     opencv::imgproc::sobel(
-        &roi,
+        roi,
         &mut gy,
         opencv::core::CV_32F,
         0,
@@ -275,20 +316,12 @@ pub fn sobel_magnitude(
         mag = smooth;
     }
     // Sobel's 3x3 kernel weighs the central difference by 8 (1-2-1 smoothing x 2 px baseline).
-    let magnitude = mag
+    Ok(mag
         .data_typed::<f32>()
         .map_err(err)?
         .iter()
         .map(|m| m / 8.0)
-        .collect();
-    Ok(GradientWindow {
-        x0,
-        y0,
-        width: w,
-        height: h,
-        magnitude,
-        scale: 1.0,
-    })
+        .collect())
 }
 
 /// The Sobel gradient magnitude of the window after `levels` pyramid halvings (OpenCV's pyrDown: a
@@ -303,29 +336,15 @@ pub fn sobel_magnitude_decimated(
     levels: u32,
 ) -> Result<GradientWindow, CvError> {
     let err = |e| CvError::from_cv("pyrDown", e);
-    let PixelWindow {
-        x0,
-        y0,
-        width: w,
-        height: h,
-    } = window;
-    check_window(
+    let mut level = with_window(
         frame,
         frame_width,
         frame_height,
         window,
         3 << levels,
         "pyrDown",
+        |roi| roi.try_clone().map_err(err),
     )?;
-    let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
-        .map_err(err)?;
-    let mut level = Mat::roi(
-        &full,
-        opencv::core::Rect::new(x0 as i32, y0 as i32, w as i32, h as i32),
-    )
-    .map_err(err)?
-    .try_clone()
-    .map_err(err)?;
     for _ in 0..levels {
         let mut down = Mat::default();
         opencv::imgproc::pyr_down(
@@ -353,8 +372,8 @@ pub fn sobel_magnitude_decimated(
     )?;
     let scale = f64::from(1u32 << levels);
     Ok(GradientWindow {
-        x0,
-        y0,
+        x0: window.x0,
+        y0: window.y0,
         width: cw,
         height: ch,
         magnitude: coarse.magnitude.iter().map(|m| m / scale as f32).collect(),
