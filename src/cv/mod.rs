@@ -273,33 +273,25 @@ pub fn sobel_magnitude(
 /// `smooth_sigma_px` (0: none).
 fn sobel_of(roi: &BoxedRef<'_, Mat>, smooth_sigma_px: f64) -> Result<Vec<f32>, CvError> {
     let err = |e| CvError::from_cv("Sobel", e);
-    let mut gx = Mat::default();
-    let mut gy = Mat::default();
     let border = opencv::core::BORDER_REPLICATE;
-    opencv::imgproc::sobel(
-        roi,
-        &mut gx,
-        opencv::core::CV_32F,
-        1,
-        0,
-        3,
-        1.0,
-        0.0,
-        border,
-    )
-    .map_err(err)?;
-    opencv::imgproc::sobel(
-        roi,
-        &mut gy,
-        opencv::core::CV_32F,
-        0,
-        1,
-        3,
-        1.0,
-        0.0,
-        border,
-    )
-    .map_err(err)?;
+    // d/du, then d/dv.
+    let derivative = |dx: i32, dy: i32| -> Result<Mat, CvError> {
+        let mut g = Mat::default();
+        opencv::imgproc::sobel(
+            roi,
+            &mut g,
+            opencv::core::CV_32F,
+            dx,
+            dy,
+            3,
+            1.0,
+            0.0,
+            border,
+        )
+        .map_err(err)?;
+        Ok(g)
+    };
+    let (gx, gy) = (derivative(1, 0)?, derivative(0, 1)?);
     let mut mag = Mat::default();
     opencv::core::magnitude(&gx, &gy, &mut mag).map_err(err)?;
     if smooth_sigma_px > 0.0 {
