@@ -151,16 +151,18 @@ pub struct PixelWindow {
     pub height: usize,
 }
 
-/// That `window` lies in a `frame_width` x `frame_height` frame held by `frame` and is at least
+/// `window` of the frame, given to `f` as a view OpenCV reads without a copy of the frame, once it
+/// is checked to lie in a `frame_width` x `frame_height` frame held by `frame` and to be at least
 /// `min_size` pixels each way.
-fn check_window(
+fn with_window<R>(
     frame: &[u16],
     frame_width: usize,
     frame_height: usize,
     window: PixelWindow,
     min_size: usize,
     operation: &'static str,
-) -> Result<(), CvError> {
+    f: impl FnOnce(&BoxedRef<'_, Mat>) -> Result<R, CvError>,
+) -> Result<R, CvError> {
     let PixelWindow {
         x0,
         y0,
@@ -180,38 +182,10 @@ fn check_window(
             ),
         });
     }
-    Ok(())
-}
-
-/// `window` of the frame, checked as [`check_window`] does, given to `f` as a view OpenCV reads
-/// without a copy of the frame.
-fn with_window<R>(
-    frame: &[u16],
-    frame_width: usize,
-    frame_height: usize,
-    window: PixelWindow,
-    min_size: usize,
-    operation: &'static str,
-    f: impl FnOnce(&BoxedRef<'_, Mat>) -> Result<R, CvError>,
-) -> Result<R, CvError> {
-    check_window(
-        frame,
-        frame_width,
-        frame_height,
-        window,
-        min_size,
-        operation,
-    )?;
     let err = |e| CvError::from_cv(operation, e);
     let full = Mat::new_rows_cols_with_data(frame_height as i32, frame_width as i32, frame)
         .map_err(err)?;
-    let PixelWindow {
-        x0,
-        y0,
-        width,
-        height,
-    } = window;
-    let rect = opencv::core::Rect::new(x0 as i32, y0 as i32, width as i32, height as i32);
+    let rect = opencv::core::Rect::new(x0 as i32, y0 as i32, w as i32, h as i32);
     f(&Mat::roi(&full, rect).map_err(err)?)
 }
 
