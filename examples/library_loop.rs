@@ -81,6 +81,8 @@ fn main() {
         station_index: 5,
         extra_station_indices: Vec::new(),
         compensation: FrictionCompensation::None,
+        // The linear ladder, exact root readings, a Mylar film for the slack check.
+        effects: Default::default(),
     };
     let reference = Reference::per_rev(
         ManeuverKind::HalfP,

@@ -28,6 +28,12 @@ fn recommended_design_reaches_two_percent_with_stiction() {
     for m in [0.0, 0.2] {
         let mut s = base.clone();
         s.blade.tip_mass_kg = m;
+        if m == 0.0 {
+            // Without a tip mass the tip element's tension is tiny: a 10 deg tip twist slackens
+            // it (0.45 deg/m against its 0.257 deg/m limit; tests/truth_plant.rs), so the free
+            // decay starts from 5 deg, which it carries.
+            s.simulation.free_decay_tip_amplitude_deg = 5.0;
+        }
         cases.push(("tip mass", s));
     }
     for (name, s) in cases {

@@ -58,6 +58,7 @@
 //! assert!((modes[0].freq_per_rev - 2f64.sqrt()).abs() < 0.005);
 //! ```
 
+pub mod membrane;
 pub mod report;
 pub mod tridiag;
 
@@ -138,6 +139,9 @@ pub struct LadderModel {
     pub cent_stiffness_nm_per_rad: Vec<f64>,
     /// Damping coefficient d / dx coupling neighbouring rungs (N m s/rad).
     pub element_damping_nms_per_rad: f64,
+    /// A dense damping matrix added to the tridiagonal one (N m s/rad): a truth plant's structural
+    /// damping ([`LadderModel::structural_damping`]); None for the viscous law alone.
+    pub extra_damping: Option<DMatrix<f64>>,
 }
 
 /// One twist mode.
@@ -246,6 +250,7 @@ impl LadderModel {
             gyro_stiffness_nm_per_rad,
             cent_stiffness_nm_per_rad,
             element_damping_nms_per_rad: params.damping_n_m2_s_per_rad / dx,
+            extra_damping: None,
         }
     }
 
@@ -331,6 +336,13 @@ impl LadderModel {
                 a[(n + i + 1, i)] = -k.off[i] / j[i + 1];
                 a[(n + i, n + i + 1)] = -c.off[i] / j[i];
                 a[(n + i + 1, n + i)] = -c.off[i] / j[i + 1];
+            }
+        }
+        if let Some(extra) = &self.extra_damping {
+            for i in 0..n {
+                for k in 0..n {
+                    a[(n + i, n + k)] -= extra[(i, k)] / j[i];
+                }
             }
         }
         a

@@ -5,7 +5,7 @@ use serde::Serialize;
 use crate::sensing::faults::FaultStats;
 use crate::sim::damping::EnvelopeFit;
 use crate::sim::identify::IdentifiedMode;
-use crate::sim::{RunSummary, SensorStats};
+use crate::sim::{MembraneCheck, RunSummary, SensorStats};
 
 /// Everything `simulate --json` prints.
 #[derive(Debug, Clone, Serialize)]
@@ -81,9 +81,40 @@ pub struct SimulationReport {
     /// What the camera pipeline's faults (`[faults]`, `sensing.bias_deg`) did to the maneuver's
     /// frames.
     pub faults: FaultStats,
+    /// The membrane's slack check over the maneuver run (the largest twist rate between
+    /// neighbouring rungs against its element's slack limit, where and when).
+    pub membrane: MembraneCheck,
+    /// The same over the free decay.
+    pub membrane_free_decay: MembraneCheck,
+    /// Where and when the membrane first went slack (either run); null when it never did. A
+    /// slack run is not a clean result: its damping figures are null, as an unstable run's.
+    pub membrane_slack: Option<MembraneCheck>,
+    /// The truth plant the runs were made on, where `[plant]` makes it differ from `[blade]`;
+    /// null with no `[plant]`.
+    pub truth_plant: Option<TruthPlantReport>,
     /// Image sensing figures (maneuver and free decay together), with the image sensor only.
     #[serde(flatten)]
     pub image: Option<ImageSummary>,
+}
+
+/// The truth plant of a run, as `[plant]` made it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TruthPlantReport {
+    /// Its elements.
+    pub elements: usize,
+    /// Its sensing rung (1-based) and that rung's span (m): the design's station moved to the
+    /// truth's nearest rung.
+    pub station_rung: usize,
+    /// The span of that rung (m).
+    pub station_m: f64,
+    /// The further stations' rungs on the truth (a frame law's).
+    pub extra_station_rungs: Vec<usize>,
+    /// The propeller moment: linear or nonlinear.
+    pub propeller_moment: String,
+    /// The damping: viscous or structural.
+    pub damping: String,
+    /// One encoder count at the root (rad); null for the exact root.
+    pub encoder_root_quantum_rad: Option<f64>,
 }
 
 /// Image-in-the-loop figures: frames, invalid frames, measurement error and per-stage time.

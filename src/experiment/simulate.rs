@@ -1,7 +1,7 @@
 //! `heliotwist simulate`: a maneuver run and a free-decay run with the chosen sensor, summarised
 //! with the figures of thesis Section 3.2-3.3.
 
-pub use super::report::{ImageSummary, SimulationReport};
+pub use super::report::{ImageSummary, SimulationReport, TruthPlantReport};
 use super::settling::{
     decay_grows, free_decay_settling_s, held_pitch_settling_s, pick_blade_modes,
     static_tip_per_root_pitch, REPORTED_MODES,
@@ -17,9 +17,10 @@ use crate::sensing::{Sensor, SensorKind};
 use crate::sim::damping::{envelope_fit, EnvelopeFit};
 use crate::sim::identify::{era_modes, EraOptions, IdentifiedMode};
 use crate::sim::{
-    loop_is_linear, run, summarise, ClosedLoop, Record, RunOutput, SimError, SimulationRecords,
+    loop_is_linear, run, summarise, ClosedLoop, MembraneCheck, Record, RunOutput, SimError,
+    SimulationRecords,
 };
-use crate::validate::{check_range, InvalidValue};
+use crate::validate::{check_range, InvalidValue, Named};
 
 /// Which sensor closes the outer loop, with the image sensor's seed and frame loss.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -227,23 +228,28 @@ pub fn simulate_with_sensors(
         .count();
     let mut warnings = divergence_warnings(&maneuver_run, &decay_run, unstable_eigen_modes);
     let free_decay = decay_run.record;
-    let spin = scenario.blade_params().spin_rate_rad_s;
+    // Per revolution of the true spin (the truth plant's; [blade]'s without a [plant]).
+    let spin = system.ladder.params.spin_rate_rad_s;
     let decay = free_decay_figures(&free_decay, start, &system.ladder, spin, &mut warnings);
     let stable = warnings.is_empty();
-    let eig = (linear && stable)
+    let membrane_slack = slack_warning(maneuver_run.membrane, decay_run.membrane, &mut warnings);
+    // A slack membrane is outside the ladder's model: no damping figure holds for it.
+    let clean = stable && membrane_slack.is_none();
+    let eig = (linear && clean)
         .then(|| system.first_mode_damping_eig())
         .flatten();
     let period = 2.0 * std::f64::consts::PI / spin;
     let held = scenario.maneuver.kind == ManeuverKind::Collective;
     let static_tip = reference.amplitude_rad * static_tip_per_root_pitch(&system.ladder);
-    let settling_time_revs = (stable && held)
+    let settling_time_revs = (clean && held)
         .then(|| held_pitch_settling_s(&maneuver_run.record, period, static_tip))
         .flatten()
         .map(|t| t / period);
-    let free_decay_settling_time_revs = stable
+    let free_decay_settling_time_revs = clean
         .then(|| free_decay_settling_s(&free_decay))
         .flatten()
         .map(|t| t / period);
+    let (membrane, membrane_free_decay) = (maneuver_run.membrane, decay_run.membrane);
     let (maneuver, stats) = (maneuver_run.record, maneuver_run.stats);
     Ok(SimulationRun {
         report: SimulationReport {
@@ -261,21 +267,25 @@ pub fn simulate_with_sensors(
                 FreeDecayStart::FirstMode => "first-mode".into(),
                 FreeDecayStart::TipTwist => "tip-twist".into(),
             },
-            first_mode_damping_ratio: decay.first.filter(|_| stable),
-            second_mode_damping_ratio: decay.second.filter(|_| stable),
-            third_mode_damping_ratio: decay.third.filter(|_| stable),
-            mode_damping_ratios: decay.modes.iter().map(|z| z.filter(|_| stable)).collect(),
+            first_mode_damping_ratio: decay.first.filter(|_| clean),
+            second_mode_damping_ratio: decay.second.filter(|_| clean),
+            third_mode_damping_ratio: decay.third.filter(|_| clean),
+            mode_damping_ratios: decay.modes.iter().map(|z| z.filter(|_| clean)).collect(),
             settling_time_revs,
             free_decay_settling_time_revs,
             root_offset_per_bias: system.root_offset_per_bias(),
             first_mode_damping_ratio_eig: eig,
-            first_mode_freq_per_rev: decay.first_freq_per_rev.filter(|_| stable),
-            identified_modes: decay.identified.into_iter().filter(|_| stable).collect(),
+            first_mode_freq_per_rev: decay.first_freq_per_rev.filter(|_| clean),
+            identified_modes: decay.identified.into_iter().filter(|_| clean).collect(),
             first_mode_eig_freq_per_rev: system.first_mode().map(|z| z.im / spin),
             unstable_eigen_modes,
-            free_decay: decay.fit.filter(|_| stable),
+            free_decay: decay.fit.filter(|_| clean),
             sensor_stats: stats,
             faults: FaultStats::default(),
+            membrane,
+            membrane_free_decay,
+            membrane_slack,
+            truth_plant: truth_plant_report(scenario, system),
             image: None,
         },
         records: SimulationRecords {
@@ -353,6 +363,44 @@ fn divergence_warnings(
         ));
     }
     warnings
+}
+
+/// The first slack of either run, with its warning added to `warnings`.
+fn slack_warning(
+    maneuver: MembraneCheck,
+    decay: MembraneCheck,
+    warnings: &mut Vec<String>,
+) -> Option<MembraneCheck> {
+    let (name, m) = [("maneuver", maneuver), ("free decay", decay)]
+        .into_iter()
+        .find(|(_, m)| m.slack())?;
+    warnings.push(format!(
+        "membrane_slack: the {name}'s membrane went slack at t = {:.1} s; worst at element {} \
+         ({:.1} m) at t = {:.1} s, twist rate {:.3} deg/m against its limit {:.3} deg/m",
+        m.first_slack_s.unwrap_or(m.t_s),
+        m.element,
+        m.span_m,
+        m.t_s,
+        m.twist_rate_deg_per_m,
+        m.limit_deg_per_m
+    ));
+    Some(m)
+}
+
+/// The truth plant `[plant]` made, or None when it has no key set.
+fn truth_plant_report(scenario: &Scenario, system: &ClosedLoop) -> Option<TruthPlantReport> {
+    if scenario.plant.is_empty() {
+        return None;
+    }
+    Some(TruthPlantReport {
+        elements: system.ladder.params.elements,
+        station_rung: system.station_index + 1,
+        station_m: system.ladder.rung_span_m[system.station_index],
+        extra_station_rungs: system.extra_station_indices.iter().map(|i| i + 1).collect(),
+        propeller_moment: scenario.plant.propeller_moment.word().into(),
+        damping: scenario.plant.damping.word().into(),
+        encoder_root_quantum_rad: system.effects.encoder.map(|e| e.root_quantum_rad),
+    })
 }
 
 /// The free decay's damping figures, before the stability verdict hides them: the envelope fit,

@@ -353,12 +353,28 @@ impl Scenario {
         self.inner_loop(ki).inner_loop_plant(ki)
     }
 
-    /// This scenario's loop with an inner loop of gain `ki` alone.
+    /// The design model's loop (`[blade]`, never `[plant]`) with an inner loop of gain `ki` alone.
     fn inner_loop(&self, ki: f64) -> ClosedLoop {
-        self.closed_loop_with_law(RootLaw::Position {
+        self.design_loop_with_law(RootLaw::Position {
             inner_gain_a_per_rad: ki,
             outer: OuterLaw::off(),
         })
+    }
+
+    /// The loop the designs believe in: `[blade]`'s ladder and stations, linear, exact root.
+    fn design_loop_with_law(&self, law: RootLaw) -> ClosedLoop {
+        ClosedLoop {
+            ladder: self.ladder(),
+            actuator: self.actuator(),
+            law,
+            station_index: self.sensing.station_rung - 1,
+            extra_station_indices: self.extra_station_indices(),
+            compensation: self.friction_compensation(),
+            effects: crate::sim::PlantEffects {
+                modulus_pa: self.blade.modulus_gpa * 1e9,
+                ..Default::default()
+            },
+        }
     }
 
     /// c / L: the root's twist-wave speed over the sensing station's span (1/s), the gain of a
@@ -380,23 +396,25 @@ impl Scenario {
         self.controller.designs.smith_thesis.lag_compensator()
     }
 
-    /// Blade, actuator and both loops: the closed loop the simulation integrates.
+    /// The truth plant, the actuator and both loops: the closed loop the simulation integrates,
+    /// the law designed on `[blade]`, the plant `[plant]`'s.
     pub fn closed_loop(&self) -> ClosedLoop {
         self.closed_loop_with_law(self.root_law())
     }
 
-    /// This scenario's blade, actuator, station and friction compensation under another root
-    /// law (a robustness study runs the nominal design's law on a changed plant; a design is
-    /// made on the inner loop alone). The compensation is the scenario's, or none for a law
-    /// without a motor loop.
+    /// The truth plant (`[plant]` over `[blade]`), actuator, stations and friction compensation
+    /// under another root law (a robustness study runs the nominal design's law on a changed
+    /// plant). The compensation is the scenario's, or none for a law without a motor loop.
     pub fn closed_loop_with_law(&self, law: RootLaw) -> ClosedLoop {
+        let truth = self.truth_scenario();
         ClosedLoop {
-            ladder: self.ladder(),
+            ladder: self.truth_ladder(),
             actuator: self.actuator(),
             law,
-            station_index: self.sensing.station_rung - 1,
-            extra_station_indices: self.extra_station_indices(),
+            station_index: truth.sensing.station_rung - 1,
+            extra_station_indices: truth.extra_station_indices(),
             compensation: self.friction_compensation(),
+            effects: self.plant_effects(),
         }
     }
 

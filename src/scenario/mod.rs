@@ -25,6 +25,7 @@
 
 mod builders;
 pub mod keys;
+mod plant;
 mod sections;
 mod validation;
 
@@ -34,6 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
 use crate::validate::InvalidValue;
+pub use plant::{DampingForm, PlantSection, DEFAULT_LOSS_FACTOR, MAX_STRUCTURAL_ELEMENTS};
 pub use sections::*;
 
 /// The documented default scenario file, compiled in.
@@ -66,6 +68,8 @@ pub struct Scenario {
     pub faults: FaultsSection,
     /// Simulation settings.
     pub simulation: SimulationSection,
+    /// The truth plant, where it differs from `[blade]` (the designs' model).
+    pub plant: PlantSection,
     /// Directory that relative paths in the scenario are resolved against (the scenario file's
     /// directory; the working directory for the built-in default). Not part of the file.
     #[serde(skip)]
@@ -85,6 +89,7 @@ impl Default for Scenario {
             render: RenderSection::default(),
             faults: FaultsSection::default(),
             simulation: SimulationSection::default(),
+            plant: PlantSection::default(),
             base_dir: PathBuf::from("."),
         }
     }

@@ -30,6 +30,9 @@ pub struct BladeSection {
     pub density_kg_m3: f64,
     /// Material damping d (N m^2 s/rad), zero allowed.
     pub damping_n_m2_s_per_rad: f64,
+    /// The film's Young's modulus (GPa): not in the ladder's dynamics (its twist stiffness is the
+    /// tension's), only in the membrane's slack check.
+    pub modulus_gpa: f64,
 }
 
 /// `[actuator]`: the MAXON EC32 and its 531:1 gear head (Table 3.1). The unit choices for the two
@@ -371,6 +374,7 @@ impl Default for BladeSection {
             thickness_m: b.thickness_m,
             density_kg_m3: b.density_kg_m3,
             damping_n_m2_s_per_rad: b.damping_n_m2_s_per_rad,
+            modulus_gpa: crate::sim::effects::MYLAR_MODULUS_GPA,
         }
     }
 }

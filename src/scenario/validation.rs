@@ -25,6 +25,7 @@ impl Scenario {
         self.geometry.validate()?;
         self.render.validate(self.blade.chord_m)?;
         self.simulation.validate()?;
+        self.plant.validate()?;
         // The chosen design exists on this plant (an LQG's Riccati equations have a solution).
         let c = &self.controller;
         c.designs.check_on(c.kind, self)
@@ -118,6 +119,7 @@ impl BladeSection {
         check_positive("blade.thickness_m", b.thickness_m)?;
         check_positive("blade.density_kg_m3", b.density_kg_m3)?;
         check_non_negative("blade.damping_n_m2_s_per_rad", b.damping_n_m2_s_per_rad)?;
+        check_positive("blade.modulus_gpa", b.modulus_gpa)?;
 
         Ok(())
     }

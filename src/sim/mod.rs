@@ -28,6 +28,7 @@
 
 pub mod compensator;
 pub mod damping;
+pub mod effects;
 pub mod identify;
 pub mod record;
 pub mod stepper;
@@ -42,8 +43,9 @@ use crate::control::discrete::SampledLoop;
 use crate::control::law::{OuterLaw, RootLaw, V_REF, V_REF_RATE, V_ROOT, V_ROOT_RATE, V_Y};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::FrictionCompensation;
+pub use effects::{Encoder, MembraneCheck, PlantEffects, PropellerMoment};
 pub use record::{Record, SimulationRecords};
-pub use stepper::{loop_is_linear, run, run_ideal, RunOptions, RunOutput};
+pub use stepper::{run, run_ideal, RunOptions, RunOutput};
 pub use summary::{summarise, RunSummary};
 
 /// Why a simulation cannot run.
@@ -68,7 +70,10 @@ const IN_Y: usize = 1;
 const IN_TAU: usize = 2;
 const IN_CUR: usize = 3;
 const IN_REF_RATE: usize = 4;
-/// Inputs of the linear model.
+/// With an encoder: the error of the root angle it reads, and of its rate (into the law's states).
+const IN_ROOT_ERR: usize = 5;
+const IN_RATE_ERR: usize = 6;
+/// Inputs of the linear model (with an encoder, two more: [`IN_ROOT_ERR`], [`IN_RATE_ERR`]).
 const INPUTS: usize = 5;
 
 /// The blade, the actuator and the two loops, with their linear model.
@@ -86,6 +91,8 @@ pub struct ClosedLoop {
     pub extra_station_indices: Vec<usize>,
     /// Friction compensation in the inner loop.
     pub compensation: FrictionCompensation,
+    /// What the truth plant adds to the linear loop (none: [`PlantEffects::default`]).
+    pub effects: PlantEffects,
 }
 
 /// Counters of a run.
@@ -144,6 +151,15 @@ impl ClosedLoop {
         2 * self.rungs() + self.law.linear().states()
     }
 
+    /// Inputs of the linear model: five, and two more with an encoder.
+    fn inputs(&self) -> usize {
+        if self.effects.encoder.is_some() {
+            INPUTS + 2
+        } else {
+            INPUTS
+        }
+    }
+
     fn linear_model_with(&self, root_viscous: bool) -> (DMatrix<f64>, DMatrix<f64>) {
         let n = self.rungs();
         let (ap, bp) = self.plant_with(root_viscous);
@@ -152,7 +168,7 @@ impl ClosedLoop {
         let m = 2 * n + nc;
         let mut a = DMatrix::zeros(m, m);
         a.view_mut((0, 0), (2 * n, 2 * n)).copy_from(&ap);
-        let mut b = DMatrix::zeros(m, INPUTS);
+        let mut b = DMatrix::zeros(m, self.inputs());
         // The command I = c xc + d v enters through the plant's current input.
         for r in 0..2 * n {
             a[(r, 0)] += bp[r] * law.d[V_ROOT];
@@ -175,6 +191,10 @@ impl ClosedLoop {
             b[(2 * n + i, IN_REF)] = law.b[(i, V_REF)];
             b[(2 * n + i, IN_REF_RATE)] = law.b[(i, V_REF_RATE)];
             b[(2 * n + i, IN_Y)] = law.b[(i, V_Y)];
+            if self.effects.encoder.is_some() {
+                b[(2 * n + i, IN_ROOT_ERR)] = law.b[(i, V_ROOT)];
+                b[(2 * n + i, IN_RATE_ERR)] = law.b[(i, V_ROOT_RATE)];
+            }
         }
         b[(n, IN_TAU)] = 1.0 / self.root_inertia_kg_m2();
         (a, b)
@@ -305,7 +325,11 @@ impl ClosedLoop {
             // (the continuous part has no states of its own).
             let mut inner = self.clone();
             inner.law = self.law.without_outer_loop();
-            return inner.first_mode_state(tip_amplitude_rad);
+            // The law's own states (a command roll-off's) start at rest.
+            let x = inner.first_mode_state(tip_amplitude_rad)?;
+            let mut full = DVector::zeros(self.states());
+            full.rows_mut(0, x.len()).copy_from(&x);
+            return Ok(full);
         }
         let lambda = self.first_mode().ok_or(SimError::NoOscillatoryMode)?;
         let a = self.ideal_closed_loop().map(|v| Complex::new(v, 0.0));
@@ -368,4 +392,21 @@ pub struct LoopModel {
     /// Input matrix B (columns: reference, held measurement, nonlinear friction torque, extra
     /// current, reference rate).
     pub b: DMatrix<f64>,
+}
+
+/// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it): an
+/// ideal sensor sampled at every step, without delay, and friction that never sticks.
+pub fn loop_is_linear(
+    system: &ClosedLoop,
+    sensor: &dyn crate::sensing::Sensor,
+    opts: &RunOptions,
+) -> bool {
+    sensor.kind() == crate::sensing::SensorKind::Ideal
+        && sensor.sample_rate_hz().is_none_or(|r| r <= 0.0)
+        && opts.delay_s == 0.0
+        && matches!(
+            system.actuator.friction,
+            crate::actuator::FrictionModel::SaturatedViscous { .. }
+        )
+        && system.compensation == FrictionCompensation::None
 }

@@ -9,12 +9,16 @@ use std::collections::VecDeque;
 use nalgebra::{DMatrix, DVector};
 
 use super::compensator::Compensator;
-use super::{ClosedLoop, Record, SensorStats, INPUTS, IN_CUR, IN_REF, IN_REF_RATE, IN_TAU, IN_Y};
+use super::effects::{EncoderState, MembraneCheck, PropellerKick};
+use super::{
+    ClosedLoop, Record, SensorStats, IN_CUR, IN_RATE_ERR, IN_REF, IN_REF_RATE, IN_ROOT_ERR, IN_TAU,
+    IN_Y,
+};
 use crate::actuator::{Actuator, FrictionModel, FrictionState, RootMotion};
 use crate::control::discrete::{DiscreteFilter, Reading};
 use crate::control::law::{LinearLaw, V_REF};
-use crate::control::{FrictionCompensation, Reference};
-use crate::sensing::{BladeSnapshot, Measurement, Sensor, SensorKind};
+use crate::control::Reference;
+use crate::sensing::{BladeSnapshot, Measurement, Sensor};
 
 /// A twist beyond this (rad) is no blade the linear model describes: the run has diverged.
 const DIVERGED_RAD: f64 = 100.0;
@@ -32,6 +36,8 @@ pub struct RunOutput {
     /// run is a result, not an error: its record up to then is kept, and reports say it
     /// diverged instead of giving a damping figure.
     pub diverged_at_s: Option<f64>,
+    /// The membrane's slack check over the recorded instants.
+    pub membrane: MembraneCheck,
 }
 
 use crate::control::discrete::zoh as discretise;
@@ -146,6 +152,7 @@ pub fn run(
         record,
         stats: stepper.stats,
         diverged_at_s,
+        membrane: stepper.membrane,
     }
 }
 
@@ -197,6 +204,13 @@ struct Stepper<'a> {
     rec: Record,
     /// Recorded instants at which the root was stuck.
     stuck: usize,
+    /// The truth plant's encoder readings, if it has one.
+    encoder: Option<EncoderState>,
+    /// The exact propeller moment's kick, if the truth plant has it.
+    kick: Option<PropellerKick>,
+    /// Each element's slack limit (rad/m) and the check so far.
+    slack_limits: Vec<f64>,
+    membrane: MembraneCheck,
 }
 
 impl<'a> Stepper<'a> {
@@ -239,6 +253,7 @@ impl<'a> Stepper<'a> {
         let x = x0
             .cloned()
             .unwrap_or_else(|| DVector::zeros(system.states()));
+        let effects = &system.effects;
         Self {
             system,
             act,
@@ -258,7 +273,7 @@ impl<'a> Stepper<'a> {
                 c: [c.diag[0], c.off[0]],
             },
             tmp: DVector::zeros(x.len()),
-            w: DVector::zeros(INPUTS),
+            w: DVector::zeros(system.inputs()),
             friction: act.initial_friction(x[n]),
             comp,
             pending: VecDeque::new(),
@@ -277,6 +292,14 @@ impl<'a> Stepper<'a> {
             stats: SensorStats::default(),
             rec: Record::default(),
             stuck: 0,
+            encoder: effects
+                .encoder
+                .map(|e| EncoderState::new(e, x[0], x[n])),
+            kick: PropellerKick::of(system),
+            slack_limits: system
+                .ladder
+                .slack_twist_rate_rad_per_m(effects.modulus_pa),
+            membrane: MembraneCheck::default(),
             x,
         }
     }
@@ -292,12 +315,26 @@ impl<'a> Stepper<'a> {
     /// any other law).
     fn command(&self, x: &DVector<f64>, t: f64, y: f64) -> (f64, f64) {
         let n = self.n;
+        self.command_reading(x, t, y, (x[0], x[n]))
+    }
+
+    /// What the inner loop reads of the root: the encoder's angle and rate, or the exact ones.
+    fn root_reading(&self) -> (f64, f64) {
+        match &self.encoder {
+            Some(e) => (e.angle_rad, e.rate_rad_s),
+            None => (self.x[0], self.x[self.n]),
+        }
+    }
+
+    /// [`Stepper::command`] with the root read as `root` (angle, rate).
+    fn command_reading(&self, x: &DVector<f64>, t: f64, y: f64, root: (f64, f64)) -> (f64, f64) {
+        let n = self.n;
         let v = [
             self.reference.theta_ref(t),
             self.reference.theta_ref_rate(t),
             y,
-            x[0],
-            x[n],
+            root.0,
+            root.1,
         ];
         let i = self.law.command(&x.as_slice()[2 * n..], &v);
         let error = self.inner_gain.map_or(v[V_REF] - x[0], |ki| i / ki);
@@ -361,10 +398,14 @@ impl<'a> Stepper<'a> {
     fn record(&mut self, t: f64) {
         let (x, n, act) = (&self.x, self.n, self.act);
         let v = x[n];
+        let read = self.root_reading();
         let current = act.limit_current(
-            self.command(x, t, self.y_hold).0 + self.comp.current_a(act, t, v),
+            self.command_reading(x, t, self.y_hold, read).0 + self.comp.current_a(act, t, read.1),
             v,
         );
+        let dx = self.system.ladder.element_length_m;
+        self.membrane
+            .observe(&x.as_slice()[..n], dx, &self.slack_limits, t);
         self.stuck += act.is_stuck(v, &self.friction) as usize;
         let friction = act.friction_torque_nm(v, &self.friction);
         let motor = act.root_torque_per_amp() * current;
@@ -391,16 +432,26 @@ impl<'a> Stepper<'a> {
     /// exact linear step, the friction step after, and the compensation's update.
     fn substep(&mut self, ts: f64) {
         let (n, act) = (self.n, self.act);
+        if let Some(kick) = &self.kick {
+            kick.apply(&mut self.x, 0.5 * self.hs);
+        }
         let v = self.x[n];
-        // The compensation's current and the drive's clipping, held over the sub-step.
-        let (linear, error) = self.command(&self.x, ts, self.y_hold);
-        let wanted = linear + self.comp.current_a(act, ts, v);
+        // The compensation's current and the drive's clipping, held over the sub-step; the law
+        // and the compensation read the root as the encoder does, the linear model exactly.
+        let read = self.root_reading();
+        let (linear, _) = self.command(&self.x, ts, self.y_hold);
+        let (commanded, error) = self.command_reading(&self.x, ts, self.y_hold, read);
+        let wanted = commanded + self.comp.current_a(act, ts, read.1);
         let delivered = act.limit_current(wanted, v);
         let load = self.blade_load_nm(&self.x);
         act.begin_friction_step(&mut self.friction, v, delivered, load);
         let mut w = std::mem::replace(&mut self.w, DVector::zeros(0));
         let mut next = std::mem::replace(&mut self.tmp, DVector::zeros(0));
         w[IN_CUR] = delivered - linear;
+        if self.encoder.is_some() {
+            w[IN_ROOT_ERR] = read.0 - self.x[0];
+            w[IN_RATE_ERR] = read.1 - v;
+        }
         if self.partial.is_some() && self.due_inside(ts) {
             self.split_step(&mut w, &mut next, ts, v);
         } else {
@@ -418,7 +469,13 @@ impl<'a> Stepper<'a> {
         };
         let motion = act.end_friction_step(&mut self.friction, before, after, self.hs);
         (self.x[0], self.x[n]) = (motion.angle_rad, motion.rate_rad_s);
-        self.comp.advance(v, error, self.hs, delivered != wanted);
+        if let Some(kick) = &self.kick {
+            kick.apply(&mut self.x, 0.5 * self.hs);
+        }
+        self.comp.advance(read.1, error, self.hs, delivered != wanted);
+        if let Some(e) = self.encoder.as_mut() {
+            e.advance(self.x[0], self.hs);
+        }
     }
 
     /// Whether a measurement falls due strictly inside the sub-step from `ts`.
@@ -527,17 +584,4 @@ fn delivery_offset_s(delay_s: f64, hs: f64) -> Option<f64> {
     let substeps = delay_s / hs;
     let fraction = substeps - substeps.floor();
     (fraction > 1e-6 && fraction < 1.0 - 1e-6).then_some(fraction * hs)
-}
-
-/// Whether the loop is linear for the given sensor and friction (so eigenvalues describe it): an
-/// ideal sensor sampled at every step, without delay, and friction that never sticks.
-pub fn loop_is_linear(system: &ClosedLoop, sensor: &dyn Sensor, opts: &RunOptions) -> bool {
-    sensor.kind() == SensorKind::Ideal
-        && sensor.sample_rate_hz().is_none_or(|r| r <= 0.0)
-        && opts.delay_s == 0.0
-        && matches!(
-            system.actuator.friction,
-            FrictionModel::SaturatedViscous { .. }
-        )
-        && system.compensation == FrictionCompensation::None
 }
