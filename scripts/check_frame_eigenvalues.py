@@ -23,6 +23,32 @@ def export(binary, config, loop):
     return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
 
 
+def with_command_filter(a, b, c, cf):
+    """The plant behind the law's command roll-off, built here from its documented form:
+    order lags w / (s + w) in cascade from u, the plant driven by the last (python-control's
+    series connection would do the same; written out so the state order is the export's)."""
+    order, w = cf["order"], cf["rate_rad_s"]
+    n = a.shape[0]
+    lag = control.ss(-w * np.eye(1), w * np.eye(1), np.eye(1), 0)
+    chain = lag
+    for _ in range(order - 1):
+        chain = control.series(chain, lag)
+    # Check the chain's response against the closed form at one frequency.
+    s = 0.1j * w
+    assert abs(complex(chain(s)) - (w / (s + w)) ** order) < 1e-9
+    aa = np.zeros((n + order, n + order))
+    aa[:n, :n] = a
+    for i in range(order):
+        aa[n + i, n + i] = -w
+        if i > 0:
+            aa[n + i, n + i - 1] = w
+    aa[:n, n + order - 1] = b[:, 0]
+    bb = np.zeros((n + order, 1))
+    bb[n, 0] = w
+    cc = np.hstack([c, np.zeros((c.shape[0], order))])
+    return aa, bb, cc
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="scenarios/damping.toml")
@@ -30,14 +56,16 @@ def main():
     args = ap.parse_args()
     inner = export(args.bin, args.config, "inner")
     law = export(args.bin, args.config, "frame")
-    a, b = np.array(inner["a"]), np.array(inner["b"])
-    n = a.shape[0]
+    a, b = np.array(inner["a"]), np.array(inner["b"]).reshape(-1, 1)
     stations = law["station_indices"]
     # The stations' differential twists theta_i - theta_1, built here from the state's layout.
-    c = np.zeros((len(stations), n))
+    c = np.zeros((len(stations), a.shape[0]))
     for j, i in enumerate(stations):
         c[j, i] += 1.0
         c[j, 0] -= 1.0
+    if law.get("command_filter"):
+        a, b, c = with_command_filter(a, b, c, law["command_filter"])
+    n = a.shape[0]
     t, m, delta = law["period_s"], law["delay_frames"], law["delay_remainder_s"]
     plant = control.ss(a, b, c, 0)
     full = control.c2d(plant, t, "zoh")

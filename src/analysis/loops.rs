@@ -393,6 +393,24 @@ pub struct ExportedDiscreteLaw {
     pub closed_loop: Vec<Vec<f64>>,
     /// Its eigenvalues z, [re, im].
     pub closed_loop_eigenvalues_z: Vec<[f64; 2]>,
+    /// The command roll-off between the held command u and the inner loop,
+    /// `theta_cmd = theta_ref + (w / (s + w))^order u`: its `order` and corner `rate_rad_s`
+    /// (null: none, `theta_cmd = theta_ref + u`). With one, the model's states are the plant's,
+    /// then the filter's `order` states (`f_1' = w (u - f_1)`, `f_i' = w (f_{i-1} - f_i)`, the
+    /// plant driven by the last), then the chain and the bias; `plant_states` counts both, `g`
+    /// is the command's column and `g_ref` the reference's.
+    pub command_filter: Option<ExportedCommandFilter>,
+    /// The model's input column for the reference (null without a roll-off: it is `g`).
+    pub g_ref: Option<Vec<f64>>,
+}
+
+/// A frame law's command roll-off, as exported.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ExportedCommandFilter {
+    /// Lags in cascade.
+    pub order: usize,
+    /// Each lag's corner (rad/s).
+    pub rate_rad_s: f64,
 }
 
 /// A frame law's export (None for a continuous law).
@@ -423,6 +441,11 @@ pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedDiscreteLaw> {
             .iter()
             .map(|z| [z.re, z.im])
             .collect(),
+        command_filter: law.command_filter.map(|c| ExportedCommandFilter {
+            order: c.order,
+            rate_rad_s: c.rate_rad_s,
+        }),
+        g_ref: law.g_ref.as_ref().map(v),
     })
 }
 

@@ -12,7 +12,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::discrete::DiscreteLaw;
+use super::discrete::{CommandFilter, DiscreteLaw};
 
 /// Index of theta_ref in the law's input v.
 pub const V_REF: usize = 0;
@@ -156,15 +156,18 @@ impl RootLaw {
             Self::General(l) => l.clone(),
             Self::Discrete {
                 inner_gain_a_per_rad,
-                ..
-            } => Self::Position {
-                inner_gain_a_per_rad: *inner_gain_a_per_rad,
-                outer: OuterLaw {
-                    d: 1.0,
-                    ..OuterLaw::off()
-                },
-            }
-            .linear(),
+                law,
+            } => match &law.command_filter {
+                Some(cf) => command_filter_law(cf, *inner_gain_a_per_rad),
+                None => Self::Position {
+                    inner_gain_a_per_rad: *inner_gain_a_per_rad,
+                    outer: OuterLaw {
+                        d: 1.0,
+                        ..OuterLaw::off()
+                    },
+                }
+                .linear(),
+            },
             Self::Position {
                 inner_gain_a_per_rad: ki,
                 outer,
@@ -245,6 +248,28 @@ impl RootLaw {
             Self::Discrete { .. } => true,
         }
     }
+}
+
+/// A frame law's continuous part with a command roll-off ([`CommandFilter`]): the filter's states
+/// read the held command (the law's input y), and the inner loop
+/// `I = k_i (theta_ref + f_order - theta_1)`.
+fn command_filter_law(cf: &CommandFilter, inner_gain_a_per_rad: f64) -> LinearLaw {
+    let (m, w, ki) = (cf.order, cf.rate_rad_s, inner_gain_a_per_rad);
+    let mut a = DMatrix::zeros(m, m);
+    for i in 0..m {
+        a[(i, i)] = -w;
+        if i > 0 {
+            a[(i, i - 1)] = w;
+        }
+    }
+    let mut b = DMatrix::zeros(m, LAW_INPUTS);
+    b[(0, V_Y)] = w;
+    let mut c = DVector::zeros(m);
+    c[m - 1] = ki;
+    let mut d = [0.0; LAW_INPUTS];
+    d[V_REF] = ki;
+    d[V_ROOT] = -ki;
+    LinearLaw { a, b, c, d }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{key, no_design, Design, DesignPlant};
-use crate::control::discrete::{self, DiscreteError, DiscreteWeights};
+use crate::control::discrete::{self, CommandFilter, DiscreteError, DiscreteWeights};
 use crate::control::law::RootLaw;
 use crate::validate::{check_positive, check_range, InvalidValue};
 
@@ -29,6 +29,11 @@ pub struct FrameLqgTable {
     pub bias_walk_deg: f64,
     /// The innovation gate (sigmas of the predicted spread).
     pub gate_sigmas: f64,
+    /// The command roll-off's lags in cascade between the held command and the inner loop
+    /// (0: none, the staircase as it is).
+    pub rolloff_order: usize,
+    /// Each lag's corner (rad/s).
+    pub rolloff_rad_s: f64,
 }
 
 impl Default for FrameLqgTable {
@@ -42,6 +47,8 @@ impl Default for FrameLqgTable {
             model_delay_s: None,
             bias_walk_deg: 1e-4,
             gate_sigmas: 4.0,
+            rolloff_order: 0,
+            rolloff_rad_s: 0.25,
         }
     }
 }
@@ -58,6 +65,10 @@ impl FrameLqgTable {
             delay_s: self.model_delay_s.unwrap_or_else(|| plant.camera_delay_s()),
             bias_walk_rad: self.bias_walk_deg.to_radians(),
             gate_sigmas: self.gate_sigmas,
+            command_filter: (self.rolloff_order > 0).then_some(CommandFilter {
+                order: self.rolloff_order,
+                rate_rad_s: self.rolloff_rad_s,
+            }),
         }
     }
 
@@ -72,6 +83,9 @@ impl FrameLqgTable {
         })
     }
 }
+
+/// The most lags a roll-off takes.
+pub const MAX_ROLLOFF_ORDER: usize = 12;
 
 impl Design for FrameLqgTable {
     fn validate(&self, table: &str) -> Result<(), InvalidValue> {
@@ -104,7 +118,15 @@ impl Design for FrameLqgTable {
             1.5,
             1e6,
             "(sigmas)",
-        )
+        )?;
+        if self.rolloff_order > MAX_ROLLOFF_ORDER {
+            return Err(InvalidValue::new(
+                key(table, "rolloff_order"),
+                self.rolloff_order,
+                format!("0 (no roll-off) to {MAX_ROLLOFF_ORDER} lags"),
+            ));
+        }
+        check_positive(&key(table, "rolloff_rad_s"), self.rolloff_rad_s)
     }
 
     fn law(&self, plant: &dyn DesignPlant, table: &str) -> Result<RootLaw, InvalidValue> {

@@ -130,7 +130,11 @@ impl<'a> DiscreteFilter<'a> {
             gated += was_gated as usize;
         }
         let u = -law.k.dot(&(&self.xi - self.reference_state(t_s)));
-        self.xi = &law.f * &self.xi + &law.g * (ref_mean_rad + u);
+        self.xi = match &law.g_ref {
+            // The roll-off filters the command; the reference reaches the inner loop as it is.
+            Some(g_ref) => &law.f * &self.xi + g_ref * ref_mean_rad + &law.g * u,
+            None => &law.f * &self.xi + &law.g * (ref_mean_rad + u),
+        };
         self.p = &law.f * &self.p * law.f.transpose() + &law.qd;
         self.p = (&self.p + self.p.transpose()) * 0.5;
         Update {

@@ -47,9 +47,11 @@
 use nalgebra::{DMatrix, DVector};
 
 mod filter;
+mod rolloff;
 mod sampled;
 
 pub use filter::{DiscreteFilter, FilterStats, Reading, Update};
+pub use rolloff::CommandFilter;
 pub use sampled::SampledLoop;
 
 use super::plant::InnerLoopPlant;
@@ -100,6 +102,9 @@ pub struct DiscreteWeights {
     pub bias_walk_rad: f64,
     /// The innovation gate (sigmas of the predicted spread).
     pub gate_sigmas: f64,
+    /// The command roll-off between the held command and the inner loop; None: the staircase
+    /// goes to the inner loop as it is.
+    pub command_filter: Option<CommandFilter>,
 }
 
 /// A designed frame law: the model on the update grid, the regulator and the steady-state filter.
@@ -137,6 +142,12 @@ pub struct DiscreteLaw {
     pub gain_steady: DMatrix<f64>,
     /// The innovation gate (sigmas).
     pub gate_sigmas: f64,
+    /// The command roll-off the model carries (its states after the plant's); None: none.
+    pub command_filter: Option<CommandFilter>,
+    /// With a roll-off, the model's input column for the reference, which reaches the inner loop
+    /// unfiltered (`g` is then the filtered command's); None: the reference and the command
+    /// share `g`.
+    pub g_ref: Option<DVector<f64>>,
 }
 
 /// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `(Phi, Gamma)`.
@@ -340,17 +351,34 @@ pub fn design(
     check(weights)?;
     let w = weights;
     let t = w.period_s;
+    let base = plant;
+    let (filtered, b_ref) = match &w.command_filter {
+        Some(cf) => {
+            let (p, b_ref) = cf.augment(base);
+            (Some(p), Some(b_ref))
+        }
+        None => (None, None),
+    };
+    let plant = filtered.as_ref().unwrap_or(base);
+    let pad = |v: &DVector<f64>| match &w.command_filter {
+        Some(cf) => cf.pad(v),
+        None => v.clone(),
+    };
+    let pad_square = |m: DMatrix<f64>| match &w.command_filter {
+        Some(cf) => cf.pad_square(&m),
+        None => m,
+    };
     let np = plant.a.nrows();
     let with_bias = w.bias_walk_rad > 0.0;
     let mut outputs = vec![plant.c.clone()];
-    outputs.extend(extra_outputs.iter().cloned());
+    outputs.extend(extra_outputs.iter().map(pad));
     let stations = outputs.len();
     let (f, g, h, chain) = frame_model(plant, &outputs, t, w.delay_s, with_bias);
     let n = f.nrows();
     // Regulator on the plant's part.
     let phi = f.view((0, 0), (np, np)).into_owned();
     let gamma = g.rows(0, np).into_owned();
-    let q = plant.energy_matrix() * (w.energy_weight_per_j * t);
+    let q = pad_square(base.energy_matrix()) * (w.energy_weight_per_j * t);
     let r = t;
     let gg = &gamma * gamma.transpose() / r;
     let x = dare(&phi, &gg, &q, "regulator")?;
@@ -358,12 +386,13 @@ pub fn design(
     let kx: DVector<f64> = (phi.transpose() * (&x * &gamma)) / denom;
     let mut k = DVector::zeros(n);
     k.rows_mut(0, np).copy_from(&kx);
-    // Equilibrium per unit of held command: x = -A^-1 B, the chain holds its static y.
+    // Equilibrium per unit of held reference (no command): x = -A^-1 B, the chain holds its
+    // static y.
     let x_eq = plant
         .a
         .clone()
         .lu()
-        .solve(&plant.b)
+        .solve(b_ref.as_ref().unwrap_or(&plant.b))
         .map(|v| -v)
         .ok_or(DiscreteError::NoEquilibrium)?;
     let mut xi_eq = DVector::zeros(n);
@@ -377,7 +406,7 @@ pub fn design(
     // Process noise: the rungs' torque over a frame; the chain's first state a small part of the
     // measurement's (its exposure falls inside the interval); the bias's walk.
     let mut qd = DMatrix::zeros(n, n);
-    let wc = plant.torque_noise_covariance(w.process_noise_nm2_s);
+    let wc = pad_square(base.torque_noise_covariance(w.process_noise_nm2_s));
     let qx = noise_over(&plant.a, &wc, t);
     qd.view_mut((0, 0), (np, np)).copy_from(&qx);
     let r_nominal = w.sensor_noise_rad * w.sensor_noise_rad;
@@ -416,5 +445,14 @@ pub fn design(
         p_steady: p,
         gain_steady,
         gate_sigmas: w.gate_sigmas,
+        command_filter: w.command_filter,
+        g_ref: b_ref.map(|b| {
+            // The reference's column: the plant's ZOH response to it, and the frame chain's.
+            let by_reference = InnerLoopPlant {
+                b,
+                ..plant.clone()
+            };
+            frame_model(&by_reference, &outputs, t, w.delay_s, with_bias).1
+        }),
     })
 }

@@ -34,7 +34,9 @@ impl DiscreteLaw {
         let wt = reference.omega_rad_s * self.period_s;
         let m = DMatrix::<Complex<f64>>::identity(n, n) * Complex::from_polar(1.0, wt)
             - self.f.map(|v| Complex::new(v, 0.0));
-        let rhs = self.g.map(|v| Complex::from_polar(v, 0.5 * wt));
+        // The reference's own column (with a roll-off, it is not the command's).
+        let g = self.g_ref.as_ref().unwrap_or(&self.g);
+        let rhs = g.map(|v| Complex::from_polar(v, 0.5 * wt));
         m.lu()
             .solve(&rhs)
             .filter(|x| x.iter().all(|z| z.is_finite()))
@@ -49,6 +51,17 @@ impl DiscreteLaw {
         truth_outputs: &[DVector<f64>],
         truth_delay_s: f64,
     ) -> SampledLoop {
+        // The same roll-off on the truth's input, as the simulation runs it.
+        let filtered;
+        let padded: Vec<DVector<f64>>;
+        let (truth, truth_outputs) = match &self.command_filter {
+            Some(cf) => {
+                filtered = cf.augment(truth).0;
+                padded = truth_outputs.iter().map(|c| cf.pad(c)).collect();
+                (&filtered, padded.as_slice())
+            }
+            None => (truth, truth_outputs),
+        };
         let (ft, gt, ht, _) =
             frame_model(truth, truth_outputs, self.period_s, truth_delay_s, false);
         let (nt, ne) = (ft.nrows(), self.f.nrows());
