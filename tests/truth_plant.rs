@@ -80,7 +80,10 @@ fn the_exact_propeller_moment_is_the_pendulum() {
     let expected = 4.0 * elliptic_k(theta0.sin()) / (2.0 * std::f64::consts::PI);
     assert!((expected - 1.18034).abs() < 1e-4, "{expected}");
     let nonlinear = free_pendulum_period_ratio(theta0, PropellerMoment::Nonlinear);
-    assert!((nonlinear / expected - 1.0).abs() < 2e-3, "{nonlinear} vs {expected}");
+    assert!(
+        (nonlinear / expected - 1.0).abs() < 2e-3,
+        "{nonlinear} vs {expected}"
+    );
     let linear = free_pendulum_period_ratio(theta0, PropellerMoment::Linear);
     assert!((linear - 1.0).abs() < 2e-3, "{linear}");
     // At 2 deg the two agree (the period's excess is theta0^2 / 4 ~ 3e-4 of the crossing's 2e-3).
@@ -165,8 +168,15 @@ fn the_encoder_counts_and_barely_moves_the_thesis_loop() {
     s.validate().expect("valid");
     let system = s.closed_loop();
     let enc = system.effects.encoder.expect("an encoder");
-    assert!((enc.root_quantum_rad - 7.2225e-7).abs() < 1e-10, "{}", enc.root_quantum_rad);
-    assert_eq!(enc.read(2.5 * enc.root_quantum_rad), 2.0 * enc.root_quantum_rad);
+    assert!(
+        (enc.root_quantum_rad - 7.2225e-7).abs() < 1e-10,
+        "{}",
+        enc.root_quantum_rad
+    );
+    assert_eq!(
+        enc.read(2.5 * enc.root_quantum_rad),
+        2.0 * enc.root_quantum_rad
+    );
     assert_eq!(enc.read(-0.5 * enc.root_quantum_rad), -enc.root_quantum_rad);
     let counted = run_ideal(&system, &s.reference(), &s.run_options());
     let last = |r: &heliotwist::sim::RunOutput| *r.record.theta_tip_rad.last().expect("a record");
@@ -191,7 +201,10 @@ fn bad_plant_values_name_their_key() {
         ("[plant]\nspin_rate_rpm = -0.3\n", "plant.spin_rate_rpm"),
         ("[plant]\ntip_mass_kg = -0.1\n", "plant.tip_mass_kg"),
         ("[plant]\nloss_factor = 2.0\n", "plant.loss_factor"),
-        ("[plant]\nencoder_counts_per_rev = 2\n", "plant.encoder_counts_per_rev"),
+        (
+            "[plant]\nencoder_counts_per_rev = 2\n",
+            "plant.encoder_counts_per_rev",
+        ),
         (
             "[plant]\ndamping = \"structural\"\nelements = 2000\n",
             "plant.elements",
@@ -225,9 +238,19 @@ fn a_slack_membrane_is_reported_and_withholds_the_figures() {
     let slack = r.membrane_slack.expect("the tip element goes slack");
     assert_eq!(slack.element, 19);
     assert_eq!(slack.first_slack_s, Some(0.0));
-    assert!((slack.limit_deg_per_m - 0.2573).abs() < 5e-4, "{}", slack.limit_deg_per_m);
-    assert!(r.first_mode_damping_ratio.is_none() && r.mode_damping_ratios.iter().all(Option::is_none));
-    assert!(r.warnings.iter().any(|w| w.starts_with("membrane_slack")), "{:?}", r.warnings);
+    assert!(
+        (slack.limit_deg_per_m - 0.2573).abs() < 5e-4,
+        "{}",
+        slack.limit_deg_per_m
+    );
+    assert!(
+        r.first_mode_damping_ratio.is_none() && r.mode_damping_ratios.iter().all(Option::is_none)
+    );
+    assert!(
+        r.warnings.iter().any(|w| w.starts_with("membrane_slack")),
+        "{:?}",
+        r.warnings
+    );
     // The same blade from a 5 deg twist (0.225 deg/m at the tip) stays taut and is reported.
     s.simulation.free_decay_tip_amplitude_deg = 5.0;
     let r = simulate(&s, SensorChoice::Ideal, None, &mut |_| {})

@@ -151,7 +151,11 @@ mod tests {
         let lin = -j * w * w * small;
         let exact = propeller_moment_nm(j, w, small);
         let short = 2.0 * small * small / 3.0;
-        assert!(((1.0 - exact / lin) - short).abs() < 1e-7, "{} vs {short}", 1.0 - exact / lin);
+        assert!(
+            ((1.0 - exact / lin) - short).abs() < 1e-7,
+            "{} vs {short}",
+            1.0 - exact / lin
+        );
         let at45 = propeller_moment_nm(j, w, std::f64::consts::FRAC_PI_4);
         assert!((at45 + 0.5 * j * w * w).abs() < 1e-15);
         let resid = propeller_residual_nm(j, w, std::f64::consts::FRAC_PI_4);

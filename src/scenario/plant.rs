@@ -86,7 +86,6 @@ impl Default for PlantSection {
 }
 
 impl PlantSection {
-
     /// `[plant]`.
     pub fn validate(&self) -> Result<(), InvalidValue> {
         if let Some(n) = self.elements {
@@ -113,7 +112,11 @@ impl PlantSection {
             ("plant.tip_mass_kg", self.tip_mass_kg, false),
             ("plant.density_kg_m3", self.density_kg_m3, true),
             ("plant.modulus_gpa", self.modulus_gpa, true),
-            ("plant.damping_n_m2_s_per_rad", self.damping_n_m2_s_per_rad, false),
+            (
+                "plant.damping_n_m2_s_per_rad",
+                self.damping_n_m2_s_per_rad,
+                false,
+            ),
         ];
         for (key, value, positive) in optional {
             match (value, positive) {
@@ -204,8 +207,7 @@ impl Scenario {
         PlantEffects {
             propeller: p.propeller_moment,
             encoder: (p.encoder_counts_per_rev > 0).then(|| Encoder {
-                root_quantum_rad: 2.0
-                    * std::f64::consts::PI
+                root_quantum_rad: 2.0 * std::f64::consts::PI
                     / (p.encoder_counts_per_rev as f64 * self.actuator.gear_ratio),
                 rate_filter_s: p.rate_filter_s,
             }),

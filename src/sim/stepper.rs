@@ -292,13 +292,9 @@ impl<'a> Stepper<'a> {
             stats: SensorStats::default(),
             rec: Record::default(),
             stuck: 0,
-            encoder: effects
-                .encoder
-                .map(|e| EncoderState::new(e, x[0], x[n])),
+            encoder: effects.encoder.map(|e| EncoderState::new(e, x[0], x[n])),
             kick: PropellerKick::of(system),
-            slack_limits: system
-                .ladder
-                .slack_twist_rate_rad_per_m(effects.modulus_pa),
+            slack_limits: system.ladder.slack_twist_rate_rad_per_m(effects.modulus_pa),
             membrane: MembraneCheck::default(),
             x,
         }
@@ -472,7 +468,8 @@ impl<'a> Stepper<'a> {
         if let Some(kick) = &self.kick {
             kick.apply(&mut self.x, 0.5 * self.hs);
         }
-        self.comp.advance(read.1, error, self.hs, delivered != wanted);
+        self.comp
+            .advance(read.1, error, self.hs, delivered != wanted);
         if let Some(e) = self.encoder.as_mut() {
             e.advance(self.x[0], self.hs);
         }

@@ -448,10 +448,7 @@ pub fn design(
         command_filter: w.command_filter,
         g_ref: b_ref.map(|b| {
             // The reference's column: the plant's ZOH response to it, and the frame chain's.
-            let by_reference = InnerLoopPlant {
-                b,
-                ..plant.clone()
-            };
+            let by_reference = InnerLoopPlant { b, ..plant.clone() };
             frame_model(&by_reference, &outputs, t, w.delay_s, with_bias).1
         }),
     })

@@ -93,8 +93,7 @@ mod tests {
         assert_eq!(b_ref[0], 1.0);
         for omega in [0.01, 0.25, 2.0] {
             let s = nalgebra::Complex::new(0.0, omega);
-            let m = aug.a.map(|v| nalgebra::Complex::new(-v, 0.0))
-                + DMatrix::identity(4, 4) * s;
+            let m = aug.a.map(|v| nalgebra::Complex::new(-v, 0.0)) + DMatrix::identity(4, 4) * s;
             let x = m
                 .lu()
                 .solve(&aug.b.map(|v| nalgebra::Complex::new(v, 0.0)))
@@ -102,7 +101,10 @@ mod tests {
             let y = aug.c.map(|v| nalgebra::Complex::new(v, 0.0)).dot(&x);
             let lag = nalgebra::Complex::new(0.25, 0.0) / (s + 0.25);
             let expect = lag * lag * lag / (s + 1.0);
-            assert!((y - expect).norm() < 1e-12 * expect.norm(), "{y} vs {expect}");
+            assert!(
+                (y - expect).norm() < 1e-12 * expect.norm(),
+                "{y} vs {expect}"
+            );
         }
     }
 }
