@@ -13,7 +13,8 @@ use heliotwist::experiment::simulate::{simulate, SensorChoice};
 use heliotwist::scenario::{FreeDecayStart, Scenario};
 
 /// The bar: at least 2 % first-mode damping with LuGre stiction (ideal sensor), and with
-/// d = 2e-7 and 2e-5 and tip mass 0 and 0.2 kg. (The image-sensed run is in docs/validation.md:
+/// d = 2e-7 and 2e-5 and tip mass 0.2 kg (each design made on its blade); tip mass 0 slackens the
+/// tip's membrane, and says so. (The image-sensed run is in docs/validation.md:
 /// it takes 30 s.)
 #[test]
 fn recommended_design_reaches_two_percent_with_stiction() {
@@ -25,17 +26,22 @@ fn recommended_design_reaches_two_percent_with_stiction() {
         s.blade.damping_n_m2_s_per_rad = d;
         cases.push(("material damping", s));
     }
-    for m in [0.0, 0.2] {
-        let mut s = base.clone();
-        s.blade.tip_mass_kg = m;
-        if m == 0.0 {
-            // Without a tip mass the tip element's tension is tiny: a 10 deg tip twist slackens
-            // it (0.45 deg/m against its 0.257 deg/m limit; tests/truth_plant.rs), so the free
-            // decay starts from 5 deg, which it carries.
-            s.simulation.free_decay_tip_amplitude_deg = 5.0;
-        }
-        cases.push(("tip mass", s));
-    }
+    let mut s = base.clone();
+    s.blade.tip_mass_kg = 0.2;
+    cases.push(("tip mass", s));
+    // Without a tip mass the tip element's tension is tiny (its slack limit 0.257 deg/m,
+    // tests/truth_plant.rs): the maneuver slackens it a little, which the report says instead of
+    // giving figures the ladder no longer holds.
+    let mut s = base.clone();
+    s.blade.tip_mass_kg = 0.0;
+    s.simulation.free_decay_tip_amplitude_deg = 5.0;
+    let r = ideal_report(&s);
+    let slack = r.membrane_slack.expect("the tip element goes slack");
+    assert!(
+        r.stable && slack.element == 19 && slack.peak_ratio < 2.0,
+        "{slack:?}"
+    );
+    assert!(r.first_mode_damping_ratio.is_none());
     for (name, s) in cases {
         let r = ideal_report(&s);
         assert!(r.stable, "{name}: {:?}", r.warnings);

@@ -17,13 +17,25 @@ use heliotwist::scenario::Scenario;
 use heliotwist::sim::{run, RunOptions};
 use nalgebra::{DMatrix, DVector};
 
+/// The frame law without a command roll-off, reading rungs 6 and 12 at the weights it had before
+/// the truth plant (energy 5e4): the discrete design's mechanics, which the roll-off's states
+/// would only blur (its own checks are the sampled-loop test below and tests/truth_plant.rs).
+fn plain_frame_scenario() -> Scenario {
+    let mut s = damping_scenario();
+    let f = &mut s.controller.designs.frame_lqg;
+    f.rolloff_order = 0;
+    f.energy_weight_per_j = 5e4;
+    s.sensing.extra_station_rungs = vec![12];
+    s
+}
+
 fn plant() -> InnerLoopPlant {
-    let s = damping_scenario();
+    let s = plain_frame_scenario();
     s.inner_loop_plant(s.controller.designs.frame_lqg.inner_gain_a_per_rad)
 }
 
 fn weights(period_s: f64, delay_s: f64) -> DiscreteWeights {
-    let s = damping_scenario();
+    let s = plain_frame_scenario();
     DiscreteWeights {
         period_s,
         delay_s,
@@ -54,7 +66,7 @@ fn the_discrete_regulator_tends_to_the_continuous_one() {
     let p = plant();
     let np = p.a.nrows();
     let q = p.energy_matrix()
-        * damping_scenario()
+        * plain_frame_scenario()
             .controller
             .designs
             .frame_lqg
@@ -321,7 +333,7 @@ fn a_second_station_sees_the_mode_the_first_misses() {
             .map(|z| -z.re / z.norm())
             .fold(f64::INFINITY, f64::min)
     };
-    let two = damping_scenario();
+    let two = plain_frame_scenario();
     assert_eq!(two.sensing.extra_station_rungs, vec![12]);
     let mut one = two.clone();
     one.sensing.extra_station_rungs.clear();
@@ -354,7 +366,7 @@ fn an_early_frame_waits_for_its_slot() {
 #[test]
 fn the_image_sensor_reads_the_second_station() {
     use heliotwist::sensing::{BladeSnapshot, Sensor};
-    let s = damping_scenario();
+    let s = plain_frame_scenario();
     let mut sensor = s.image_sensor(7, 0.0).expect("image sensor");
     let ladder = s.ladder();
     let spans = ladder.rung_span_m.clone();

@@ -129,31 +129,56 @@ fn the_design_reads_the_blade_and_the_loop_the_plant() {
     let truth = t.closed_loop();
     assert_eq!(truth.rungs(), 96);
     assert_eq!(truth.station_index, 25);
-    assert_eq!(truth.extra_station_indices, vec![55]);
+    // Rungs 4, 8, 12, 16 of 19 elements are rungs 16, 36, 56, 76 of 95 (0-based 15 ...).
+    assert_eq!(s.sensing.extra_station_rungs, vec![4, 8, 12, 16]);
+    assert_eq!(truth.extra_station_indices, vec![15, 35, 55, 75]);
     let spans = &truth.ladder.rung_span_m;
     assert!((spans[25] - s.station_m()).abs() < 1e-9);
 }
 
-/// A finer truth's sampled loop is the frozen law closed on a 95-element ladder built here
-/// from `[blade]` by hand (LadderModel, not the scenario's `[plant]`): the same spectral radius
-/// to 1e-9, and it is above 1 (issue 32's table: 1.074, the spillover the design leaves out).
-#[test]
-fn the_frozen_law_on_a_finer_truth_is_the_hand_built_loop() {
-    let s = damping_scenario();
+/// The sampled loop of `s`'s frozen law on a 95-element truth, two ways: through `[plant]`, and
+/// closed by hand on a 95-element ladder built here from `[blade]` (LadderModel, not the
+/// scenario's `[plant]`), the stations at the same spans. Returns both spectral radii.
+fn on_95_elements(s: &Scenario) -> (f64, f64) {
     let mut t = s.clone();
     t.plant.elements = Some(95);
-    let law = s.root_law();
     let from_plant = t.closed_loop().sampled_loop().expect("a frame law");
-    let mut by_hand = s.closed_loop_with_law(law);
+    let mut by_hand = s.closed_loop_with_law(s.root_law());
     let mut fine = s.blade_params();
     fine.elements = 95;
     by_hand.ladder = heliotwist::blade::LadderModel::new(&fine);
     by_hand.station_index = 25;
-    by_hand.extra_station_indices = vec![55];
+    by_hand.extra_station_indices = s
+        .sensing
+        .extra_station_rungs
+        .iter()
+        .map(|r| (r - 1) * 5)
+        .collect();
     let hand = by_hand.sampled_loop().expect("a frame law");
-    let (a, b) = (from_plant.spectral_radius(), hand.spectral_radius());
+    (from_plant.spectral_radius(), hand.spectral_radius())
+}
+
+/// A finer truth is the hand-built loop (spectral radii equal to 1e-9). The frame law as it was
+/// (no roll-off, rungs 6 and 12, energy weight 5e4) is unstable on it (issue 32's table: 1.0739;
+/// python-control's own ZOH in scripts/check_frame_eigenvalues.py finds 1.073921); the
+/// recommended design, rolled off, holds (0.99984 here and in python-control). The threshold
+/// 1 - 1e-6: a stable loop's slowest pole is the bias walk and the root's (|z| ~ 0.9998).
+#[test]
+fn the_recommended_law_holds_on_a_finer_truth_where_the_plain_one_does_not() {
+    let recommended = damping_scenario();
+    let mut plain = recommended.clone();
+    plain.controller.designs.frame_lqg.rolloff_order = 0;
+    plain.controller.designs.frame_lqg.energy_weight_per_j = 5e4;
+    plain.sensing.extra_station_rungs = vec![12];
+    let (a, b) = on_95_elements(&plain);
     assert!((a - b).abs() < 1e-9, "{a} vs {b}");
-    assert!(a > 1.01, "the frozen 19-element law on 95 elements: {a}");
+    assert!(
+        (a - 1.073921).abs() < 1e-5,
+        "the plain law on 95 elements: {a}"
+    );
+    let (a, b) = on_95_elements(&recommended);
+    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    assert!(a < 1.0 - 1e-6, "the recommended law on 95 elements: {a}");
 }
 
 /// The encoder reads whole counts below the angle; with 2^14 counts on a 531:1 gear one count is
@@ -258,4 +283,45 @@ fn a_slack_membrane_is_reported_and_withholds_the_figures() {
         .report;
     assert!(r.membrane_slack.is_none(), "{:?}", r.membrane_slack);
     assert!(r.membrane_free_decay.peak_ratio < 1.0 && r.membrane_free_decay.peak_ratio > 0.5);
+}
+
+/// The verdict reads the latency the run had: the plain frame law (no roll-off, rungs 6 and 12,
+/// energy weight 5e4) designed for 1 s and run with 2 s has no unstable eigenvalue at its design
+/// latency but 14 at the true one, and the time domain agrees (the free decay grows, the run is
+/// not stable). The recommended design, rolled off, holds at 2 s (and its eigenvalues say so).
+#[test]
+fn the_eigenvalues_are_read_at_the_true_latency() {
+    let mut plain = damping_scenario();
+    let f = &mut plain.controller.designs.frame_lqg;
+    f.rolloff_order = 0;
+    f.energy_weight_per_j = 5e4;
+    f.model_delay_s = Some(1.0);
+    plain.sensing.extra_station_rungs = vec![12];
+    plain.sensing.delay_s = 2.0;
+    let system = plain.closed_loop();
+    let unstable = |d: Option<f64>| {
+        system
+            .closed_loop_eigenvalues_at(d)
+            .iter()
+            .filter(|z| z.re > 0.0)
+            .count()
+    };
+    assert_eq!(unstable(None), 0);
+    assert!(unstable(Some(2.0)) > 0);
+    let r = simulate(&plain, SensorChoice::Ideal, None, &mut |_| {})
+        .expect("runs")
+        .report;
+    assert!(!r.stable && r.unstable_eigen_modes == unstable(Some(2.0)));
+    assert!(
+        r.warnings.iter().any(|w| w.contains("free decay grows")),
+        "{:?}",
+        r.warnings
+    );
+    let mut recommended = damping_scenario();
+    recommended.controller.designs.frame_lqg.model_delay_s = Some(1.0);
+    recommended.sensing.delay_s = 2.0;
+    let r = simulate(&recommended, SensorChoice::Ideal, None, &mut |_| {})
+        .expect("runs")
+        .report;
+    assert!(r.stable && r.unstable_eigen_modes == 0, "{:?}", r.warnings);
 }

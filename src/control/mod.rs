@@ -106,6 +106,10 @@ pub struct Reference {
     pub phase_rad: f64,
     /// Ramp time of the collective (s).
     pub ramp_s: f64,
+    /// A held collective pitch under the maneuver (rad), ramped in over `ramp_s`; 0 for none.
+    pub collective_rad: f64,
+    /// A collective held from the start, without its ramp (a free decay about a held pitch).
+    pub held_from_start: bool,
 }
 
 impl Reference {
@@ -125,38 +129,81 @@ impl Reference {
             omega_rad_s: frequency_per_rev * spin_rate_rad_s,
             phase_rad,
             ramp_s: ramp_revs * 2.0 * std::f64::consts::PI / spin_rate_rad_s,
+            collective_rad: 0.0,
+            held_from_start: false,
         }
     }
 
-    /// Hold the root at zero (the free-decay runs): a collective of zero amplitude.
+    /// Hold the root at the maneuver's held collective (the free-decay runs): at zero without
+    /// one, else at `collective_rad` from the start.
     pub fn hold(&self) -> Self {
         Self {
             kind: ManeuverKind::Collective,
-            amplitude_rad: 0.0,
+            amplitude_rad: self.collective_rad,
+            collective_rad: 0.0,
+            held_from_start: self.collective_rad != 0.0,
             ..*self
         }
+    }
+
+    /// The pitch the blade is held at from the start (rad): a [`Reference::hold`] at a held
+    /// collective's; 0 for any maneuver, which starts from rest at zero.
+    pub fn initial_pitch_rad(&self) -> f64 {
+        if self.kind == ManeuverKind::Collective && self.held_from_start {
+            self.amplitude_rad
+        } else {
+            0.0
+        }
+    }
+
+    /// The same maneuver about a held collective pitch `collective_rad`, ramped in over the ramp
+    /// time.
+    pub fn with_collective(self, collective_rad: f64) -> Self {
+        Self {
+            collective_rad,
+            ..self
+        }
+    }
+
+    /// The held collective's part of theta_ref at t (rad).
+    pub fn collective_at(&self, t: f64) -> f64 {
+        if self.collective_rad == 0.0 {
+            return 0.0;
+        }
+        self.collective_rad * (t / self.ramp_s).clamp(0.0, 1.0)
     }
 
     /// theta_ref at time t (rad). Half-p and cyclic: `A sin(omega t + phase)`; collective: a linear
     /// ramp from 0 to A over the ramp time, then held (MacNeal's half-revolution ramp).
     pub fn theta_ref(&self, t: f64) -> f64 {
-        match self.kind {
+        let maneuver = match self.kind {
             ManeuverKind::HalfP | ManeuverKind::Cyclic => {
                 self.amplitude_rad * (self.omega_rad_s * t + self.phase_rad).sin()
             }
+            ManeuverKind::Collective if self.held_from_start => self.amplitude_rad,
             ManeuverKind::Collective => self.amplitude_rad * (t / self.ramp_s).clamp(0.0, 1.0),
+        };
+        if self.collective_rad == 0.0 {
+            maneuver
+        } else {
+            maneuver + self.collective_at(t)
         }
     }
 
     /// theta_ref'(t) (rad/s), for laws with a rate feed-forward (Guerrant's, MacNeal's dashpot).
     pub fn theta_ref_rate(&self, t: f64) -> f64 {
-        match self.kind {
+        let ramp = if self.collective_rad != 0.0 && t > 0.0 && t < self.ramp_s {
+            self.collective_rad / self.ramp_s
+        } else {
+            0.0
+        };
+        ramp + match self.kind {
             ManeuverKind::HalfP | ManeuverKind::Cyclic => {
                 self.amplitude_rad
                     * self.omega_rad_s
                     * (self.omega_rad_s * t + self.phase_rad).cos()
             }
-            ManeuverKind::Collective if t > 0.0 && t < self.ramp_s => {
+            ManeuverKind::Collective if !self.held_from_start && t > 0.0 && t < self.ramp_s => {
                 self.amplitude_rad / self.ramp_s
             }
             ManeuverKind::Collective => 0.0,

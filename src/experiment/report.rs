@@ -56,6 +56,11 @@ pub struct SimulationReport {
     /// Revolutions from the free decay's release until the tip twist is within 5 % of its value at
     /// the release for good (every mode the start excites); null if never, or when not stable.
     pub free_decay_settling_time_revs: Option<f64>,
+    /// The free decay's settling from every rung (revolutions): each rung's differential twist
+    /// within 5 % of the largest initial departure from where it comes to rest (its mean over the
+    /// last revolution), for good (read once a second); null when it does not settle or the run
+    /// is not clean.
+    pub free_decay_settling_all_rungs_revs: Option<f64>,
     /// The root's static offset per degree of a constant bias on the measurement (deg/deg), from
     /// the linearised loop with an ideal sensor: how far a camera mount that is slightly off
     /// walks the held pitch. Null when the loop has no static equilibrium under a bias (the root

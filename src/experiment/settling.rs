@@ -64,6 +64,42 @@ pub fn free_decay_settling_s(rec: &Record) -> Option<f64> {
     settling_time_within_s(rec, 0.0, 0.05 * start.abs())
 }
 
+/// The free decay's settling from every rung (s): each rung's differential twist within
+/// `fraction` of the largest initial departure from where it comes to rest (its mean over the
+/// record's last `period_s`), for good; read once a second. None if some rung is outside at the
+/// end.
+pub fn all_rungs_settling_s(rec: &Record, period_s: f64, fraction: f64) -> Option<f64> {
+    let first = rec.rung_twist_rad.first()?;
+    let end = *rec.rung_twist_t_s.last()?;
+    let tail: Vec<&Vec<f32>> = rec
+        .rung_twist_t_s
+        .iter()
+        .zip(&rec.rung_twist_rad)
+        .filter(|(t, _)| **t >= end - period_s)
+        .map(|(_, v)| v)
+        .collect();
+    let target: Vec<f64> = (0..first.len())
+        .map(|i| tail.iter().map(|v| f64::from(v[i])).sum::<f64>() / tail.len() as f64)
+        .collect();
+    let departure = |twist: &[f32]| {
+        twist
+            .iter()
+            .zip(&target)
+            .map(|(v, t)| (f64::from(*v) - t).abs())
+            .fold(0.0_f64, |a, b| if b.is_nan() { f64::NAN } else { a.max(b) })
+    };
+    let band = fraction * departure(first);
+    let last_out = rec
+        .rung_twist_rad
+        .iter()
+        .rposition(|twist| !(departure(twist) <= band));
+    match last_out {
+        None => rec.rung_twist_t_s.first().copied(),
+        Some(i) if i + 1 >= rec.rung_twist_t_s.len() => None,
+        Some(i) => Some(rec.rung_twist_t_s[i + 1]),
+    }
+}
+
 /// How many blade modes the report identifies.
 pub const REPORTED_MODES: usize = 6;
 

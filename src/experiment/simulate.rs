@@ -3,8 +3,8 @@
 
 pub use super::report::{ImageSummary, SimulationReport, TruthPlantReport};
 use super::settling::{
-    decay_grows, free_decay_settling_s, held_pitch_settling_s, pick_blade_modes,
-    static_tip_per_root_pitch, REPORTED_MODES,
+    all_rungs_settling_s, decay_grows, free_decay_settling_s, held_pitch_settling_s,
+    pick_blade_modes, static_tip_per_root_pitch, REPORTED_MODES,
 };
 use super::ExperimentError;
 use crate::control::law::RootLaw;
@@ -221,8 +221,9 @@ pub fn simulate_with_sensors(
     let (maneuver_run, decay_run) =
         run_both(scenario, system, maneuver_sensor, decay_sensor, progress)?;
     let summary = summarise(&maneuver_run.record, &reference);
+    // At the latency the runs had (a frame law's loop at the design's is another loop).
     let unstable_eigen_modes = system
-        .closed_loop_eigenvalues()
+        .closed_loop_eigenvalues_at(Some(opts.delay_s))
         .iter()
         .filter(|z| z.re > 0.0)
         .count();
@@ -249,6 +250,10 @@ pub fn simulate_with_sensors(
         .then(|| free_decay_settling_s(&free_decay))
         .flatten()
         .map(|t| t / period);
+    let free_decay_settling_all_rungs_revs = clean
+        .then(|| all_rungs_settling_s(&free_decay, period, 0.05))
+        .flatten()
+        .map(|t| t / period);
     let (membrane, membrane_free_decay) = (maneuver_run.membrane, decay_run.membrane);
     let (maneuver, stats) = (maneuver_run.record, maneuver_run.stats);
     Ok(SimulationRun {
@@ -273,6 +278,7 @@ pub fn simulate_with_sensors(
             mode_damping_ratios: decay.modes.iter().map(|z| z.filter(|_| clean)).collect(),
             settling_time_revs,
             free_decay_settling_time_revs,
+            free_decay_settling_all_rungs_revs,
             root_offset_per_bias: system.root_offset_per_bias(),
             first_mode_damping_ratio_eig: eig,
             first_mode_freq_per_rev: decay.first_freq_per_rev.filter(|_| clean),
@@ -311,10 +317,19 @@ fn run_both(
         .simulation
         .free_decay_tip_amplitude_deg
         .to_radians();
-    let x0 = match scenario.simulation.free_decay_start {
+    let mut x0 = match scenario.simulation.free_decay_start {
         FreeDecayStart::FirstMode => system.first_mode_state(tip_amplitude)?,
         FreeDecayStart::TipTwist => system.released_tip_state(tip_amplitude),
     };
+    // About a held collective, the blade starts in the linear ladder's static shape under the
+    // root held there (its twist on top); the exact propeller moment's shape differs a little,
+    // and the difference decays with the rest.
+    if reference.collective_rad != 0.0 {
+        let shape = system.held_root_shape(reference.collective_rad);
+        for (i, theta) in shape.iter().enumerate() {
+            x0[i] += theta;
+        }
+    }
     let hold = reference.hold();
     let (maneuver, decay) = std::thread::scope(|scope| {
         let decay = scope.spawn(|| {

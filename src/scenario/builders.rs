@@ -452,6 +452,7 @@ impl Scenario {
             m.ramp_revs,
             rpm_to_rad_s(self.blade.spin_rate_rpm),
         )
+        .with_collective(m.collective_deg.to_radians())
     }
 
     /// The camera pipeline's faults of `[faults]` and `[sensing] bias_deg`, for the maneuver

@@ -35,7 +35,11 @@ impl Named for DampingForm {
 pub struct PlantSection {
     /// Membrane elements of the truth plant (any count from 2 to 5000); the stations stay at their
     /// spans (each at the truth's rung nearest it: put them on rungs with a multiple of
-    /// `blade.elements`).
+    /// `blade.elements`). A whole float is taken (a sweep sets an absent key as a number).
+    #[serde(
+        deserialize_with = "whole_count",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub elements: Option<usize>,
     /// The true spin rate (rpm); the designs and the maneuver keep `blade.spin_rate_rpm`, the
     /// hub's measured rate.
@@ -61,6 +65,18 @@ pub struct PlantSection {
     pub encoder_counts_per_rev: u64,
     /// The time constant of the encoder's rate estimate (s): a filtered difference.
     pub rate_filter_s: f64,
+}
+
+/// An optional count written as an integer or a whole float (`95` or `95.0`).
+fn whole_count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    let v = f64::deserialize(d)?;
+    if v >= 0.0 && v.fract() == 0.0 && v <= usize::MAX as f64 {
+        Ok(Some(v as usize))
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "plant.elements = {v}: allowed a whole number of elements"
+        )))
+    }
 }
 
 /// The loss factor a structural form takes when `[plant] loss_factor` is not given.

@@ -110,8 +110,11 @@ pub struct ManeuverSection {
     pub frequency_per_rev: f64,
     /// Phase of the sine maneuvers (deg).
     pub phase_deg: f64,
-    /// Collective only: time of the ramp to the held pitch, in revolutions.
+    /// Collective only: time of the ramp to the held pitch, in revolutions (also the ramp of
+    /// `collective_deg`).
     pub ramp_revs: f64,
+    /// A held collective pitch under the maneuver (deg), ramped in over `ramp_revs`; 0: none.
+    pub collective_deg: f64,
 }
 
 /// `[sensing]`: where and how the differential twist is sensed.
@@ -423,6 +426,7 @@ impl Default for ManeuverSection {
             frequency_per_rev: 0.5,
             phase_deg: 0.0,
             ramp_revs: 0.5,
+            collective_deg: 0.0,
         }
     }
 }

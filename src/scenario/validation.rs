@@ -228,6 +228,13 @@ impl ManeuverSection {
         check_positive("maneuver.frequency_per_rev", m.frequency_per_rev)?;
         check_finite("maneuver.phase_deg", m.phase_deg)?;
         check_positive("maneuver.ramp_revs", m.ramp_revs)?;
+        check_range(
+            "maneuver.collective_deg",
+            m.collective_deg,
+            -90.0,
+            90.0,
+            "deg (a held pitch under the maneuver)",
+        )?;
 
         Ok(())
     }

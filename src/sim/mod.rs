@@ -224,6 +224,12 @@ impl ClosedLoop {
     /// A frame law's loop at its update instants on this blade, with the law's design latency
     /// (None for a continuous law).
     pub fn sampled_loop(&self) -> Option<SampledLoop> {
+        self.sampled_loop_at(self.law.frame()?.delay_s)
+    }
+
+    /// The same at a camera latency of `delay_s` (a frame earlier than the law's slot waits for
+    /// it, so the loop sees the larger of the two: [`stepper::effective_delay_s`]).
+    pub fn sampled_loop_at(&self, delay_s: f64) -> Option<SampledLoop> {
         let RootLaw::Discrete {
             inner_gain_a_per_rad,
             law,
@@ -231,12 +237,17 @@ impl ClosedLoop {
         else {
             return None;
         };
-        let mut outputs = vec![self.differential_output()];
-        outputs.extend(self.extra_station_outputs());
+        // The stations' rows on the plant's state alone (the law's own states, a roll-off's,
+        // are the sampled loop's to add).
+        let plant_states = 2 * self.rungs();
+        let outputs: Vec<DVector<f64>> = std::iter::once(self.differential_output())
+            .chain(self.extra_station_outputs())
+            .map(|c| c.rows(0, plant_states).into_owned())
+            .collect();
         Some(law.sampled_loop(
             &self.inner_loop_plant(*inner_gain_a_per_rad),
             &outputs,
-            law.delay_s,
+            stepper::effective_delay_s(self, delay_s),
         ))
     }
 
@@ -288,9 +299,20 @@ impl ClosedLoop {
     }
 
     /// Eigenvalues of the ideal closed loop (rad/s), sorted by imaginary part; for a frame law,
-    /// the sampled loop's equivalents `ln(z) / T` ([`SampledLoop::equivalent_eigenvalues`]).
+    /// the sampled loop's equivalents `ln(z) / T` ([`SampledLoop::equivalent_eigenvalues`]) at its
+    /// design latency.
     pub fn closed_loop_eigenvalues(&self) -> Vec<Complex<f64>> {
-        if let Some(sampled) = self.sampled_loop() {
+        self.closed_loop_eigenvalues_at(None)
+    }
+
+    /// The same with a frame law's loop at the camera latency `delay_s` (None: the design's): a
+    /// run's verdict reads the latency it ran with.
+    pub fn closed_loop_eigenvalues_at(&self, delay_s: Option<f64>) -> Vec<Complex<f64>> {
+        let sampled = match (self.law.frame(), delay_s) {
+            (Some(_), Some(d)) => self.sampled_loop_at(d),
+            _ => self.sampled_loop(),
+        };
+        if let Some(sampled) = sampled {
             return sampled.equivalent_eigenvalues();
         }
         let mut e: Vec<Complex<f64>> = self
@@ -351,6 +373,40 @@ impl ClosedLoop {
 }
 
 impl ClosedLoop {
+    /// The rung angles of the blade at rest with its root held at `root_rad` (rad, root first):
+    /// `K_cc theta_c = -K_c1 root - r(theta_c)`, the ladder's stiffness with the root clamped
+    /// and, with the exact propeller moment, its residual r over the linear one (fixed-point
+    /// iteration: r is third order in the pitch and small against K).
+    pub fn held_root_shape(&self, root_rad: f64) -> Vec<f64> {
+        let lu = self.ladder.clamped_root_stiffness().lu();
+        let m = self.rungs() - 1;
+        let (j, spin) = (
+            &self.ladder.rung_inertia_kg_m2,
+            self.ladder.params.spin_rate_rad_s,
+        );
+        let exact = self.effects.propeller == PropellerMoment::Nonlinear;
+        let mut rest = DVector::zeros(m);
+        for _ in 0..if exact { 200 } else { 1 } {
+            let mut rhs = DVector::zeros(m);
+            rhs[0] = -self.ladder.stiffness().off[0] * root_rad;
+            if exact {
+                for i in 0..m {
+                    rhs[i] +=
+                        crate::blade::membrane::propeller_residual_nm(j[i + 1], spin, rest[i]);
+                }
+            }
+            let next = lu.solve(&rhs).unwrap_or_else(|| DVector::zeros(m));
+            let change = (&next - &rest).amax();
+            rest = next;
+            if change < 1e-13 {
+                break;
+            }
+        }
+        std::iter::once(root_rad)
+            .chain(rest.iter().copied())
+            .collect()
+    }
+
     /// A blade released from a static twist: the twist a tip torque holds against the blade's
     /// stiffness with the root clamped at zero, scaled to `tip_amplitude_rad` at the tip; rates and
     /// the law's states zero. It excites every mode (no eigenvector of any loop).

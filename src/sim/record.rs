@@ -34,6 +34,12 @@ pub struct Record {
     /// Wall time of the run, sensor included (s).
     #[serde(skip)]
     pub wall_s: f64,
+    /// When every rung's differential twist was kept (s): once a second of simulated time.
+    #[serde(skip)]
+    pub rung_twist_t_s: Vec<f64>,
+    /// Every rung's differential twist theta_i - theta_1 at those instants (rad; rungs 2 to N + 1).
+    #[serde(skip)]
+    pub rung_twist_rad: Vec<Vec<f32>>,
 }
 
 /// The maneuver run's record and the free-decay record of one simulation.

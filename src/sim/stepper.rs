@@ -402,6 +402,16 @@ impl<'a> Stepper<'a> {
         let dx = self.system.ladder.element_length_m;
         self.membrane
             .observe(&x.as_slice()[..n], dx, &self.slack_limits, t);
+        if self
+            .rec
+            .rung_twist_t_s
+            .last()
+            .is_none_or(|last| t - last >= 1.0 - 1e-9)
+        {
+            self.rec.rung_twist_t_s.push(t);
+            let twist = (1..n).map(|i| (x[i] - x[0]) as f32).collect();
+            self.rec.rung_twist_rad.push(twist);
+        }
         self.stuck += act.is_stuck(v, &self.friction) as usize;
         let friction = act.friction_torque_nm(v, &self.friction);
         let motor = act.root_torque_per_amp() * current;

@@ -72,7 +72,11 @@ impl<'a> DiscreteFilter<'a> {
             law,
             reference: *reference,
             phasor: law.forced_phasor(reference),
-            xi: DVector::zeros(law.f.nrows()),
+            // At rest: at zero, or in the model's equilibrium at a held pitch the run starts at.
+            xi: match reference.initial_pitch_rad() {
+                0.0 => DVector::zeros(law.f.nrows()),
+                pitch => &law.xi_eq * pitch,
+            },
             p: law.p_steady.clone(),
             consecutive_gated: vec![0; law.stations],
             innovation_scale: vec![1.0; law.stations],
@@ -105,7 +109,14 @@ impl<'a> DiscreteFilter<'a> {
                 let forced = p.map(|z| (z * e).im);
                 let s = (t_s / (0.25 * r.period_s())).clamp(0.0, 1.0);
                 let blend = s * s * (3.0 - 2.0 * s);
-                forced * blend + quasi_static * (1.0 - blend)
+                if r.collective_rad == 0.0 {
+                    forced * blend + quasi_static * (1.0 - blend)
+                } else {
+                    // The held collective is quasi-static; the sine blends into its response.
+                    let held = &self.law.xi_eq * r.collective_at(t_s);
+                    let sine = &self.law.xi_eq * (r.theta_ref(t_s) - r.collective_at(t_s));
+                    forced * blend + sine * (1.0 - blend) + held
+                }
             }
             None => quasi_static,
         }
