@@ -49,6 +49,51 @@ def with_command_filter(a, b, c, cf):
     return aa, bb, cc
 
 
+def margins(ft, gt, ht, f, g, h, k, mg, t, theirs):
+    """The loop cut at the plant's input, built here (the plant with its frame chain from u to
+    the readings, the law from the readings to its command w, L = -w / u), its margins by
+    python-control: the balanced disk margin on a log grid with every lightly damped pole's
+    frequency and half-power points, the classical margins by stability_margins."""
+    ne = f.shape[0]
+    imh = np.eye(ne) - mg @ h
+    bc = (f - g @ k) @ mg
+    ac = (f - g @ k) @ imh
+    nt = ft.shape[0]
+    a = np.block([[ft, np.zeros((nt, ne))], [bc @ ht, ac]])
+    b = np.vstack([gt, np.zeros((ne, 1))])
+    c = np.hstack([-(k @ mg) @ ht, -(k @ imh)])
+    loop = control.ss(a, b, -c, 0, dt=t)
+    nyq = np.pi / t
+    omega = list(np.logspace(-4, np.log10(nyq), 3000))
+    for p in np.linalg.eigvals(a):
+        r, th = abs(p), np.angle(p)
+        if th > 0 and 0.5 < r < 1 + 1e-9:
+            width = max(1 - r, 1e-12)
+            omega += [w / t for w in (th - width, th, th + width) if 1e-4 < w / t < nyq]
+    omega = np.sort(np.array(omega))
+    dm, dgm, dpm = control.disk_margins(loop, omega, skew=0.0)
+    # The classical margins from python-control's frequency response on the same grid
+    # (stability_margins' own grid misses resonances this narrow).
+    resp = control.frequency_response(loop, omega)
+    lz = np.asarray(resp.complex).ravel()
+    gms, pms = [], []
+    for i in range(len(omega) - 1):
+        a0, a1 = lz[i], lz[i + 1]
+        if np.sign(a0.imag) != np.sign(a1.imag) and a0.real + a1.real < 0:
+            x = a0.imag / (a0.imag - a1.imag)
+            gms.append(-20 * np.log10(abs(a0 + (a1 - a0) * x)))
+        if np.sign(abs(a0) - 1) != np.sign(abs(a1) - 1):
+            x = (abs(a0) - 1) / (abs(a0) - abs(a1))
+            ph = 180 + np.degrees(np.angle(a0 + (a1 - a0) * x))
+            pms.append(ph - 360 if ph > 180 else ph)
+    gm = min(gms, key=abs) if gms else float("nan")
+    pm = min(pms, key=abs) if pms else float("nan")
+    print(f"disk margin {float(dm):.4f} (python-control), {theirs['disk_margin']:.4f} (heliotwist): "
+          f"+-{float(dgm):.2f} dB, +-{float(dpm):.1f} deg")
+    print(f"gain margin {gm:.2f} dB, phase margin {pm:.1f} deg (python-control's response); "
+          f"heliotwist {theirs['gain_margin_db']:.2f} dB, {theirs['phase_margin_deg']:.1f} deg")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="scenarios/damping.toml")
@@ -110,6 +155,7 @@ def main():
     gap = max(min(abs(z - w) for w in theirs) for z in ours)
     print(f"closed-loop matrix: largest difference {d_a:.2e}; eigenvalues: largest distance {gap:.2e}")
     print(f"spectral radius {max(abs(ours)):.6f} (python-control ZOH), {max(abs(theirs)):.6f} (heliotwist)")
+    margins(ft, gt, ht, f, g, h, k, mg, t, law.get("command_margins"))
     spin = 2 * np.pi / 180.0
     modes = []
     for z in ours:

@@ -325,3 +325,24 @@ fn the_eigenvalues_are_read_at_the_true_latency() {
         .report;
     assert!(r.stable && r.unstable_eigen_modes == 0, "{:?}", r.warnings);
 }
+
+/// The loop cut at the command closes back into the sampled loop: `A_open + b c'` is the
+/// sampled loop's transition to round-off, so the margins read the loop the eigenvalues read.
+/// (Their values against python-control's `disk_margins` on its own cut of its own loop:
+/// scripts/check_frame_eigenvalues.py, docs/validation/control.md.)
+#[test]
+fn the_command_loop_closes_into_the_sampled_loop() {
+    let mut s = damping_scenario();
+    s.plant.elements = Some(38);
+    let sampled = s.closed_loop().sampled_loop().expect("a frame law");
+    let c = &sampled.command;
+    let closed = &c.a + &c.b * c.c.transpose();
+    let gap = (&closed - &sampled.a).amax();
+    assert!(gap < 1e-12 * sampled.a.amax(), "{gap}");
+    let m = c.margins();
+    assert!(m.disk_margin > 0.0 && m.disk_margin < 2.0, "{m:?}");
+    assert!(
+        m.phase_margin_deg.is_some() && m.gain_margin_db.is_some(),
+        "{m:?}"
+    );
+}

@@ -402,6 +402,8 @@ pub struct ExportedDiscreteLaw {
     pub command_filter: Option<ExportedCommandFilter>,
     /// The model's input column for the reference (null without a roll-off: it is `g`).
     pub g_ref: Option<Vec<f64>>,
+    /// The loop's margins at the actuator command (`control::discrete::margins`).
+    pub command_margins: crate::control::discrete::margins::CommandMargins,
 }
 
 /// A frame law's command roll-off, as exported.
@@ -446,6 +448,7 @@ pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedDiscreteLaw> {
             rate_rad_s: c.rate_rad_s,
         }),
         g_ref: law.g_ref.as_ref().map(v),
+        command_margins: sampled.command.margins(),
     })
 }
 

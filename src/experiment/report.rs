@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::control::discrete::margins::CommandMargins;
 use crate::sensing::faults::FaultStats;
 use crate::sim::damping::EnvelopeFit;
 use crate::sim::identify::IdentifiedMode;
@@ -97,6 +98,9 @@ pub struct SimulationReport {
     /// The truth plant the runs were made on, where `[plant]` makes it differ from `[blade]`;
     /// null with no `[plant]`.
     pub truth_plant: Option<TruthPlantReport>,
+    /// A frame law's margins at the actuator command (the sampled loop on the truth at the run's
+    /// latency, cut at the plant's input); null for a continuous law.
+    pub command_margins: Option<CommandMargins>,
     /// Image sensing figures (maneuver and free decay together), with the image sensor only.
     #[serde(flatten)]
     pub image: Option<ImageSummary>,

@@ -89,10 +89,10 @@ pub fn all_rungs_settling_s(rec: &Record, period_s: f64, fraction: f64) -> Optio
             .fold(0.0_f64, |a, b| if b.is_nan() { f64::NAN } else { a.max(b) })
     };
     let band = fraction * departure(first);
-    let last_out = rec
-        .rung_twist_rad
-        .iter()
-        .rposition(|twist| !(departure(twist) <= band));
+    let last_out = rec.rung_twist_rad.iter().rposition(|twist| {
+        let d = departure(twist);
+        d > band || d.is_nan()
+    });
     match last_out {
         None => rec.rung_twist_t_s.first().copied(),
         Some(i) if i + 1 >= rec.rung_twist_t_s.len() => None,

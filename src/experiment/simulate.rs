@@ -292,6 +292,9 @@ pub fn simulate_with_sensors(
             membrane_free_decay,
             membrane_slack,
             truth_plant: truth_plant_report(scenario, system),
+            command_margins: system
+                .sampled_loop_at(opts.delay_s)
+                .map(|s| s.command.margins()),
             image: None,
         },
         records: SimulationRecords {

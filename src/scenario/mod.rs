@@ -3,8 +3,9 @@
 //! A scenario file has the sections `[blade]` (Table 2.1), `[actuator]` (Table 3.1), `[controller]`
 //! (with each design's own table `[controller.<kind>]`),
 //! `[maneuver]`, `[sensing]`, `[camera]` (Table 4.1, Eqs. 4.3-4.4), `[geometry]` (Eqs. 4.1-4.2),
-//! `[render]`, `[faults]` (the camera pipeline's) and `[simulation]`. Units are in the key names
-//! (`span_m`, `spin_rate_rpm`, `damping_n_m2_s_per_rad`). The documented default file is
+//! `[render]`, `[faults]` (the camera pipeline's), `[simulation]` and `[plant]` (the truth plant the
+//! runs are made on, where it differs from `[blade]`, which the designs are made on). Units are in
+//! the key names (`span_m`, `spin_rate_rpm`, `damping_n_m2_s_per_rad`). The documented default file is
 //! `scenarios/default.toml`, printed by `heliotwist config --print-default`; a test checks that it
 //! parses to [`Scenario::default`].
 //!

@@ -37,7 +37,8 @@ pub struct FrameLqgTable {
 }
 
 impl Default for FrameLqgTable {
-    /// The recommended design's values (`scenarios/damping.toml`).
+    /// The design as first recommended (no roll-off, energy weight 5e4; `scenarios/damping.toml`
+    /// holds the current recommendation: a roll-off, 5e5, five stations).
     fn default() -> Self {
         Self {
             inner_gain_a_per_rad: 30.0,

@@ -47,6 +47,7 @@
 use nalgebra::{DMatrix, DVector};
 
 mod filter;
+pub mod margins;
 mod rolloff;
 mod sampled;
 

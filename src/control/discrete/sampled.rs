@@ -3,6 +3,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use super::margins::CommandLoop;
 use super::{frame_model, DiscreteLaw};
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{ManeuverKind, Reference};
@@ -20,6 +21,8 @@ pub struct SampledLoop {
     pub b_bias: DVector<f64>,
     /// The true plant's states (2 (N + 1)), first in z.
     pub plant_states: usize,
+    /// The same loop cut at the plant's input: the margins at the actuator command.
+    pub command: CommandLoop,
 }
 
 impl DiscreteLaw {
@@ -88,11 +91,26 @@ impl DiscreteLaw {
         b_bias
             .rows_mut(nt, ne)
             .copy_from(&(&fm * ones + &self.g * u_b));
+        // Cut at the plant's input: the loop above is this one closed with u = w.
+        let mut open = a.clone();
+        open.view_mut((0, 0), (nt, nt)).copy_from(&ft);
+        open.view_mut((0, nt), (nt, ne)).fill(0.0);
+        let mut b = DVector::zeros(nt + ne);
+        b.rows_mut(0, nt).copy_from(&gt);
+        let mut c = DVector::zeros(nt + ne);
+        c.rows_mut(0, nt).copy_from(&u_z);
+        c.rows_mut(nt, ne).copy_from(&u_e);
         SampledLoop {
             period_s: self.period_s,
             a,
             b_bias,
             plant_states: truth.a.nrows(),
+            command: CommandLoop {
+                a: open,
+                b,
+                c,
+                period_s: self.period_s,
+            },
         }
     }
 }
