@@ -346,3 +346,29 @@ fn the_command_loop_closes_into_the_sampled_loop() {
         "{m:?}"
     );
 }
+
+/// ERA's modes matched to the loop's eigenvalues in the report: on the thesis loop (linear:
+/// viscous friction, the ideal sensor at every step), released from a tip twist, each of the
+/// first three identified modes lies within 1 % of its frequency from an eigenvalue (ERA reads
+/// a 3000 s record of lightly damped modes exactly; the tolerance for ERA is 10 %).
+#[test]
+fn identified_modes_are_matched_to_eigenvalues() {
+    let mut s = Scenario::default();
+    s.simulation.duration_s = 600.0;
+    s.simulation.free_decay_duration_s = 3000.0;
+    s.simulation.free_decay_start = heliotwist::scenario::FreeDecayStart::TipTwist;
+    let r = simulate(&s, SensorChoice::Ideal, None, &mut |_| {})
+        .expect("runs")
+        .report;
+    assert!(r.mode_matches.len() >= 3, "{:?}", r.mode_matches);
+    let mut by_strength = r.identified_modes.clone();
+    by_strength.sort_by(|a, b| b.relative_amplitude.total_cmp(&a.relative_amplitude));
+    for mode in by_strength.iter().take(3) {
+        let m = r
+            .mode_matches
+            .iter()
+            .find(|m| m.era_freq_rad_s == mode.freq_rad_s)
+            .expect("matched");
+        assert!(m.distance_rad_s < 0.01 * m.era_freq_rad_s, "{m:?}");
+    }
+}

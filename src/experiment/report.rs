@@ -98,12 +98,56 @@ pub struct SimulationReport {
     /// The truth plant the runs were made on, where `[plant]` makes it differ from `[blade]`;
     /// null with no `[plant]`.
     pub truth_plant: Option<TruthPlantReport>,
+    /// Each mode ERA identified, matched to the linearised loop's nearest eigenvalue (the
+    /// sampled loop's at the run's latency for a frame law): where both exist, how far apart.
+    pub mode_matches: Vec<ModeMatch>,
     /// A frame law's margins at the actuator command (the sampled loop on the truth at the run's
     /// latency, cut at the plant's input); null for a continuous law.
     pub command_margins: Option<CommandMargins>,
     /// Image sensing figures (maneuver and free decay together), with the image sensor only.
     #[serde(flatten)]
     pub image: Option<ImageSummary>,
+}
+
+/// An identified mode and the eigenvalue nearest it in the s-plane.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ModeMatch {
+    /// ERA's damped frequency (rad/s) and damping ratio.
+    pub era_freq_rad_s: f64,
+    /// ERA's damping ratio.
+    pub era_damping_ratio: f64,
+    /// The nearest eigenvalue's damped frequency (rad/s).
+    pub eig_freq_rad_s: f64,
+    /// Its damping ratio.
+    pub eig_damping_ratio: f64,
+    /// Their distance in the s-plane (rad/s).
+    pub distance_rad_s: f64,
+}
+
+/// Match each identified mode to the eigenvalue (of positive imaginary part) nearest it.
+pub fn match_modes(
+    identified: &[IdentifiedMode],
+    eigenvalues: &[nalgebra::Complex<f64>],
+) -> Vec<ModeMatch> {
+    identified
+        .iter()
+        .filter_map(|m| {
+            let zeta = m.damping_ratio.clamp(-0.999, 0.999);
+            let wn = m.freq_rad_s / (1.0 - zeta * zeta).sqrt();
+            let s = nalgebra::Complex::new(-zeta * wn, m.freq_rad_s);
+            let nearest = eigenvalues
+                .iter()
+                .filter(|z| z.im > 0.0)
+                .min_by(|a, b| (*a - s).norm().total_cmp(&(*b - s).norm()))?;
+            Some(ModeMatch {
+                era_freq_rad_s: m.freq_rad_s,
+                era_damping_ratio: m.damping_ratio,
+                eig_freq_rad_s: nearest.im,
+                eig_damping_ratio: -nearest.re / nearest.norm(),
+                distance_rad_s: (nearest - s).norm(),
+            })
+        })
+        .collect()
 }
 
 /// The truth plant of a run, as `[plant]` made it.

@@ -1,7 +1,7 @@
 //! `heliotwist simulate`: a maneuver run and a free-decay run with the chosen sensor, summarised
 //! with the figures of thesis Section 3.2-3.3.
 
-pub use super::report::{ImageSummary, SimulationReport, TruthPlantReport};
+pub use super::report::{match_modes, ImageSummary, ModeMatch, SimulationReport, TruthPlantReport};
 use super::settling::{
     all_rungs_settling_s, decay_grows, free_decay_settling_s, held_pitch_settling_s,
     pick_blade_modes, static_tip_per_root_pitch, REPORTED_MODES,
@@ -222,11 +222,8 @@ pub fn simulate_with_sensors(
         run_both(scenario, system, maneuver_sensor, decay_sensor, progress)?;
     let summary = summarise(&maneuver_run.record, &reference);
     // At the latency the runs had (a frame law's loop at the design's is another loop).
-    let unstable_eigen_modes = system
-        .closed_loop_eigenvalues_at(Some(opts.delay_s))
-        .iter()
-        .filter(|z| z.re > 0.0)
-        .count();
+    let eigenvalues = system.closed_loop_eigenvalues_at(Some(opts.delay_s));
+    let unstable_eigen_modes = eigenvalues.iter().filter(|z| z.re > 0.0).count();
     let mut warnings = divergence_warnings(&maneuver_run, &decay_run, unstable_eigen_modes);
     let free_decay = decay_run.record;
     // Per revolution of the true spin (the truth plant's; [blade]'s without a [plant]).
@@ -282,6 +279,11 @@ pub fn simulate_with_sensors(
             root_offset_per_bias: system.root_offset_per_bias(),
             first_mode_damping_ratio_eig: eig,
             first_mode_freq_per_rev: decay.first_freq_per_rev.filter(|_| clean),
+            mode_matches: if clean {
+                match_modes(&decay.identified, &eigenvalues)
+            } else {
+                Vec::new()
+            },
             identified_modes: decay.identified.into_iter().filter(|_| clean).collect(),
             first_mode_eig_freq_per_rev: system.first_mode().map(|z| z.im / spin),
             unstable_eigen_modes,
