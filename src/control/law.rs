@@ -255,13 +255,7 @@ impl RootLaw {
 /// `I = k_i (theta_ref + f_order - theta_1)`.
 fn command_filter_law(cf: &CommandFilter, inner_gain_a_per_rad: f64) -> LinearLaw {
     let (m, w, ki) = (cf.order, cf.rate_rad_s, inner_gain_a_per_rad);
-    let mut a = DMatrix::zeros(m, m);
-    for i in 0..m {
-        a[(i, i)] = -w;
-        if i > 0 {
-            a[(i, i - 1)] = w;
-        }
-    }
+    let a = cf.cascade();
     let mut b = DMatrix::zeros(m, LAW_INPUTS);
     b[(0, V_Y)] = w;
     let mut c = DVector::zeros(m);

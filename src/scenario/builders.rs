@@ -408,7 +408,7 @@ impl Scenario {
     pub fn closed_loop_with_law(&self, law: RootLaw) -> ClosedLoop {
         let truth = self.truth_scenario();
         ClosedLoop {
-            ladder: self.truth_ladder(),
+            ladder: self.truth_ladder(&truth),
             actuator: self.actuator(),
             law,
             station_index: truth.sensing.station_rung - 1,

@@ -205,9 +205,9 @@ impl Scenario {
         truth
     }
 
-    /// The truth plant's membrane ladder (its structural damping in, if any).
-    pub fn truth_ladder(&self) -> LadderModel {
-        let truth = self.truth_scenario();
+    /// The truth plant's membrane ladder (its structural damping in, if any), from `truth`, this
+    /// scenario's [`Scenario::truth_scenario`].
+    pub fn truth_ladder(&self, truth: &Scenario) -> LadderModel {
         let mut ladder = truth.ladder();
         if self.plant.damping == DampingForm::Structural {
             ladder.extra_damping = Some(ladder.structural_damping(self.plant.loss_factor));
@@ -219,7 +219,6 @@ impl Scenario {
     /// film's modulus for the slack check.
     pub fn plant_effects(&self) -> PlantEffects {
         let p = &self.plant;
-        let truth = self.truth_scenario();
         PlantEffects {
             propeller: p.propeller_moment,
             encoder: (p.encoder_counts_per_rev > 0).then(|| Encoder {
@@ -227,7 +226,7 @@ impl Scenario {
                     / (p.encoder_counts_per_rev as f64 * self.actuator.gear_ratio),
                 rate_filter_s: p.rate_filter_s,
             }),
-            modulus_pa: truth.blade.modulus_gpa * 1e9,
+            modulus_pa: p.modulus_gpa.unwrap_or(self.blade.modulus_gpa) * 1e9,
         }
     }
 }

@@ -120,21 +120,6 @@ impl MembraneCheck {
             }
         }
     }
-
-    /// The worse of two checks (the maneuver's and the free decay's).
-    pub fn worse(self, other: Self) -> Self {
-        let first = match (self.first_slack_s, other.first_slack_s) {
-            (Some(a), _) => Some(a),
-            (None, b) => b,
-        };
-        let mut w = if other.peak_ratio > self.peak_ratio {
-            other
-        } else {
-            self
-        };
-        w.first_slack_s = first;
-        w
-    }
 }
 
 /// The encoder's running readings: the angle in counts and the filtered rate.

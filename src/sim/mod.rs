@@ -385,10 +385,11 @@ impl ClosedLoop {
             self.ladder.params.spin_rate_rad_s,
         );
         let exact = self.effects.propeller == PropellerMoment::Nonlinear;
+        let pull = -self.ladder.stiffness().off[0] * root_rad;
         let mut rest = DVector::zeros(m);
         for _ in 0..if exact { 200 } else { 1 } {
             let mut rhs = DVector::zeros(m);
-            rhs[0] = -self.ladder.stiffness().off[0] * root_rad;
+            rhs[0] = pull;
             if exact {
                 for i in 0..m {
                     rhs[i] +=

@@ -445,8 +445,11 @@ impl<'a> Stepper<'a> {
         // The compensation's current and the drive's clipping, held over the sub-step; the law
         // and the compensation read the root as the encoder does, the linear model exactly.
         let read = self.root_reading();
-        let (linear, _) = self.command(&self.x, ts, self.y_hold);
-        let (commanded, error) = self.command_reading(&self.x, ts, self.y_hold, read);
+        let (linear, exact_error) = self.command(&self.x, ts, self.y_hold);
+        let (commanded, error) = match self.encoder {
+            Some(_) => self.command_reading(&self.x, ts, self.y_hold, read),
+            None => (linear, exact_error),
+        };
         let wanted = commanded + self.comp.current_a(act, ts, read.1);
         let delivered = act.limit_current(wanted, v);
         let load = self.blade_load_nm(&self.x);

@@ -29,12 +29,7 @@ impl CommandFilter {
         let w = self.rate_rad_s;
         let mut a = DMatrix::zeros(np + m, np + m);
         a.view_mut((0, 0), (np, np)).copy_from(&plant.a);
-        for i in 0..m {
-            a[(np + i, np + i)] = -w;
-            if i > 0 {
-                a[(np + i, np + i - 1)] = w;
-            }
-        }
+        a.view_mut((np, np), (m, m)).copy_from(&self.cascade());
         for r in 0..np {
             a[(r, np + m - 1)] = plant.b[r];
         }
@@ -48,6 +43,20 @@ impl CommandFilter {
             ..plant.clone()
         };
         (augmented, b_ref)
+    }
+
+    /// The cascade's own state matrix (order square): `-w` on the diagonal, `w` below it.
+    pub fn cascade(&self) -> DMatrix<f64> {
+        let (m, w) = (self.order, self.rate_rad_s);
+        DMatrix::from_fn(m, m, |i, j| {
+            if i == j {
+                -w
+            } else if i == j + 1 {
+                w
+            } else {
+                0.0
+            }
+        })
     }
 
     /// A row or column on the plant's state, with zeros for the filter's states.
