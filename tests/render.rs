@@ -218,7 +218,8 @@ fn golden_images_match_synthetic_data() {
 }
 
 /// A window rendered alone equals that window of the full frame, byte for byte: several seeds,
-/// twist states (to +/-30 deg), PSFs, star fields, edge tapes and a scallop, windows on the station, across the blade's edge, in a
+/// twist states (to +/-30 deg), PSFs, star fields, edge tapes and a scallop, the lens focused at
+/// infinity and at 30 m (each pixel's own defocus), windows on the station, across the blade's edge, in a
 /// corner of sky and over the frame's border (the noise is counter-based; the coverage is exact in
 /// any window).
 #[test]
@@ -260,15 +261,38 @@ fn a_window_equals_the_crop_of_the_full_frame() {
         },
     ];
     let mut renderer = Renderer::new();
-    // (seed, twist deg, profile, PSF px, stars, edge tapes and a scallop)
-    for (seed, twist, profile, psf, stars, taped) in [
-        (1u64, 5.0, TwistProfile::Collective, 0.5, 0usize, false),
-        (7, 20.0, TwistProfile::Collective, 1.5, 40, false),
-        (12_345, -10.0, TwistProfile::Cyclic, 0.5, 10, false),
-        (99, 30.0, TwistProfile::Cyclic, 1.0, 20, true),
-        (5, -30.0, TwistProfile::Collective, 0.5, 0, true),
+    // (seed, twist deg, profile, PSF px, stars, edge tapes and a scallop, 1 / focus m)
+    for (seed, twist, profile, psf, stars, taped, focus) in [
+        (
+            1u64,
+            5.0,
+            TwistProfile::Collective,
+            0.5,
+            0usize,
+            false,
+            None,
+        ),
+        (7, 20.0, TwistProfile::Collective, 1.5, 40, false, None),
+        (12_345, -10.0, TwistProfile::Cyclic, 0.5, 10, false, None),
+        (99, 30.0, TwistProfile::Cyclic, 1.0, 20, true, None),
+        (5, -30.0, TwistProfile::Collective, 0.5, 0, true, None),
+        (3, 12.0, TwistProfile::Collective, 0.5, 0, false, Some(0.0)),
+        (
+            4,
+            -15.0,
+            TwistProfile::Cyclic,
+            0.5,
+            5,
+            true,
+            Some(1.0 / 30.0),
+        ),
     ] {
         let mut scene = s.scene(camera.model.max_dn(), true);
+        scene.aperture = focus.map(|f| heliotwist::render::Aperture {
+            f_number: 1.9,
+            focus_per_m: f,
+            wavelength_nm: 550.0,
+        });
         scene.psf_sigma_px = psf;
         scene.stars = stars;
         if taped {

@@ -69,6 +69,9 @@ pub struct CameraFile {
     /// The RMS reprojection error of the calibration that wrote this file (px), when one did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration_rms_px: Option<f64>,
+    /// The lens's f-number, when known (the scenario's `[camera] focus_distance_m` uses it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f_number: Option<f64>,
 }
 
 /// A camera's intrinsics in pixels, as OpenCV's camera matrix gives them, with what a camera file
@@ -143,7 +146,10 @@ impl CameraModel {
             .principal_point_px
             .unwrap_or([(w - 1.0) / 2.0, (h - 1.0) / 2.0]);
         let f_px = file.focal_length_mm / (file.pixel_pitch_um * 1e-3);
-        Self::from_intrinsics(
+        if let Some(n) = file.f_number {
+            crate::validate::check_range(&key("f_number"), n, 0.5, 64.0, "")?;
+        }
+        let mut model = Self::from_intrinsics(
             Intrinsics {
                 name: file.name.clone(),
                 fx: f_px,
@@ -157,7 +163,9 @@ impl CameraModel {
                 distortion: file.distortion,
             },
             source,
-        )
+        )?;
+        model.f_number = file.f_number;
+        Ok(model)
     }
 
     /// Validate intrinsics in pixels (an OpenCV camera matrix's fx, fy, cx, cy); `source` names
@@ -208,6 +216,7 @@ impl CameraModel {
             height_px: i.height_px,
             bit_depth: i.bit_depth,
             distortion: d,
+            f_number: None,
         })
     }
 
@@ -224,6 +233,7 @@ impl CameraModel {
             principal_point_px: Some([self.cx, self.cy]),
             distortion: self.distortion,
             calibration_rms_px,
+            f_number: self.f_number,
         })
     }
 

@@ -101,6 +101,8 @@ pub struct CameraModel {
     pub bit_depth: u32,
     /// Lens distortion.
     pub distortion: Distortion,
+    /// The lens's f-number, when its file gives one.
+    pub f_number: Option<f64>,
 }
 
 /// Why a point has no pixel.

@@ -27,6 +27,7 @@
 //! 10 bits ([`noise`]). A seed gives the same frame bit for bit. Only a window around the blade is
 //! rendered in full; the rest of the frame is sky, drawn from a table.
 
+pub mod defocus;
 pub mod encoding;
 pub mod filtered;
 pub mod frame;
@@ -43,6 +44,7 @@ pub mod starfield;
 pub mod target;
 pub mod truth;
 
+pub use defocus::Aperture;
 pub use frame::{preview, Frame};
 pub use psf::blur;
 pub use renderer::{render_calibration_frame, render_frame, render_signal, Rect, Renderer};

@@ -1,7 +1,8 @@
 //! The renderer's blade outline: the polygons of one frame in pixels and their exact-coverage,
 //! PSF-blurred signal within a clip, into the renderer's scratch buffers ([`BladeBuffers`]).
 
-use super::polygons::{grow_bounds, polygons, EMPTY_BOUNDS};
+use super::defocus::Defocus;
+use super::polygons::{grow_bounds, near_span_m, polygons, EMPTY_BOUNDS};
 
 use super::psf::{blur_sparse, psf_radius, Sparse};
 use super::raster::Coverage;
@@ -19,8 +20,57 @@ pub(super) struct Window {
     pub(super) height: usize,
 }
 
-/// The blade's outline for one frame: its polygons, the pixel box they cover (with the PSF's
-/// margin) and the PSF's radius.
+/// The optics of one frame: the Gaussian part of the PSF and, with an aperture, the defocus of
+/// every pixel of the blade.
+pub(super) struct Optics {
+    /// The Gaussian's sigma (px).
+    pub(super) sigma: f64,
+    /// The Gaussian's truncation radius (px).
+    pub(super) radius: usize,
+    /// The defocus discs, with an aperture.
+    pub(super) defocus: Option<Defocus>,
+}
+
+impl Optics {
+    /// The optics of `blade` seen by `camera` in `scene`.
+    pub(super) fn new(camera: &MountedCamera, blade: &DeformedBlade, scene: &Scene) -> Self {
+        let sigma = scene.gaussian_sigma_px(&camera.model);
+        let defocus = scene.aperture.as_ref().and_then(|a| {
+            Defocus::new(
+                camera,
+                blade,
+                a,
+                sigma,
+                near_span_m(camera, blade),
+                blade.coning.span_m,
+            )
+        });
+        // With a defocus the Gaussian is inside each source's kernel.
+        let radius = if defocus.is_some() {
+            0
+        } else {
+            psf_radius(sigma)
+        };
+        Self {
+            sigma,
+            radius,
+            defocus,
+        }
+    }
+
+    /// How far (px) a source pixel's light reaches: the disc's half-size and the Gaussian's.
+    pub(super) fn reach(&self) -> usize {
+        self.radius + self.defocus.as_ref().map_or(0, |d| d.reach)
+    }
+
+    /// The margin (px) a window needs around the pixels it renders.
+    pub(super) fn margin(&self) -> i64 {
+        self.reach() as i64 + 1
+    }
+}
+
+/// The blade's outline for one frame: its polygons, the pixel box they cover (with the optics'
+/// margin) and the optics.
 pub(super) struct Outline {
     pub(super) polys: super::polygons::Polygons,
     /// Columns x0..x1, rows y0..y1 (clamped to the frame).
@@ -28,21 +78,37 @@ pub(super) struct Outline {
     pub(super) y0: i64,
     pub(super) x1: i64,
     pub(super) y1: i64,
-    pub(super) radius: usize,
+    pub(super) optics: Optics,
 }
 
 impl Outline {
     pub(super) fn margin(&self) -> i64 {
-        self.radius as i64 + 1
+        self.optics.margin()
     }
 }
 
+/// Which buffer holds a window's final signal.
+#[derive(Debug, Clone, Copy, Default)]
+enum Stage {
+    /// The coverage signal (no PSF).
+    #[default]
+    Sharp,
+    /// After the defocus discs (no Gaussian).
+    Defocused,
+    /// After the Gaussian.
+    Blurred,
+}
+
 /// The renderer's buffers for the blade: the coverage accumulator, the signal before and after
-/// the PSF, each row's covered columns, the last clip's window and the blade's whole window.
+/// the defocus and the Gaussian, each row's covered columns, the last clip's window and the
+/// blade's whole window.
 #[derive(Debug)]
 pub(super) struct BladeBuffers {
     pub(super) coverage: Coverage,
     pub(super) signal: Sparse,
+    defocused: Sparse,
+    fixed: Vec<f64>,
+    stage: Stage,
     pub(super) tmp: Sparse,
     pub(super) out: Sparse,
     pub(super) spans: Vec<(usize, usize)>,
@@ -56,6 +122,9 @@ impl Default for BladeBuffers {
         Self {
             coverage: Coverage::new(0, 0, 0, 0),
             signal: Sparse::default(),
+            defocused: Sparse::default(),
+            fixed: Vec::new(),
+            stage: Stage::Sharp,
             tmp: Sparse::default(),
             out: Sparse::default(),
             spans: Vec::new(),
@@ -66,6 +135,15 @@ impl Default for BladeBuffers {
 }
 
 impl BladeBuffers {
+    /// The last window's final signal (after whatever optics the scene has).
+    pub(super) fn result(&self) -> &Sparse {
+        match self.stage {
+            Stage::Sharp => &self.signal,
+            Stage::Defocused => &self.defocused,
+            Stage::Blurred => &self.out,
+        }
+    }
+
     /// The blade's outline, sampled finely where it may cross `rows` (all of it without), and
     /// the stars' exclusion box into `blade_box`. None when nothing of the blade is in the frame.
     pub(super) fn outline(
@@ -75,10 +153,10 @@ impl BladeBuffers {
         scene: &Scene,
         station_m: f64,
         rows: Option<(f64, f64)>,
+        optics: Optics,
     ) -> Option<Outline> {
         self.blade_box = None;
-        let radius = psf_radius(scene);
-        let margin = radius as i64 + 1;
+        let margin = optics.margin();
         let polys = polygons(camera, blade, scene, station_m, rows)?;
         let (w, h) = (camera.model.width_px as i64, camera.model.height_px as i64);
         // The pixels within the PSF's reach of a box (xmin, ymin, xmax, ymax), clamped to the
@@ -114,7 +192,7 @@ impl BladeBuffers {
             y0,
             x1,
             y1,
-            radius,
+            optics,
         })
     }
 
@@ -129,7 +207,14 @@ impl BladeBuffers {
     ) -> Option<()> {
         self.window = None;
         let (mut x0, mut y0, mut x1, mut y1) = (outline.x0, outline.y0, outline.x1, outline.y1);
-        let (radius, margin) = (outline.radius, outline.margin());
+        let radius = outline.optics.radius;
+        // With a defocus, the reach of the discs near the clip's rows (not the blade's widest).
+        let margin = match (&outline.optics.defocus, clip) {
+            (Some(d), Some(r)) => {
+                d.reach_over_rows(r.y0 as i64, (r.y0 + r.height) as i64) as i64 + 1
+            }
+            _ => outline.margin(),
+        };
         if let Some(r) = clip {
             // Only what the rectangle's pixels need: the rectangle and the PSF's reach around it
             // (the coverage is exact in any window, so those pixels come out the same).
@@ -168,17 +253,46 @@ impl BladeBuffers {
                 self.spans[r] = (c0, c0 + deposits.len());
             }
         }
-        if radius > 0 {
-            blur_sparse(
+        self.stage = Stage::Sharp;
+        if let Some(defocus) = &outline.optics.defocus {
+            // Only the clip's pixels are read: spread onto them alone.
+            let dest = match clip {
+                Some(r) => {
+                    let c0 = (r.x0 as i64 - x0).clamp(0, ww as i64) as usize;
+                    let c1 = ((r.x0 + r.width) as i64 - x0).clamp(0, ww as i64) as usize;
+                    let r0 = (r.y0 as i64 - y0).clamp(0, wh as i64) as usize;
+                    let r1 = ((r.y0 + r.height) as i64 - y0).clamp(0, wh as i64) as usize;
+                    ((c0, c1), (r0, r1))
+                }
+                None => ((0, ww), (0, wh)),
+            };
+            defocus.spread(
                 &self.signal,
+                &mut self.defocused,
+                &mut self.fixed,
+                (x0, y0),
+                (ww, wh),
+                dest,
+                &mut self.spans,
+            );
+            self.stage = Stage::Defocused;
+        }
+        if radius > 0 {
+            let src = match self.stage {
+                Stage::Defocused => &self.defocused,
+                _ => &self.signal,
+            };
+            blur_sparse(
+                src,
                 &mut self.tmp,
                 &mut self.out,
                 ww,
                 wh,
-                scene.psf_sigma_px,
+                outline.optics.sigma,
                 radius,
                 &mut self.spans,
             );
+            self.stage = Stage::Blurred;
         }
         self.window = Some(Window {
             x0,

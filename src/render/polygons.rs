@@ -190,7 +190,7 @@ pub(super) fn polygons(
 /// The nearest span worth sampling: where the blade's centreline leaves the bottom of the frame by
 /// a margin (found by bisection; the centreline's image row falls monotonically with span), or
 /// `NEAR_SPAN_M` if it never does. Nearer sections are below the frame and are clipped anyway.
-fn near_span_m(camera: &MountedCamera, blade: &DeformedBlade) -> f64 {
+pub(super) fn near_span_m(camera: &MountedCamera, blade: &DeformedBlade) -> f64 {
     let span = blade.coning.span_m;
     let margin_row = camera.model.height_px as f64 + 20.0 + blade.chord_m * camera.model.fy / span;
     let below = |r: f64| {

@@ -132,10 +132,10 @@ pub fn blur(src: &[f64], w: usize, h: usize, sigma: f64, radius: usize) -> Vec<f
     out.data
 }
 
-/// The PSF's truncation radius (px): 3 sigma, none without a PSF.
-pub(super) fn psf_radius(scene: &super::scene::Scene) -> usize {
-    if scene.psf_sigma_px > 0.0 {
-        (3.0 * scene.psf_sigma_px).ceil() as usize
+/// The Gaussian PSF's truncation radius (px) for a sigma (px): 3 sigma, none without a PSF.
+pub(super) fn psf_radius(sigma_px: f64) -> usize {
+    if sigma_px > 0.0 {
+        (3.0 * sigma_px).ceil() as usize
     } else {
         0
     }

@@ -2,8 +2,7 @@
 
 use super::frame::Frame;
 use super::noise::{counter_bits, normal_from_bits, Rng, SensorNoise};
-use super::outline::BladeBuffers;
-use super::psf::psf_radius;
+use super::outline::{BladeBuffers, Optics};
 pub use super::rect::Rect;
 use super::scene::{ColorFilter, Scene, SignalWindow};
 use crate::camera::MountedCamera;
@@ -31,15 +30,14 @@ impl Renderer {
         scene: &Scene,
         station_m: f64,
     ) -> Option<SignalWindow> {
-        let outline = self.blade.outline(camera, blade, scene, station_m, None)?;
+        let optics = Optics::new(camera, blade, scene);
+        let outline = self
+            .blade
+            .outline(camera, blade, scene, station_m, None, optics)?;
         self.blade.signal_in(scene, &outline, None)?;
         let win = self.blade.window?;
         let mut signal = vec![0.0; win.width * win.height];
-        let src = if scene.psf_sigma_px > 0.0 {
-            &self.blade.out
-        } else {
-            &self.blade.signal
-        };
+        let src = self.blade.result();
         for (r, &(a, b)) in self.blade.spans.iter().enumerate() {
             for c in a..b.max(a) {
                 signal[r * win.width + c] = src.get(r, c);
@@ -152,7 +150,8 @@ impl Renderer {
         windowed: bool,
         mut put: impl FnMut(usize, usize, f64),
     ) {
-        let margin = psf_radius(scene) as i64 + 1;
+        let optics = Optics::new(camera, blade, scene);
+        let margin = optics.margin();
         let rows = windowed.then(|| {
             let top = clips.iter().map(|c| c.y0 as i64).min().unwrap_or(0);
             let bottom = clips
@@ -162,7 +161,10 @@ impl Renderer {
                 .unwrap_or(0);
             ((top - margin) as f64 - 0.5, (bottom + margin) as f64 - 0.5)
         });
-        if let Some(outline) = self.blade.outline(camera, blade, scene, station_m, rows) {
+        if let Some(outline) = self
+            .blade
+            .outline(camera, blade, scene, station_m, rows, optics)
+        {
             for clip in clips {
                 let restrict = windowed.then_some(*clip);
                 if self.blade.signal_in(scene, &outline, restrict).is_none() {
@@ -173,11 +175,7 @@ impl Renderer {
                 };
                 let (rx0, ry0) = (clip.x0 as usize, clip.y0 as usize);
                 let (rx1, ry1) = (rx0 + clip.width as usize, ry0 + clip.height as usize);
-                let src = if scene.psf_sigma_px > 0.0 {
-                    &self.blade.out
-                } else {
-                    &self.blade.signal
-                };
+                let src = self.blade.result();
                 for (row, &(a, b)) in self.blade.spans.iter().enumerate() {
                     let v = win.y0 as usize + row;
                     if v < ry0 || v >= ry1 {

@@ -2,7 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::defocus::Aperture;
 use super::noise::SensorNoise;
+use crate::camera::CameraModel;
 
 /// The radiometric scene and the sensor settings (scenario `[render]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -42,6 +44,11 @@ pub struct Scene {
     /// truth files written before it existed).
     #[serde(default)]
     pub fixed_pattern: FixedPattern,
+    /// The lens's aperture and focus: each part of the blade blurred by its own range
+    /// ([`super::defocus`]); none, a pinhole with `psf_sigma_px` everywhere (and in truth files
+    /// written before it existed).
+    #[serde(default)]
+    pub aperture: Option<Aperture>,
 }
 
 /// The sensor's fixed pattern, the same in every frame of one sensor (keyed by its own seed, not
@@ -124,6 +131,14 @@ impl Scene {
     pub fn tape_dn(&self) -> f64 {
         self.tape_dn_per_ms * self.exposure_ms
     }
+    /// The Gaussian part of the PSF (px) through `camera`: `psf_sigma_px`, and with an aperture
+    /// its diffraction core added in quadrature.
+    pub fn gaussian_sigma_px(&self, camera: &CameraModel) -> f64 {
+        match &self.aperture {
+            Some(a) => self.psf_sigma_px.hypot(a.diffraction_sigma_px(camera)),
+            None => self.psf_sigma_px,
+        }
+    }
 }
 
 impl Scene {
@@ -152,6 +167,7 @@ impl Scene {
             },
             noise: true,
             fixed_pattern: FixedPattern::default(),
+            aperture: None,
         }
     }
 }

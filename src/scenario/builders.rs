@@ -167,7 +167,24 @@ impl Scenario {
                 hot_pixel_dn: r.hot_pixel_dn,
                 seed: r.sensor_seed,
             },
+            aperture: self.aperture(),
         }
+    }
+
+    /// The lens's aperture and focus as `[camera]` says: with `focus_distance_m`, the f-number of
+    /// `[camera] f_number` or else of the camera file; none without a focus (a pinhole).
+    pub fn aperture(&self) -> Option<crate::render::Aperture> {
+        let c = &self.camera;
+        let focus = c.focus_distance_m?;
+        let f_number = match c.f_number {
+            Some(n) => n,
+            None => self.camera_model().ok()?.f_number?,
+        };
+        Some(crate::render::Aperture {
+            f_number,
+            focus_per_m: focus.inverse_m(),
+            wavelength_nm: c.wavelength_nm,
+        })
     }
 
     /// The measurement pipeline for a camera on this scenario's blade and station.

@@ -22,6 +22,29 @@ impl Scenario {
         self.validate_sensing()?;
         self.faults(0).validate("faults")?;
         self.camera.validate()?;
+        if self.camera.focus_distance_m.is_some() && self.render.psf_sigma_px < 0.3 {
+            return Err(InvalidValue::new(
+                "render.psf_sigma_px",
+                self.render.psf_sigma_px,
+                "0.3 px or more with camera.focus_distance_m (the lens's blur is sampled at the \
+                 pixel centres through this Gaussian)",
+            ));
+        }
+        if self.camera.focus_distance_m.is_some() && self.camera.f_number.is_none() {
+            if let Ok(model) = self.camera_model() {
+                if model.f_number.is_none() {
+                    return Err(InvalidValue::new(
+                        "camera.f_number",
+                        "none",
+                        format!(
+                            "an f-number (0.5 to 64) with camera.focus_distance_m: the camera \
+                             file {} gives none",
+                            self.camera.model
+                        ),
+                    ));
+                }
+            }
+        }
         self.geometry.validate()?;
         self.render.validate(self.blade.chord_m)?;
         self.simulation.validate()?;
@@ -271,6 +294,25 @@ impl CameraSection {
             0.0,
             100.0,
             "px",
+        )?;
+        if let Some(n) = self.f_number {
+            check_range("camera.f_number", n, 0.5, 64.0, "")?;
+        }
+        if let Some(super::sections::FocusDistance::Metres(m)) = self.focus_distance_m {
+            if !(m.is_finite() && m >= 0.05) {
+                return Err(InvalidValue::new(
+                    "camera.focus_distance_m",
+                    m,
+                    "a distance of 0.05 m or more, or \"infinity\"",
+                ));
+            }
+        }
+        check_range(
+            "camera.wavelength_nm",
+            self.wavelength_nm,
+            200.0,
+            2000.0,
+            "nm",
         )?;
         Ok(())
     }
