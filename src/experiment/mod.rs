@@ -10,6 +10,7 @@ pub mod accuracy;
 pub mod compare;
 pub mod dataset;
 pub mod demo;
+pub mod focus;
 pub mod frame;
 pub mod report;
 pub mod settling;

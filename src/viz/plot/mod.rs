@@ -14,7 +14,7 @@ use plotters::prelude::*;
 pub use camera_view::camera_view;
 pub use loop_plots::loop_plots;
 pub use sim_plots::{compare_tip_plot, robustness_plot, time_history_plots};
-pub use sweep_plots::{sweep_heat_map, sweep_line};
+pub use sweep_plots::{focus_plot, sweep_heat_map, sweep_line, FocusCurve};
 
 /// Where the DejaVu font is looked for (Debian's fonts-dejavu-core, installed by scripts/setup.sh).
 pub const FONT_PATHS: [&str; 2] = [

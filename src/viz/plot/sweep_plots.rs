@@ -1,4 +1,5 @@
-//! Pictures of a parameter sweep: an output against one parameter, or a heat map over two.
+//! Pictures of a parameter sweep: an output against one parameter, a heat map over two, and the
+//! focus study's bound and RMS against the focus.
 
 use std::path::Path;
 
@@ -130,4 +131,57 @@ pub fn sweep_heat_map(
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
+}
+
+/// One station of a focus study ([`focus_plot`]): its label, the bound and the measured RMS
+/// (deg) against the inverse focus distance (1/m; 0 is infinity).
+pub struct FocusCurve {
+    /// "rung 6 (52.6 m)".
+    pub label: String,
+    /// (1 / focus m, bound deg).
+    pub bound: Vec<(f64, f64)>,
+    /// (1 / focus m, RMS deg) where frames were measured.
+    pub measured: Vec<(f64, f64)>,
+}
+
+/// The focus study's picture: each station's Cramer-Rao bound (line) and measured RMS (markers)
+/// against the inverse focus distance, as `stem.png` and `stem.svg`.
+pub fn focus_plot(curves: &[FocusCurve], stem: &Path) -> Result<(), PlotError> {
+    const COLOURS: [RGBColor; 4] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA];
+    let labels: Vec<(String, String)> = curves
+        .iter()
+        .map(|c| {
+            (
+                format!("{}: bound", c.label),
+                format!("{}: measured RMS", c.label),
+            )
+        })
+        .collect();
+    let mut series = Vec::new();
+    for (k, (c, (lb, lm))) in curves.iter().zip(&labels).enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        series.push(Series {
+            label: lb,
+            points: c.bound.clone(),
+            colour,
+            markers: false,
+        });
+        series.push(Series {
+            label: lm,
+            points: c.measured.clone(),
+            colour,
+            markers: true,
+        });
+    }
+    write_chart(
+        &Chart {
+            title: "Where to focus: the twist's bound and measured RMS at each station",
+            x_label: "1 / focus distance (1/m; 0 = infinity)",
+            y_label: "twist (deg, 1 sigma)",
+            log_x: false,
+            series,
+            range: None,
+        },
+        stem,
+    )
 }

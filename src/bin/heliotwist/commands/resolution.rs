@@ -2,6 +2,21 @@
 
 use heliotwist::analysis::resolution::{resolution_report, ResolutionReport};
 use heliotwist::experiment::accuracy::{monte_carlo, twist_bound, AccuracyReport, PriorMode};
+use heliotwist::experiment::focus::{focus_study, FocusPlan};
+use heliotwist::scenario::FocusDistance;
+
+/// A focus distance: metres above 0.05, or "inf" / "infinity".
+fn parse_focus(s: &str) -> Result<FocusDistance, String> {
+    match s.trim() {
+        "inf" | "infinity" => Ok(FocusDistance::Infinity),
+        t => match t.parse::<f64>() {
+            Ok(m) if m.is_finite() && m >= 0.05 => Ok(FocusDistance::Metres(m)),
+            _ => Err(format!(
+                "{t:?}: a focus distance is metres (0.05 or more) or \"inf\""
+            )),
+        },
+    }
+}
 
 use super::{parse_twist_deg, CameraFlag, Context, JsonFlag, UsageError};
 
@@ -40,6 +55,33 @@ pub struct Args {
     /// The collective twist (deg) the bound is taken at.
     #[arg(long, value_name = "DEG", default_value_t = 5.0, allow_negative_numbers = true, value_parser = parse_twist_deg)]
     crlb_twist_deg: f64,
+    /// Where to focus: for each focus distance of --focus-m and each station of --rungs, the blur
+    /// disc, the Cramer-Rao bound (at --crlb-twist-deg collective) through each pixel's own
+    /// defocus, the twist measured on --focus-frames rendered frames, and the focus recommended
+    /// for all the stations. The lens's f-number is the camera file's (or `[camera] f_number`).
+    #[arg(long, conflicts_with_all = ["measured", "crlb", "station", "stations"])]
+    focus: bool,
+    /// Focus distances for --focus (m, or "inf"), comma-separated.
+    #[arg(
+        long,
+        value_name = "M,M,...",
+        value_delimiter = ',',
+        num_args = 1..,
+        value_parser = parse_focus,
+        default_value = "20,30,40,52.6,60,72,85,100,130,170,210,inf"
+    )]
+    focus_m: Vec<FocusDistance>,
+    /// Stations for --focus (rungs, 1 = root); default the scenario's sensing rung and its
+    /// further stations (`[sensing] extra_station_rungs`).
+    #[arg(long, value_name = "R,R,...", value_delimiter = ',', num_args = 1..)]
+    rungs: Option<Vec<usize>>,
+    /// Frames measured per focus and station for --focus (0: the bound alone).
+    #[arg(long, value_name = "N", default_value_t = 40)]
+    focus_frames: usize,
+    /// With --focus, also draw the bound and the measured RMS against the focus as STEM.png and
+    /// STEM.svg.
+    #[arg(long, value_name = "STEM", requires = "focus")]
+    plot: Option<std::path::PathBuf>,
     #[command(flatten)]
     camera: CameraFlag,
     #[command(flatten)]
@@ -69,6 +111,9 @@ impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = self.camera.apply(ctx.scenario()?)?;
+        if self.focus {
+            return self.run_focus(&scenario);
+        }
         let cam = scenario.mounted_camera()?;
         let stations = match (self.station, self.stations) {
             (_, Some(list)) => list,
@@ -124,6 +169,65 @@ impl Args {
                     b.pixels
                 );
             }
+        }
+        Ok(())
+    }
+
+    /// `resolution --focus`.
+    fn run_focus(&self, scenario: &heliotwist::scenario::Scenario) -> super::CmdResult {
+        let rungs = self.rungs.clone().unwrap_or_else(|| {
+            let mut r = vec![scenario.sensing.station_rung];
+            r.extend(&scenario.sensing.extra_station_rungs);
+            r
+        });
+        let top = scenario.blade.elements + 1;
+        if let Some(bad) = rungs.iter().find(|&&r| r < 2 || r > top) {
+            return Err(UsageError(format!(
+                "--rungs: rung {bad} is not a station on this blade (2 to {top}; 1 is the root)"
+            ))
+            .into());
+        }
+        let plan = FocusPlan {
+            focus: self.focus_m.clone(),
+            rungs,
+            frames: self.focus_frames,
+            twist_deg: self.crlb_twist_deg,
+            seed: 1,
+        };
+        let bar = heliotwist::experiment::progress_bar(
+            !self.json.json,
+            (plan.focus.len() * plan.rungs.len()) as u64,
+            "focus x station",
+        );
+        let study = focus_study(scenario, &plan, || bar.inc(1))?;
+        bar.finish_and_clear();
+        if let Some(stem) = &self.plot {
+            let x =
+                |r: &heliotwist::experiment::focus::FocusRow| r.focus_m.map_or(0.0, |m| 1.0 / m);
+            let curves: Vec<heliotwist::viz::plot::FocusCurve> = plan
+                .rungs
+                .iter()
+                .enumerate()
+                .map(|(k, rung)| heliotwist::viz::plot::FocusCurve {
+                    label: format!("rung {rung} ({:.1} m)", study.rows[0].cells[k].station_m),
+                    bound: study
+                        .rows
+                        .iter()
+                        .filter_map(|r| Some((x(r), r.cells[k].crlb_deg?)))
+                        .collect(),
+                    measured: study
+                        .rows
+                        .iter()
+                        .filter_map(|r| Some((x(r), r.cells[k].measured_rms_deg?)))
+                        .collect(),
+                })
+                .collect();
+            heliotwist::viz::plot::focus_plot(&curves, stem)?;
+        }
+        if self.json.json {
+            println!("{}", serde_json::to_string_pretty(&study)?);
+        } else {
+            print!("{}", study.to_table());
         }
         Ok(())
     }
