@@ -164,3 +164,43 @@ fn the_focus_keys_parse_and_refuse_what_they_must() {
         assert!(err.contains(key), "{text}: {err}");
     }
 }
+
+/// `calibrate` on a settled frame of a camera off by roll 0.1 deg, yaw 0.02 deg and tilt 0.03 deg,
+/// the lens focused at 30 m, 60 m and infinity (the near blade's disc 5 to 26 px): the mount
+/// within 0.01 deg of the truth (measured: 0.0003-0.0030 deg). The row locator of a sharp edge
+/// (the gradient's peak) does not converge on these frames (residual 2.8-4.6 px); the centroid,
+/// less what it reads off the model's own render, does.
+#[test]
+fn calibrate_finds_the_mount_through_a_defocused_lens() {
+    use heliotwist::calibrate::mount::MountCalibrator;
+    for focus in ["30", "60", "\"infinity\""] {
+        let told = with_focus(focus);
+        let mut truth = told.clone();
+        truth.camera.roll_deg = 0.1;
+        truth.camera.yaw_deg = 0.02;
+        truth.camera.tilt_deg = told.camera.tilt_deg + 0.03;
+        let camera = truth.mounted_camera().expect("camera");
+        let scene = truth.scene(camera.model.max_dn(), true);
+        let blade = truth.deformed_blade(TwistProfile::Uniform, 0.0);
+        let frame =
+            heliotwist::render::render_frame(&camera, &blade, &scene, truth.station_m(), 11);
+        let nominal = told.mounted_camera().expect("camera");
+        let e = MountCalibrator::new(nominal, told.blade.chord_m, told.coning())
+            .for_scene(
+                &told.scene(camera.model.max_dn(), true),
+                &told.blade_geometry(),
+            )
+            .estimate(&frame)
+            .expect("calibrated");
+        for (name, got, want) in [
+            ("roll", e.roll_deg, truth.camera.roll_deg),
+            ("yaw", e.yaw_deg, truth.camera.yaw_deg),
+            ("tilt", e.tilt_deg, truth.camera.tilt_deg),
+        ] {
+            assert!(
+                (got - want).abs() < 0.01,
+                "focus {focus}: {name} {got:.5} against {want:.5}"
+            );
+        }
+    }
+}

@@ -174,6 +174,14 @@ pub struct MountCalibrator {
     pub coning: Coning,
     /// Nearest span used (m).
     pub near_span_m: f64,
+    /// How each row's edge is located: the gradient's peak (a sharp edge) or, for a defocused
+    /// lens, its centroid.
+    pub locator: RowLocator,
+    /// With a defocused lens: the scene and blade the frames were made in, to take out what the
+    /// row locator reads off a noiseless render of the reference at the starting mount (the
+    /// disc's change along the edge moves each row's edge by a fraction of a pixel;
+    /// [`MountCalibrator::for_scene`]).
+    pub row_bias: Option<(crate::render::Scene, crate::geometry::BladeGeometry)>,
     /// Half-width of the search for each edge around its predicted position (px).
     pub search_half_px: f64,
     /// Smallest step across an edge that counts (DN).
@@ -182,6 +190,18 @@ pub struct MountCalibrator {
 
 /// Samples along each edge curve.
 const CURVE_SAMPLES: usize = 1500;
+
+/// How a row's edge is located.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowLocator {
+    /// The gradient's peak, by a parabola through the log of its three largest samples: exact for
+    /// a Gaussian-blurred step (the pinhole camera's frames).
+    GradientPeak,
+    /// The gradient's centroid over its lobe (where it stays above a tenth of its peak, and a
+    /// pixel more): any symmetric blur, as a lens's defocus disc is, puts it on the edge; the
+    /// peak of a disc's flat-topped gradient does not say where it is.
+    Centroid,
+}
 
 /// The mount parameters of the fit's vector: roll, yaw, tilt (rad) and solar pressure (uPa).
 type MountVector = [f64; 4];
@@ -202,9 +222,27 @@ impl MountCalibrator {
             chord_m,
             coning,
             near_span_m: 8.0,
+            locator: RowLocator::GradientPeak,
+            row_bias: None,
             search_half_px: 25.0,
             min_contrast_dn: 60.0,
         }
+    }
+
+    /// For frames of `scene` (blade `geometry`): with a lens focus in the scene (its `aperture`),
+    /// each row's edge by the gradient's centroid, less what the locator reads off a noiseless
+    /// render of the reference ([`MountCalibrator::row_bias`]); a pinhole scene leaves the
+    /// calibrator as it is.
+    pub fn for_scene(
+        mut self,
+        scene: &crate::render::Scene,
+        geometry: &crate::geometry::BladeGeometry,
+    ) -> Self {
+        if scene.aperture.is_some() {
+            self.locator = RowLocator::Centroid;
+            self.row_bias = Some((*scene, *geometry));
+        }
+        self
     }
 
     /// The leading (right) and trailing (left) edge curves in pixels for a mount and pressure.
@@ -252,10 +290,20 @@ impl MountCalibrator {
         // The edges are searched for near where the current mount puts them, so a mount far from
         // the nominal one (a tilt of 0.05 deg is 10 px) is found in passes: fit, search again
         // around the fitted curves, refit, until the rows no longer change.
+        let bias = self.row_bias(&start);
         let mut x = start;
         let mut estimate = None;
         for _ in 0..4 {
-            let rows = self.edge_rows(frame, &x);
+            let mut rows = self.edge_rows(frame, &x);
+            if let Some(bias) = &bias {
+                rows = rows
+                    .into_iter()
+                    .filter_map(|(v, r, l)| {
+                        let (br, bl) = bias.get(&(v as u32))?;
+                        Some((v, r - br, l - bl))
+                    })
+                    .collect();
+            }
             if rows.len() < 50 {
                 return Err(CalibrationError::TooFewRows { rows: rows.len() });
             }
@@ -275,6 +323,41 @@ impl MountCalibrator {
             }
         }
         estimate.ok_or(CalibrationError::TooFewRows { rows: 0 })
+    }
+
+    /// Per row, what the locator reads off a noiseless render of the reference blade through
+    /// mount `x` beyond the model's edge curves (right, left; px); none without `row_bias`.
+    fn row_bias(&self, x: &MountVector) -> Option<std::collections::HashMap<u32, (f64, f64)>> {
+        let (scene, geometry) = self.row_bias.as_ref()?;
+        let mut camera = self.camera.clone();
+        camera.mount.roll_rad = x[0];
+        camera.mount.yaw_rad = x[1];
+        camera.mount.tilt_rad = x[2];
+        let blade = crate::geometry::DeformedBlade::from_profile(
+            &geometry.with_solar_pressure(x[3] * 1e-6),
+            self.reference.profile,
+            self.reference.amplitude_rad,
+        );
+        let scene = crate::render::Scene {
+            noise: false,
+            stars: 0,
+            ..*scene
+        };
+        // The reference has no station: put the batten beyond the tip.
+        let render =
+            crate::render::render_frame(&camera, &blade, &scene, 2.0 * geometry.coning.span_m, 0);
+        let [right, left] = self.curves(x);
+        Some(
+            self.edge_rows(&render, x)
+                .into_iter()
+                .filter_map(|(v, r, l)| {
+                    Some((
+                        v as u32,
+                        (r - u_at_row(&right, v)?, l - u_at_row(&left, v)?),
+                    ))
+                })
+                .collect(),
+        )
     }
 
     /// The rows crossing both edge curves of mount `x` and the sub-pixel edges found in each
@@ -318,6 +401,16 @@ impl MountCalibrator {
         &self,
         rows: &[(f64, f64, f64)],
         start: MountVector,
+    ) -> Result<MountEstimate, CalibrationError> {
+        self.fit_rows_once(rows, start, false)
+    }
+
+    /// [`MountCalibrator::fit_rows`]; `refit` once the outlying rows are out.
+    fn fit_rows_once(
+        &self,
+        rows: &[(f64, f64, f64)],
+        start: MountVector,
+        refit: bool,
     ) -> Result<MountEstimate, CalibrationError> {
         let failed = |residual_px: f64| CalibrationError::FitFailed { residual_px };
         let residuals = |x: &MountVector| -> Option<Vec<f64>> {
@@ -367,6 +460,23 @@ impl MountCalibrator {
             }
         }
         let n = res.len() as f64;
+        if self.locator == RowLocator::Centroid && !refit {
+            // A defocused near blade's rows are noisy (a 26 px disc's gradient is a few DN a
+            // pixel): rows off by more than 4 robust sigmas (1.4826 median absolute residual,
+            // at least 0.5 px) are left out and the fit is made again once.
+            let mut abs: Vec<f64> = res.iter().map(|r| r.abs()).collect();
+            abs.sort_by(f64::total_cmp);
+            let limit = (4.0 * 1.4826 * abs[abs.len() / 2]).max(0.5);
+            let kept: Vec<(f64, f64, f64)> = rows
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| res[2 * k].abs() <= limit && res[2 * k + 1].abs() <= limit)
+                .map(|(_, r)| *r)
+                .collect();
+            if kept.len() < rows.len() && kept.len() >= 50 {
+                return self.fit_rows_once(&kept, x, true);
+            }
+        }
         let rms = (res.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
         if rms.is_nan() || rms >= 1.0 {
             return Err(failed(rms));
@@ -418,6 +528,25 @@ impl MountCalibrator {
         let side = |d: i64| (3..=6).map(|k| at(best + d * k)).sum::<f64>() / 4.0;
         if best - 7 < 0 || best + 7 >= w || sign * (side(1) - side(-1)) < self.min_contrast_dn {
             return None;
+        }
+        if self.locator == RowLocator::Centroid {
+            // The lobe may reach past the search window (a 26 px disc at 8 m).
+            let floor = 0.1 * gmax;
+            let (mut a, mut b) = (best, best);
+            while a - 1 > (best - 40).max(2) && grad(a - 1) > floor {
+                a -= 1;
+            }
+            while b + 1 < (best + 40).min(w - 3) && grad(b + 1) > floor {
+                b += 1;
+            }
+            let (a, b) = ((a - 1).max(2), (b + 1).min(w - 3));
+            let (mut sum, mut moment) = (0.0, 0.0);
+            for u in a..=b {
+                let g = grad(u).max(0.0);
+                sum += g;
+                moment += g * u as f64;
+            }
+            return (sum > 0.0).then(|| moment / sum);
         }
         let (ga, gb, gc) = (grad(best - 1), gmax, grad(best + 1));
         if ga <= 0.0 || gc <= 0.0 {

@@ -71,7 +71,9 @@ impl Args {
             camera.model.max_dn(),
             camera.model.fx,
         );
-        let mut calibrator = MountCalibrator::new(camera, s.blade.chord_m, s.coning());
+        // With a lens focus, the defocused edges' own locator.
+        let mut calibrator = MountCalibrator::new(camera, s.blade.chord_m, s.coning())
+            .for_scene(&s.scene(max_dn, true), &s.blade_geometry());
         let held = |p: &str| self.hold.iter().any(|h| h == p);
         calibrator.fit = MountFit {
             roll: !held("roll"),
