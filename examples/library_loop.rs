@@ -99,6 +99,7 @@ fn main() {
         seed: 1,
         drop_probability: 0.0,
         full_frames: false,
+        render_camera: None,
     };
     let mut sensor = ImageSensor::new(config, measurer);
     let opts = RunOptions {

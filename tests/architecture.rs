@@ -56,8 +56,20 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "experiment",
         &[
-            "validate", "blade", "geometry", "camera", "render", "measure", "actuator", "control",
-            "sensing", "sim", "analysis", "viz", "scenario",
+            "validate",
+            "blade",
+            "geometry",
+            "camera",
+            "render",
+            "measure",
+            "actuator",
+            "control",
+            "sensing",
+            "sim",
+            "analysis",
+            "viz",
+            "scenario",
+            "calibrate",
         ],
     ),
 ];

@@ -202,3 +202,57 @@ fn windowed_frames_give_the_same_loop_as_whole_frames() {
     assert_eq!(est_full, est_win);
     assert_eq!(tip_full, tip_win);
 }
+
+/// A camera off on its mount (`[plant.camera]`: roll 0.1 deg, yaw 0.02 deg, tilt 0.03 deg and a
+/// principal point 2 px to the right) renders the frames while the measurement keeps `[camera]`:
+/// uncalibrated, every frame is refused (the edges' shape is not the model's: the measurement says
+/// so rather than read 1.5 deg of bias, 0.01 deg of yaw reading as 0.79 deg of twist), and the
+/// report says which mount it measured with; calibrated on a settled frame before the maneuver
+/// (`mount_calibration = "settled-frame"`), the measurement takes the fitted mount (the yaw
+/// carries the principal point: 0.02 - atan(2 / fx) = 0.00985 deg), every frame is measured and
+/// the twist's bias is under 0.01 deg.
+#[test]
+fn a_camera_off_its_mount_is_calibrated_in_flight() {
+    let mut s = short();
+    s.simulation.duration_s = 30.0;
+    s.simulation.free_decay_duration_s = 60.0;
+    s.plant.camera = Some(heliotwist::scenario::PlantCamera {
+        roll_deg: Some(0.1),
+        yaw_deg: Some(0.02),
+        tilt_deg: Some(s.camera.tilt_deg + 0.03),
+        principal_point_offset_px: [2.0, 0.0],
+    });
+    let image = SensorChoice::Image {
+        seed: 5,
+        drop_probability: 0.0,
+    };
+    let off = common::simulate_for(&s, image, s.simulation.duration_s).report;
+    let m = off.camera_mount.expect("the camera's mount");
+    assert_eq!(m.calibration, "none");
+    assert_eq!(m.measured_with.yaw_deg, 0.0);
+    let img = off.image.expect("image figures");
+    assert_eq!(
+        img.invalid_frames, img.frames,
+        "uncalibrated frames measured"
+    );
+    assert_eq!(m.measurement_bias_deg, None);
+    s.sensing.mount_calibration = heliotwist::scenario::MountCalibration::SettledFrame;
+    let cal = common::simulate_for(&s, image, s.simulation.duration_s).report;
+    let m = cal.camera_mount.expect("the camera's mount");
+    assert_eq!(m.calibration, "settled-frame");
+    let fx = s.mounted_camera().expect("camera").model.fx;
+    let yaw = 0.02 - (2.0 / fx).atan().to_degrees();
+    assert!(
+        (m.measured_with.yaw_deg - yaw).abs() < 0.001,
+        "{:?}",
+        m.measured_with
+    );
+    assert!(
+        (m.measured_with.roll_deg - 0.1).abs() < 0.01,
+        "{:?}",
+        m.measured_with
+    );
+    assert_eq!(cal.image.expect("image figures").invalid_frames, 0);
+    let bias = m.measurement_bias_deg.expect("a bias");
+    assert!(bias.abs() < 0.01, "calibrated bias {bias} deg");
+}

@@ -107,6 +107,57 @@ pub struct SimulationReport {
     /// Image sensing figures (maneuver and free decay together), with the image sensor only.
     #[serde(flatten)]
     pub image: Option<ImageSummary>,
+    /// The image sensor's camera: the true mount that rendered the frames, the one the
+    /// measurement took, and how it was known (`[sensing] mount_calibration`); image sensor only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera_mount: Option<CameraMountReport>,
+}
+
+/// A mount: roll, yaw, tilt (deg) and the principal point (px).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MountAngles {
+    /// Roll (deg).
+    pub roll_deg: f64,
+    /// Yaw (deg).
+    pub yaw_deg: f64,
+    /// Tilt (deg).
+    pub tilt_deg: f64,
+    /// Principal point (px).
+    pub principal_point_px: [f64; 2],
+}
+
+impl MountAngles {
+    /// Of a camera on its mount.
+    pub fn of(camera: &crate::camera::MountedCamera) -> Self {
+        Self {
+            roll_deg: camera.mount.roll_rad.to_degrees(),
+            yaw_deg: camera.mount.yaw_rad.to_degrees(),
+            tilt_deg: camera.mount.tilt_rad.to_degrees(),
+            principal_point_px: [camera.model.cx, camera.model.cy],
+        }
+    }
+}
+
+/// `camera_mount` of the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CameraMountReport {
+    /// The camera as it is (`[plant.camera]` over `[camera]`): what rendered the frames.
+    pub truth: MountAngles,
+    /// What the measurement took: `[camera]`, or the calibration's result.
+    pub measured_with: MountAngles,
+    /// `none` or `settled-frame`.
+    pub calibration: String,
+    /// The calibration's fit residual (px) and rows, when one ran.
+    pub calibration_residual_px: Option<f64>,
+    /// Image rows the calibration fitted.
+    pub calibration_rows: Option<usize>,
+    /// Why the calibration failed (the measurement then took `[camera]`).
+    pub calibration_error: Option<String>,
+    /// The measured differential twist's mean error over the valid frames of both runs (deg): what
+    /// the mount the measurement took leaves as a bias.
+    pub measurement_bias_deg: Option<f64>,
+    /// The root's static offset that bias causes (deg; `root_offset_per_bias` times it).
+    pub root_offset_deg: Option<f64>,
 }
 
 /// An identified mode and the eigenvalue nearest it in the s-plane.
@@ -195,12 +246,35 @@ impl SimulationReport {
     pub fn to_table(&self) -> String {
         let pct = |z: Option<f64>| z.map_or("n/a".to_string(), |z| format!("{:.5} %", 100.0 * z));
         let revs = |t: Option<f64>| t.map_or("n/a".to_string(), |t| format!("in {t:.2} rev"));
-        let image = self.image.map_or(String::new(), |i| {
+        let mut image = self.image.map_or(String::new(), |i| {
             format!(
                 "image sensing: {} frames, {} invalid ({} dropped), measurement RMS error {:.4} deg; per frame: render {:.2} ms, measure {:.2} ms, control {:.2} ms\n",
                 i.frames, i.invalid_frames, i.dropped_frames, i.measurement_rms_error_deg, i.render_ms_per_frame, i.measure_ms_per_frame, i.control_ms_per_frame
             )
         });
+        if let Some(c) = &self.camera_mount {
+            let m = |a: &MountAngles| {
+                format!(
+                    "roll {:.4}, yaw {:.4}, tilt {:.4} deg, principal point ({:.2}, {:.2}) px",
+                    a.roll_deg,
+                    a.yaw_deg,
+                    a.tilt_deg,
+                    a.principal_point_px[0],
+                    a.principal_point_px[1]
+                )
+            };
+            image.push_str(&format!(
+                "camera mount: true {}; measured with {} ({}{}); twist bias {} deg, root offset {} deg\n",
+                m(&c.truth),
+                m(&c.measured_with),
+                c.calibration,
+                c.calibration_error
+                    .as_ref()
+                    .map_or(String::new(), |e| format!(": failed, {e}")),
+                c.measurement_bias_deg.map_or("n/a".into(), |b| format!("{b:+.4}")),
+                c.root_offset_deg.map_or("n/a".into(), |b| format!("{b:+.4}")),
+            ));
+        }
         let warnings: String = self
             .warnings
             .iter()

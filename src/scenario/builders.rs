@@ -132,6 +132,21 @@ impl Scenario {
         })
     }
 
+    /// The camera as it really is (`[plant.camera]` over `[camera]`): what renders the image
+    /// sensor's frames. `[camera]`'s own without a `[plant.camera]`.
+    pub fn true_camera(&self) -> Result<MountedCamera, ScenarioError> {
+        let mut camera = self.mounted_camera()?;
+        if let Some(c) = &self.plant.camera {
+            let m = &mut camera.mount;
+            m.roll_rad = c.roll_deg.map_or(m.roll_rad, f64::to_radians);
+            m.yaw_rad = c.yaw_deg.map_or(m.yaw_rad, f64::to_radians);
+            m.tilt_rad = c.tilt_deg.map_or(m.tilt_rad, f64::to_radians);
+            camera.model.cx += c.principal_point_offset_px[0];
+            camera.model.cy += c.principal_point_offset_px[1];
+        }
+        Ok(camera)
+    }
+
     /// The synthetic frames' scene for a sensor whose largest value is `max_dn`.
     pub fn scene(&self, max_dn: u16, noise: bool) -> Scene {
         let r = &self.render;
@@ -254,6 +269,12 @@ impl Scenario {
                 seed,
                 drop_probability,
                 full_frames: false,
+                render_camera: self
+                    .plant
+                    .camera
+                    .is_some()
+                    .then(|| self.true_camera())
+                    .transpose()?,
             },
             measurer,
         )

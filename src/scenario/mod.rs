@@ -36,7 +36,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
 use crate::validate::InvalidValue;
-pub use plant::{DampingForm, PlantSection, DEFAULT_LOSS_FACTOR, MAX_STRUCTURAL_ELEMENTS};
+pub use plant::{
+    DampingForm, PlantCamera, PlantSection, DEFAULT_LOSS_FACTOR, MAX_STRUCTURAL_ELEMENTS,
+};
 pub use sections::*;
 
 /// The documented default scenario file, compiled in.

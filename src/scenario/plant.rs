@@ -65,6 +65,25 @@ pub struct PlantSection {
     pub encoder_counts_per_rev: u64,
     /// The time constant of the encoder's rate estimate (s): a filtered difference.
     pub rate_filter_s: f64,
+    /// `[plant.camera]`: the camera as it really is on its mount, which renders the image
+    /// sensor's frames; the measurement keeps `[camera]` (what the team believes, nominal or
+    /// calibrated). None: the frames are rendered through `[camera]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<PlantCamera>,
+}
+
+/// `[plant.camera]`: the true mount and principal point, each left out as `[camera]` says.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantCamera {
+    /// The true roll on the mount (deg).
+    pub roll_deg: Option<f64>,
+    /// The true yaw on the mount (deg).
+    pub yaw_deg: Option<f64>,
+    /// The true tilt (deg).
+    pub tilt_deg: Option<f64>,
+    /// The true principal point's offset from the camera file's (px: right, down).
+    pub principal_point_offset_px: [f64; 2],
 }
 
 /// An optional count written as an integer or a whole float (`95` or `95.0`).
@@ -97,6 +116,7 @@ impl Default for PlantSection {
             propeller_moment: PropellerMoment::Linear,
             encoder_counts_per_rev: 0,
             rate_filter_s: 0.01,
+            camera: None,
         }
     }
 }
@@ -104,6 +124,26 @@ impl Default for PlantSection {
 impl PlantSection {
     /// `[plant]`.
     pub fn validate(&self) -> Result<(), InvalidValue> {
+        if let Some(c) = &self.camera {
+            for (key, v, lim) in [
+                ("plant.camera.roll_deg", c.roll_deg, 10.0),
+                ("plant.camera.yaw_deg", c.yaw_deg, 10.0),
+                ("plant.camera.tilt_deg", c.tilt_deg, 45.0),
+            ] {
+                if let Some(v) = v {
+                    crate::validate::check_range(key, v, -lim, lim, "deg")?;
+                }
+            }
+            for (k, v) in c.principal_point_offset_px.iter().enumerate() {
+                crate::validate::check_range(
+                    &format!("plant.camera.principal_point_offset_px[{k}]"),
+                    *v,
+                    -100.0,
+                    100.0,
+                    "px",
+                )?;
+            }
+        }
         if let Some(n) = self.elements {
             let (lo, hi) = ELEMENTS_RANGE;
             if n < lo || n > hi {

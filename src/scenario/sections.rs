@@ -146,6 +146,23 @@ pub struct SensingSection {
     /// `[render]` appearance: at the Cramer-Rao bound, about 6 ms more a frame;
     /// `measure::intensity`). The closed loop's image sensor uses the edge fit.
     pub twist_estimator: TwistEstimator,
+    /// How the image sensor's mount is known before the run: `none` (the measurement takes
+    /// `[camera]` as it is) or `settled-frame` (one frame of the blade at rest, before the
+    /// maneuver, through the true camera `[plant.camera]`, calibrated by `calibrate`'s method from
+    /// `[camera]`; the measurement then takes the fitted roll, yaw and tilt). The report says
+    /// which and what the calibration found.
+    pub mount_calibration: MountCalibration,
+}
+
+/// `[sensing] mount_calibration`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MountCalibration {
+    /// The measurement takes `[camera]` as it is.
+    #[default]
+    None,
+    /// A settled frame before the maneuver, calibrated.
+    SettledFrame,
 }
 
 /// `[faults]`: the camera pipeline's faults between the sensor and the loop, for every sensor
@@ -525,6 +542,7 @@ impl Default for SensingSection {
             extra_station_rungs: vec![12],
             bias_deg: 0.0,
             twist_estimator: TwistEstimator::EdgeFit,
+            mount_calibration: MountCalibration::None,
         }
     }
 }

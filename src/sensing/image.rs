@@ -69,6 +69,9 @@ pub struct ImageSensorConfig {
     /// the measurement reads (bit for bit that window of the full frame) and falls back to the
     /// whole frame when the measurement needs more; a frame hook always sees whole frames.
     pub full_frames: bool,
+    /// The camera as it really is, which renders the frames (`[plant.camera]`); none: the
+    /// measurer's camera.
+    pub render_camera: Option<MountedCamera>,
 }
 
 /// Render-and-measure sensor. The camera and station are the measurer's.
@@ -172,6 +175,23 @@ impl<'a> ImageSensor<'a> {
         &self.measurer
     }
 
+    /// The measurement's camera on `mount` (a calibrated one), for every station.
+    pub fn with_mount(mut self, mount: crate::camera::mount::CameraMount) -> Self {
+        self.measurer.camera.mount = mount;
+        for (m, _) in &mut self.extra {
+            m.camera.mount = mount;
+        }
+        self
+    }
+
+    /// The camera that renders the frames: the true one, or the measurer's.
+    pub fn render_camera(&self) -> &MountedCamera {
+        self.config
+            .render_camera
+            .as_ref()
+            .unwrap_or(&self.measurer.camera)
+    }
+
     /// The sensor's configuration.
     pub fn config(&self) -> &ImageSensorConfig {
         &self.config
@@ -221,11 +241,16 @@ impl Sensor for ImageSensor<'_> {
         let seed = self.config.seed + index;
         let hooked = self.hook.is_some() && index.is_multiple_of(self.hook_every);
         let prior = self.track.prior_for(index);
+        let truth_camera = self
+            .config
+            .render_camera
+            .as_ref()
+            .unwrap_or(&self.measurer.camera);
         let mut job = FrameJob {
             renderer: &mut self.renderer,
             frame: &mut self.frame,
             times: &mut self.times,
-            camera: &self.measurer.camera,
+            camera: truth_camera,
             shape: &shape,
             scene: &self.config.scene,
             batten_m: station_m,
@@ -240,7 +265,7 @@ impl Sensor for ImageSensor<'_> {
             record.measured_differential_twist_rad = Some(m.differential_twist_rad);
             record.edge_points_px = m.edge_points_px().copied().collect();
         }
-        record.true_edges = self.measurer.camera.edge_pixels(&shape.edges_at(station_m));
+        record.true_edges = truth_camera.edge_pixels(&shape.edges_at(station_m));
         if let Some(hook) = self.hook.as_mut().filter(|_| hooked) {
             hook(&record, job.frame, &result);
         }
