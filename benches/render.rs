@@ -1,12 +1,15 @@
 //! One full noisy 2048 x 1536 frame of the default scenario (20 deg collective twist), and its parts:
-//! the noiseless blade window (polygons, exact coverage, PSF) alone. Run: `cargo bench --bench render`.
+//! the noiseless blade window (polygons, exact coverage, PSF) alone; and the closed loop's case,
+//! the station's two edge windows, through the pinhole and through the lens focused at 60 m and at
+//! infinity (each pixel's own defocus). Run: `cargo bench --bench render`.
 #![allow(missing_docs)] // criterion's macros generate undocumented public functions
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use heliotwist::geometry::TwistProfile;
-use heliotwist::render::{render_signal, Frame, Renderer};
+use heliotwist::measure::Prior;
+use heliotwist::render::{render_signal, Aperture, Frame, Renderer};
 use heliotwist::scenario::Scenario;
 
 fn render(c: &mut Criterion) {
@@ -28,6 +31,31 @@ fn render(c: &mut Criterion) {
     c.bench_function("render_signal_window_only", |b| {
         b.iter(|| black_box(render_signal(&camera, &blade, &scene, station)))
     });
+    // The loop's windows at 2 deg of collective.
+    let small = s.deformed_blade(TwistProfile::Collective, 2f64.to_radians());
+    let measurer = s.measurer().expect("measurer");
+    let prior = Prior::new(small.twist_at(station), small.coning.solar_pressure_pa);
+    let rects = measurer.read_rects(prior).expect("the station's windows");
+    for (name, focus) in [
+        ("render_station_windows_pinhole", None),
+        ("render_station_windows_focus_60m", Some(1.0 / 60.0)),
+        ("render_station_windows_focus_infinity", Some(0.0)),
+    ] {
+        let mut scene = scene;
+        scene.aperture = focus.map(|f| Aperture {
+            f_number: 1.9,
+            focus_per_m: f,
+            wavelength_nm: 550.0,
+        });
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                renderer
+                    .render_window_into(&camera, &small, &scene, station, seed, &rects, &mut frame);
+                black_box(&frame);
+            })
+        });
+    }
 }
 
 criterion_group!(benches, render);
