@@ -12,10 +12,8 @@ use super::settling::{
 use super::ExperimentError;
 use crate::control::law::RootLaw;
 use crate::control::ManeuverKind;
-use crate::geometry::{DeformedBlade, TwistProfile};
 use crate::scenario::FreeDecayStart;
 use crate::scenario::Scenario;
-use crate::scenario::ScenarioError;
 use crate::sensing::faults::{FaultStats, FaultyLink};
 use crate::sensing::image::{FrameHook, FrameRecord, ImageSensor};
 use crate::sensing::{Sensor, SensorKind};
@@ -149,7 +147,7 @@ pub fn simulate_with_law(
             drop_probability,
         } => {
             let mut a = scenario.image_sensor(seed, drop_probability)?;
-            let mount = calibrate_mount(scenario, &a, seed)?;
+            let mount = super::mount::calibrate_mount(scenario, &a, seed)?;
             if let Some(m) = mount.1 {
                 a = a.with_mount(m);
             }
@@ -205,70 +203,6 @@ fn linked<A: Sensor, B: Sensor + Send>(
 }
 
 /// The image figures of the two runs together.
-/// `[sensing] mount_calibration` before the run: with `settled-frame`, one frame of the blade at
-/// rest (untwisted, before the maneuver; seed `seed - 1`) through the true camera, calibrated from
-/// `[camera]` as `heliotwist calibrate` does; the report's `camera_mount`, and the mount the
-/// measurement is to take (none: `[camera]`'s).
-fn calibrate_mount(
-    scenario: &Scenario,
-    sensor: &ImageSensor,
-    seed: u64,
-) -> Result<(CameraMountReport, Option<crate::camera::mount::CameraMount>), ScenarioError> {
-    use crate::calibrate::mount::MountCalibrator;
-    use crate::scenario::MountCalibration;
-    let told = sensor.measurer().camera.clone();
-    let truth = sensor.render_camera().clone();
-    let mut report = CameraMountReport {
-        truth: MountAngles::of(&truth),
-        measured_with: MountAngles::of(&told),
-        calibration: "none".into(),
-        calibration_residual_px: None,
-        calibration_rows: None,
-        calibration_error: None,
-        measurement_bias_deg: None,
-        root_offset_deg: None,
-    };
-    if scenario.sensing.mount_calibration == MountCalibration::None {
-        return Ok((report, None));
-    }
-    report.calibration = "settled-frame".into();
-    let scene = sensor.config().scene;
-    let geometry = scenario.blade_geometry();
-    let blade = DeformedBlade::from_profile(&geometry, TwistProfile::Uniform, 0.0);
-    let frame = crate::render::render_frame(
-        &truth,
-        &blade,
-        &scene,
-        scenario.station_m(),
-        seed.wrapping_sub(1),
-    );
-    let estimate = MountCalibrator::new(told.clone(), scenario.blade.chord_m, scenario.coning())
-        .for_scene(&scene, &geometry)
-        .estimate(&frame);
-    match estimate {
-        Ok(e) => {
-            let mount = crate::camera::mount::CameraMount {
-                roll_rad: e.roll_deg.to_radians(),
-                yaw_rad: e.yaw_deg.to_radians(),
-                tilt_rad: e.tilt_deg.to_radians(),
-                ..told.mount
-            };
-            let calibrated = crate::camera::MountedCamera {
-                model: told.model.clone(),
-                mount,
-            };
-            report.measured_with = MountAngles::of(&calibrated);
-            report.calibration_residual_px = Some(e.residual_px);
-            report.calibration_rows = Some(e.rows);
-            Ok((report, Some(mount)))
-        }
-        Err(e) => {
-            report.calibration_error = Some(e.to_string());
-            Ok((report, None))
-        }
-    }
-}
-
 fn image_summary(a: &ImageSensor, b: &ImageSensor, rec: &SimulationRecords) -> ImageSummary {
     let wall = rec.maneuver.wall_s + rec.free_decay.wall_s;
     let (sa, sb) = (a.stats(), b.stats());

@@ -26,6 +26,7 @@
 
 mod builders;
 pub mod keys;
+mod optics;
 mod plant;
 mod sections;
 mod validation;
@@ -36,6 +37,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
 use crate::validate::InvalidValue;
+pub use optics::FocusDistance;
 pub use plant::{
     DampingForm, PlantCamera, PlantSection, DEFAULT_LOSS_FACTOR, MAX_STRUCTURAL_ELEMENTS,
 };

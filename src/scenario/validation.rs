@@ -298,7 +298,7 @@ impl CameraSection {
         if let Some(n) = self.f_number {
             check_range("camera.f_number", n, 0.5, 64.0, "")?;
         }
-        if let Some(super::sections::FocusDistance::Metres(m)) = self.focus_distance_m {
+        if let Some(super::FocusDistance::Metres(m)) = self.focus_distance_m {
             if !(m.is_finite() && m >= 0.05) {
                 return Err(InvalidValue::new(
                     "camera.focus_distance_m",
