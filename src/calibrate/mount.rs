@@ -290,7 +290,7 @@ impl MountCalibrator {
         // The edges are searched for near where the current mount puts them, so a mount far from
         // the nominal one (a tilt of 0.05 deg is 10 px) is found in passes: fit, search again
         // around the fitted curves, refit, until the rows no longer change.
-        let bias = self.row_bias(&start);
+        let bias = self.locator_bias(&start);
         let mut x = start;
         let mut estimate = None;
         for _ in 0..4 {
@@ -327,7 +327,7 @@ impl MountCalibrator {
 
     /// Per row, what the locator reads off a noiseless render of the reference blade through
     /// mount `x` beyond the model's edge curves (right, left; px); none without `row_bias`.
-    fn row_bias(&self, x: &MountVector) -> Option<std::collections::HashMap<u32, (f64, f64)>> {
+    fn locator_bias(&self, x: &MountVector) -> Option<std::collections::HashMap<u32, (f64, f64)>> {
         let (scene, geometry) = self.row_bias.as_ref()?;
         let mut camera = self.camera.clone();
         camera.mount.roll_rad = x[0];
