@@ -111,13 +111,6 @@ pub struct FocusStudy {
     pub recommended: Option<FocusRecommendation>,
 }
 
-fn label(f: FocusDistance) -> String {
-    match f {
-        FocusDistance::Infinity => "infinity".to_string(),
-        FocusDistance::Metres(m) => format!("{m} m"),
-    }
-}
-
 /// Run the study on `scenario`'s camera (its lens's f-number and everything else as the
 /// scenario says), calling `progress` after each focus and station.
 pub fn focus_study(
@@ -146,7 +139,7 @@ pub fn focus_study(
             progress();
         }
         rows.push(FocusRow {
-            focus: label(focus),
+            focus: focus.to_string(),
             focus_m: match focus {
                 FocusDistance::Metres(m) => Some(m),
                 FocusDistance::Infinity => None,

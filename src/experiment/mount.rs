@@ -3,7 +3,7 @@
 
 use super::report::{CameraMountReport, MountAngles};
 use crate::geometry::{DeformedBlade, TwistProfile};
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::Scenario;
 use crate::sensing::image::ImageSensor;
 
 /// `[sensing] mount_calibration` before the run: with `settled-frame`, one frame of the blade at
@@ -14,7 +14,7 @@ pub(super) fn calibrate_mount(
     scenario: &Scenario,
     sensor: &ImageSensor,
     seed: u64,
-) -> Result<(CameraMountReport, Option<crate::camera::mount::CameraMount>), ScenarioError> {
+) -> (CameraMountReport, Option<crate::camera::mount::CameraMount>) {
     use crate::calibrate::mount::MountCalibrator;
     use crate::scenario::MountCalibration;
     let told = sensor.measurer().camera.clone();
@@ -30,7 +30,7 @@ pub(super) fn calibrate_mount(
         root_offset_deg: None,
     };
     if scenario.sensing.mount_calibration == MountCalibration::None {
-        return Ok((report, None));
+        return (report, None);
     }
     report.calibration = "settled-frame".into();
     let scene = sensor.config().scene;
@@ -54,18 +54,19 @@ pub(super) fn calibrate_mount(
                 tilt_rad: e.tilt_deg.to_radians(),
                 ..told.mount
             };
-            let calibrated = crate::camera::MountedCamera {
-                model: told.model.clone(),
-                mount,
+            report.measured_with = MountAngles {
+                roll_deg: e.roll_deg,
+                yaw_deg: e.yaw_deg,
+                tilt_deg: e.tilt_deg,
+                ..report.measured_with
             };
-            report.measured_with = MountAngles::of(&calibrated);
             report.calibration_residual_px = Some(e.residual_px);
             report.calibration_rows = Some(e.rows);
-            Ok((report, Some(mount)))
+            (report, Some(mount))
         }
         Err(e) => {
             report.calibration_error = Some(e.to_string());
-            Ok((report, None))
+            (report, None)
         }
     }
 }

@@ -147,7 +147,7 @@ pub fn simulate_with_law(
             drop_probability,
         } => {
             let mut a = scenario.image_sensor(seed, drop_probability)?;
-            let mount = super::mount::calibrate_mount(scenario, &a, seed)?;
+            let mount = super::mount::calibrate_mount(scenario, &a, seed);
             if let Some(m) = mount.1 {
                 a = a.with_mount(m);
             }

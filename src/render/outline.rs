@@ -93,7 +93,7 @@ enum Stage {
     /// The coverage signal (no PSF).
     #[default]
     Sharp,
-    /// After the defocus discs (no Gaussian).
+    /// After the defocus discs (the Gaussian inside them).
     Defocused,
     /// After the Gaussian.
     Blurred,
@@ -107,7 +107,8 @@ pub(super) struct BladeBuffers {
     pub(super) coverage: Coverage,
     pub(super) signal: Sparse,
     defocused: Sparse,
-    fixed: Vec<f64>,
+    /// The defocus scatter's accumulator.
+    accumulator: Vec<f64>,
     stage: Stage,
     pub(super) tmp: Sparse,
     pub(super) out: Sparse,
@@ -123,7 +124,7 @@ impl Default for BladeBuffers {
             coverage: Coverage::new(0, 0, 0, 0),
             signal: Sparse::default(),
             defocused: Sparse::default(),
-            fixed: Vec::new(),
+            accumulator: Vec::new(),
             stage: Stage::Sharp,
             tmp: Sparse::default(),
             out: Sparse::default(),
@@ -269,7 +270,7 @@ impl BladeBuffers {
             defocus.spread(
                 &self.signal,
                 &mut self.defocused,
-                &mut self.fixed,
+                &mut self.accumulator,
                 (x0, y0),
                 (ww, wh),
                 dest,
@@ -277,13 +278,10 @@ impl BladeBuffers {
             );
             self.stage = Stage::Defocused;
         }
+        // With a defocus the Gaussian is in its kernels (radius 0): one stage or the other.
         if radius > 0 {
-            let src = match self.stage {
-                Stage::Defocused => &self.defocused,
-                _ => &self.signal,
-            };
             blur_sparse(
-                src,
+                &self.signal,
                 &mut self.tmp,
                 &mut self.out,
                 ww,

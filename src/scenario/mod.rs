@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
 use crate::validate::InvalidValue;
-pub use optics::FocusDistance;
+pub use optics::{FocusDistance, MIN_FOCUS_M};
 pub use plant::{
     DampingForm, PlantCamera, PlantSection, DEFAULT_LOSS_FACTOR, MAX_STRUCTURAL_ELEMENTS,
 };

@@ -11,6 +11,23 @@ pub enum FocusDistance {
     Infinity,
 }
 
+/// The nearest focus accepted (m).
+pub const MIN_FOCUS_M: f64 = 0.05;
+
+impl std::str::FromStr for FocusDistance {
+    type Err = String;
+    /// `"infinity"` (or `"inf"`), or a number of metres (its range is [`MIN_FOCUS_M`]'s to check).
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "infinity" | "inf" => Ok(Self::Infinity),
+            t => t
+                .parse::<f64>()
+                .map(Self::Metres)
+                .map_err(|_| format!("{t:?}: a focus distance is metres or \"infinity\"")),
+        }
+    }
+}
+
 impl FocusDistance {
     /// 1 / the distance (1/m): 0 at infinity.
     pub fn inverse_m(&self) -> f64 {
@@ -57,9 +74,9 @@ impl<'de> Deserialize<'de> for FocusDistance {
                 Ok(FocusDistance::Metres(v as f64))
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
-                match v {
-                    "infinity" | "inf" => Ok(FocusDistance::Infinity),
-                    other => Err(E::invalid_value(serde::de::Unexpected::Str(other), &self)),
+                match v.parse() {
+                    Ok(FocusDistance::Infinity) => Ok(FocusDistance::Infinity),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(v), &self)),
                 }
             }
         }

@@ -299,11 +299,14 @@ impl CameraSection {
             check_range("camera.f_number", n, 0.5, 64.0, "")?;
         }
         if let Some(super::FocusDistance::Metres(m)) = self.focus_distance_m {
-            if !(m.is_finite() && m >= 0.05) {
+            if !(m.is_finite() && m >= super::MIN_FOCUS_M) {
                 return Err(InvalidValue::new(
                     "camera.focus_distance_m",
                     m,
-                    "a distance of 0.05 m or more, or \"infinity\"",
+                    format!(
+                        "a distance of {} m or more, or \"infinity\"",
+                        super::MIN_FOCUS_M
+                    ),
                 ));
             }
         }

@@ -3,18 +3,15 @@
 use heliotwist::analysis::resolution::{resolution_report, ResolutionReport};
 use heliotwist::experiment::accuracy::{monte_carlo, twist_bound, AccuracyReport, PriorMode};
 use heliotwist::experiment::focus::{focus_study, FocusPlan};
-use heliotwist::scenario::FocusDistance;
+use heliotwist::scenario::{FocusDistance, MIN_FOCUS_M};
 
 /// A focus distance: metres above 0.05, or "inf" / "infinity".
 fn parse_focus(s: &str) -> Result<FocusDistance, String> {
-    match s.trim() {
-        "inf" | "infinity" => Ok(FocusDistance::Infinity),
-        t => match t.parse::<f64>() {
-            Ok(m) if m.is_finite() && m >= 0.05 => Ok(FocusDistance::Metres(m)),
-            _ => Err(format!(
-                "{t:?}: a focus distance is metres (0.05 or more) or \"inf\""
-            )),
-        },
+    match s.parse()? {
+        FocusDistance::Metres(m) if !(m.is_finite() && m >= MIN_FOCUS_M) => Err(format!(
+            "{s:?}: a focus distance is metres ({MIN_FOCUS_M} or more) or \"inf\""
+        )),
+        f => Ok(f),
     }
 }
 
