@@ -16,7 +16,7 @@ fn clamped_per_rev(params: &BladeParams, count: usize) -> Vec<f64> {
         .clamped_root_modes(count)
         .expect("modes")
         .iter()
-        .map(|m| m.freq_per_rev)
+        .map(|m| m.freq_per_rev.expect("a spinning blade"))
         .collect()
 }
 
@@ -56,10 +56,10 @@ fn free_modes_are_macneal_even_legendre() {
         .expect("modes");
     for (m, n) in modes.iter().zip([0.0_f64, 2.0, 4.0]) {
         let exact = (n * (n + 1.0) / 2.0 + 1.0).sqrt();
+        let per_rev = m.freq_per_rev.expect("a spinning blade");
         assert!(
-            (m.freq_per_rev / exact - 1.0).abs() < 1e-3,
-            "n={n}: {} vs {exact}",
-            m.freq_per_rev
+            (per_rev / exact - 1.0).abs() < 1e-3,
+            "n={n}: {per_rev} vs {exact}"
         );
     }
 }

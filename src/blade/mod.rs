@@ -55,9 +55,10 @@
 //! let model = LadderModel::new(&params);
 //! let modes = model.clamped_root_modes(2).unwrap();
 //! // MacNeal's first twist mode: sqrt(2) per revolution.
-//! assert!((modes[0].freq_per_rev - 2f64.sqrt()).abs() < 0.005);
+//! assert!((modes[0].freq_per_rev.unwrap() - 2f64.sqrt()).abs() < 0.005);
 //! ```
 
+pub mod hanging;
 pub mod membrane;
 pub mod report;
 pub mod tridiag;
@@ -86,6 +87,59 @@ pub struct BladeParams {
     pub density_kg_m3: f64,
     /// Linearised material damping constant d (N m^2 s/rad), Eq. 2.11.
     pub damping_n_m2_s_per_rad: f64,
+    /// What tensions the membrane: the spin (in flight) or gravity (a blade hanging in the lab).
+    pub tension: Tension,
+    /// Point masses on the blade (battens, weights), each with its own twist inertia.
+    pub point_masses: Vec<PointMass>,
+}
+
+/// What holds the membrane taut, and so gives it its twist stiffness `F c^2 / 12`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Tension {
+    /// The spin: `F(x) = Omega^2 [rho A (R^2 - x^2) / 2 + m_tip R + sum m_p x_p]` (outboard of x),
+    /// and each rung's propeller stiffness `J Omega^2`.
+    Centrifugal,
+    /// Gravity on a blade hanging from its root (x downward from the root): `F(x) = g [rho A (R - x)
+    /// + m_tip + sum m_p]` (below x). No spin, so no propeller stiffness; `spin_rate_rad_s` is 0.
+    Gravity {
+        /// Gravitational acceleration g (m/s^2).
+        g_m_s2: f64,
+    },
+}
+
+/// A mass fixed to the blade at one span (a batten, a weight): it adds tension to every element
+/// between it and the root, and twist inertia `m r^2` where it sits (shared between the two rungs
+/// either side of it, in proportion to its distance from each, so a mass on a rung is on that rung).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PointMass {
+    /// Span from the root (m), 0 < x <= R.
+    pub span_m: f64,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Radius of gyration about the span axis (m): `c / sqrt(12)` for a batten of uniform mass across
+    /// the chord, the distance from the axis for a pair of weights on the two edges, 0 on the axis.
+    pub gyration_radius_m: f64,
+}
+
+impl PointMass {
+    /// Its twist inertia about the span axis, `m r^2` (kg m^2).
+    pub fn twist_inertia_kg_m2(&self) -> f64 {
+        self.mass_kg * self.gyration_radius_m.powi(2)
+    }
+
+    /// The share of its weight element `[a, b]` carries (0 to 1): all of it for an element between
+    /// it and the root, none beyond it, the part of the element inboard of it where it sits inside.
+    /// This is the element's mean of the step in tension the mass makes.
+    fn tension_share(&self, a: f64, b: f64) -> f64 {
+        if self.span_m >= b {
+            1.0
+        } else if self.span_m <= a {
+            0.0
+        } else {
+            (self.span_m - a) / (b - a)
+        }
+    }
 }
 
 impl BladeParams {
@@ -101,16 +155,57 @@ impl BladeParams {
             thickness_m: 2.5e-6,
             density_kg_m3: 1500.0,
             damping_n_m2_s_per_rad: 2.0e-6,
+            tension: Tension::Centrifugal,
+            point_masses: Vec::new(),
         }
     }
 
-    /// Speed of twist waves at the root (m/s), from the root tension of the spin and the tip mass.
-    pub fn root_wave_speed_m_s(&self) -> f64 {
-        // c = sqrt(G / I), G = T c^2 / 12, I = rho t c^3 / 12, T(0) = rho t c Omega^2 R^2 / 2
-        // + m_tip Omega^2 R: c = Omega sqrt(R^2 / 2 + m_tip R / (rho t c)).
+    /// The membrane's line density rho h c (kg/m).
+    pub fn line_density_kg_m(&self) -> f64 {
+        self.density_kg_m3 * self.thickness_m * self.chord_m
+    }
+
+    /// The mean tension over the span `[a, b]` (N): the film outboard of (below) it, the tip mass
+    /// and the point masses, under the spin or gravity.
+    pub fn mean_tension_n(&self, a: f64, b: f64) -> f64 {
         let r = self.span_m;
-        let line_density = self.density_kg_m3 * self.thickness_m * self.chord_m;
-        self.spin_rate_rad_s * (0.5 * r * r + self.tip_mass_kg * r / line_density).sqrt()
+        let rho_a = self.line_density_kg_m();
+        match self.tension {
+            Tension::Centrifugal => {
+                let mean_r2_minus_x2 = r * r - (a * a + a * b + b * b) / 3.0;
+                let area = self.thickness_m * self.chord_m;
+                let points: f64 = self
+                    .point_masses
+                    .iter()
+                    .map(|p| p.mass_kg * p.span_m * p.tension_share(a, b))
+                    .sum();
+                self.spin_rate_rad_s.powi(2)
+                    * (0.5 * self.density_kg_m3 * area * mean_r2_minus_x2
+                        + self.tip_mass_kg * r
+                        + points)
+            }
+            Tension::Gravity { g_m_s2 } => {
+                let points: f64 = self
+                    .point_masses
+                    .iter()
+                    .map(|p| p.mass_kg * p.tension_share(a, b))
+                    .sum();
+                g_m_s2 * (rho_a * (r - 0.5 * (a + b)) + self.tip_mass_kg + points)
+            }
+        }
+    }
+
+    /// Speed of twist waves at the root (m/s): `sqrt(G / I)` with `G = F(0) c^2 / 12` and
+    /// `I = rho h c^3 / 12`, so `sqrt(F(0) / (rho h c))`; in flight without point masses
+    /// `Omega sqrt(R^2 / 2 + m_tip R / (rho h c))`.
+    pub fn root_wave_speed_m_s(&self) -> f64 {
+        if self.tension == Tension::Centrifugal && self.point_masses.is_empty() {
+            let r = self.span_m;
+            let line_density = self.line_density_kg_m();
+            return self.spin_rate_rad_s
+                * (0.5 * r * r + self.tip_mass_kg * r / line_density).sqrt();
+        }
+        (self.mean_tension_n(0.0, 0.0) / self.line_density_kg_m()).sqrt()
     }
 }
 
@@ -149,8 +244,9 @@ pub struct LadderModel {
 pub struct Mode {
     /// Mode number, 1 for the lowest.
     pub mode: usize,
-    /// Undamped natural frequency in cycles per revolution, omega / Omega.
-    pub freq_per_rev: f64,
+    /// Undamped natural frequency in cycles per revolution, omega / Omega; None for a blade that
+    /// does not spin (hanging under gravity).
+    pub freq_per_rev: Option<f64>,
     /// Undamped natural frequency (Hz).
     pub freq_hz: f64,
     /// Undamped natural frequency (rad/s).
@@ -229,17 +325,24 @@ impl LadderModel {
                 }
             })
             .collect();
+        let mut rung_inertia_kg_m2 = rung_inertia_kg_m2;
+        for p in &params.point_masses {
+            // Shared between the rungs either side, by distance (all of it on a rung it sits on).
+            let at = (p.span_m / dx).clamp(0.0, n as f64);
+            let lower = (at.floor() as usize).min(n - 1);
+            let frac = at - lower as f64;
+            rung_inertia_kg_m2[lower] += (1.0 - frac) * p.twist_inertia_kg_m2();
+            rung_inertia_kg_m2[lower + 1] += frac * p.twist_inertia_kg_m2();
+        }
+        let omega2 = match params.tension {
+            Tension::Centrifugal => omega2,
+            Tension::Gravity { .. } => 0.0,
+        };
         let gyro_stiffness_nm_per_rad = rung_inertia_kg_m2.iter().map(|j| j * omega2).collect();
-        let area = params.thickness_m * params.chord_m;
-        let r = params.span_m;
         let cent_stiffness_nm_per_rad = (0..n)
             .map(|e| {
                 let (a, b) = (rung_span_m[e], rung_span_m[e + 1]);
-                let mean_r2_minus_x2 = r * r - (a * a + a * b + b * b) / 3.0;
-                let tension_n = omega2
-                    * (0.5 * params.density_kg_m3 * area * mean_r2_minus_x2
-                        + params.tip_mass_kg * r);
-                tension_n * params.chord_m.powi(2) / (12.0 * dx)
+                params.mean_tension_n(a, b) * params.chord_m.powi(2) / (12.0 * dx)
             })
             .collect();
         Self {
@@ -407,14 +510,20 @@ impl LadderModel {
         let s = scale(&k);
         let cs = scale(&c);
         let eigenvalues = s.eigenvalues()?;
-        let omega = self.params.spin_rate_rad_s;
+        let top = eigenvalues.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+        let omega = match self.params.tension {
+            Tension::Centrifugal => self.params.spin_rate_rad_s,
+            Tension::Gravity { .. } => 0.0,
+        };
         let modes = eigenvalues
             .iter()
             .take(count)
             .enumerate()
             .map(|(idx, &lam)| {
                 let psi = s.eigenvector(lam);
-                let w = lam.max(0.0).sqrt();
+                // A rigid mode (a hanging blade's free root turns against nothing) is 0 to round-off.
+                let rigid = lam <= 1e-12 * top;
+                let w = if rigid { 0.0 } else { lam.sqrt() };
                 let c_psi = cs.mul_vec(&psi);
                 let modal_damping: f64 = psi.iter().zip(&c_psi).map(|(a, b)| a * b).sum();
                 let mut shape: Vec<f64> = psi.iter().zip(&inv_sqrt_j).map(|(p, s)| p * s).collect();
@@ -426,11 +535,16 @@ impl LadderModel {
                 }
                 Mode {
                     mode: idx + 1,
-                    freq_per_rev: w / omega,
+                    freq_per_rev: (omega > 0.0).then(|| w / omega),
                     freq_hz: w / (2.0 * std::f64::consts::PI),
                     omega_rad_s: w,
                     // C is positive semi-definite, so a negative value is round-off (the rigid mode).
-                    damping_ratio: (modal_damping / (2.0 * w)).max(0.0),
+                    // A rigid mode has no damping ratio; 0 is reported.
+                    damping_ratio: if rigid {
+                        0.0
+                    } else {
+                        (modal_damping / (2.0 * w)).max(0.0)
+                    },
                     shape,
                 }
             })
@@ -504,7 +618,9 @@ mod tests {
                 elements: n,
                 ..BladeParams::thesis()
             });
-            let f = m.free_root_modes(1).expect("modes")[0].freq_per_rev;
+            let f = m.free_root_modes(1).expect("modes")[0]
+                .freq_per_rev
+                .expect("spinning");
             assert!((f - 1.0).abs() < 1e-9, "N={n}: {f}");
         }
     }

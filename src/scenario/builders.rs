@@ -5,11 +5,11 @@ use std::path::PathBuf;
 
 use nalgebra::DVector;
 
-use super::{ColorFilterKind, ConingShape, Scenario, ScenarioError};
+use super::{ColorFilterKind, ConingShape, Scenario, ScenarioError, TensionKind};
 use crate::actuator::{
     Actuator, FrictionModel, LuGre, MotorGear, MotorLimits, StaticMap, StictionKind,
 };
-use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel};
+use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel, PointMass, Tension};
 use crate::camera::mount::CameraMount;
 use crate::camera::{CameraFileError, CameraModel, MountedCamera};
 use crate::control::designs::DesignPlant;
@@ -43,6 +43,37 @@ impl Scenario {
             thickness_m: b.thickness_m,
             density_kg_m3: b.density_kg_m3,
             damping_n_m2_s_per_rad: b.damping_n_m2_s_per_rad,
+            tension: match b.tension {
+                TensionKind::Centrifugal => Tension::Centrifugal,
+                TensionKind::Gravity => Tension::Gravity {
+                    g_m_s2: b.gravity_m_s2,
+                },
+            },
+            point_masses: b
+                .point_masses
+                .iter()
+                .map(|m| PointMass {
+                    span_m: m.span_m,
+                    mass_kg: m.mass_kg,
+                    gyration_radius_m: m.gyration_radius_m,
+                })
+                .collect(),
+        }
+    }
+
+    /// Refuse a hanging blade where the command needs the spinning one (its maneuvers, loops and
+    /// figures are per revolution; the coning is the spin's): `what` names the command.
+    pub fn require_spinning(&self, what: &str) -> Result<(), InvalidValue> {
+        match self.blade.tension {
+            TensionKind::Centrifugal => Ok(()),
+            TensionKind::Gravity => Err(InvalidValue::new(
+                "blade.tension",
+                "\"gravity\"",
+                format!(
+                    "\"centrifugal\" for {what} (a hanging blade is taken by `modes` and \
+                     `identify` only so far)"
+                ),
+            )),
         }
     }
 

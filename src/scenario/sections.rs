@@ -12,6 +12,9 @@ use crate::measure::TwistEstimator;
 use crate::render::Scene;
 use crate::sensing::faults::Faults;
 
+/// Standard gravity (m/s^2), `[blade] gravity_m_s2`'s default.
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
+
 /// `[blade]`: thesis Table 2.1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -35,6 +38,39 @@ pub struct BladeSection {
     /// The film's Young's modulus (GPa): not in the ladder's dynamics (its twist stiffness is the
     /// tension's), only in the membrane's slack check.
     pub modulus_gpa: f64,
+    /// What tensions the membrane: `centrifugal` (the spin, in flight; the default) or `gravity` (a
+    /// blade hanging from its root in the lab: the tension at a point is the weight below it; no
+    /// spin, so `spin_rate_rpm = 0`). Only `modes` and the identification take a hanging blade yet.
+    pub tension: TensionKind,
+    /// Gravitational acceleration (m/s^2) under `tension = "gravity"`.
+    pub gravity_m_s2: f64,
+    /// Point masses on the blade (`[[blade.point_masses]]`: battens, weights): each adds its weight
+    /// (or centrifugal force) to the tension inboard of it and twist inertia where it sits.
+    pub point_masses: Vec<PointMassSection>,
+}
+
+/// `[blade] tension`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TensionKind {
+    /// The spin's centrifugal tension.
+    #[default]
+    Centrifugal,
+    /// Gravity on a blade hanging from its root.
+    Gravity,
+}
+
+/// `[[blade.point_masses]]`: one batten or weight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMassSection {
+    /// Span from the root (m), 0 < span <= blade.span_m.
+    pub span_m: f64,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Radius of gyration about the span axis (m): `chord / sqrt(12)` for a batten, the distance
+    /// from the axis for a pair of weights on the edges, 0 on the axis.
+    pub gyration_radius_m: f64,
 }
 
 /// `[actuator]`: the MAXON EC32 and its 531:1 gear head (Table 3.1). The unit choices for the two
@@ -415,6 +451,9 @@ impl Default for BladeSection {
             density_kg_m3: b.density_kg_m3,
             damping_n_m2_s_per_rad: b.damping_n_m2_s_per_rad,
             modulus_gpa: crate::sim::effects::MYLAR_MODULUS_GPA,
+            tension: TensionKind::Centrifugal,
+            gravity_m_s2: STANDARD_GRAVITY_M_S2,
+            point_masses: Vec::new(),
         }
     }
 }

@@ -5,7 +5,7 @@
 
 use super::{
     ActuatorSection, BladeSection, CameraSection, ControllerSection, GeometrySection,
-    ManeuverSection, RenderSection, Scenario, SimulationSection, ELEMENTS_RANGE,
+    ManeuverSection, RenderSection, Scenario, SimulationSection, TensionKind, ELEMENTS_RANGE,
 };
 use crate::actuator::StictionKind;
 use crate::validate::{
@@ -135,7 +135,19 @@ impl BladeSection {
                 format!("an integer from {lo} to {hi}"),
             ));
         }
-        check_positive("blade.spin_rate_rpm", b.spin_rate_rpm)?;
+        match b.tension {
+            TensionKind::Centrifugal => check_positive("blade.spin_rate_rpm", b.spin_rate_rpm)?,
+            TensionKind::Gravity => {
+                if b.spin_rate_rpm != 0.0 {
+                    return Err(InvalidValue::new(
+                        "blade.spin_rate_rpm",
+                        b.spin_rate_rpm,
+                        "0 with blade.tension = \"gravity\" (a hanging blade does not spin)",
+                    ));
+                }
+                check_positive("blade.gravity_m_s2", b.gravity_m_s2)?;
+            }
+        }
         check_positive("blade.span_m", b.span_m)?;
         check_positive("blade.chord_m", b.chord_m)?;
         check_non_negative("blade.tip_mass_kg", b.tip_mass_kg)?;
@@ -143,6 +155,18 @@ impl BladeSection {
         check_positive("blade.density_kg_m3", b.density_kg_m3)?;
         check_non_negative("blade.damping_n_m2_s_per_rad", b.damping_n_m2_s_per_rad)?;
         check_positive("blade.modulus_gpa", b.modulus_gpa)?;
+        for (i, m) in b.point_masses.iter().enumerate() {
+            let key = |k: &str| format!("blade.point_masses[{i}].{k}");
+            if !(m.span_m > 0.0 && m.span_m <= b.span_m) {
+                return Err(InvalidValue::new(
+                    key("span_m"),
+                    m.span_m,
+                    format!("a span in (0, {}] m (blade.span_m)", b.span_m),
+                ));
+            }
+            check_positive(&key("mass_kg"), m.mass_kg)?;
+            check_non_negative(&key("gyration_radius_m"), m.gyration_radius_m)?;
+        }
 
         Ok(())
     }

@@ -117,10 +117,16 @@ impl Recorder {
             self.rec
                 .log(
                     format!("modes/{family}/mode_{}", mode.mode),
-                    &rerun::LineStrips2D::new([strip]).with_labels([format!(
-                        "mode {}: {:.4}/rev, zeta {:.3e}",
-                        mode.mode, mode.freq_per_rev, mode.damping_ratio
-                    )]),
+                    &rerun::LineStrips2D::new([strip]).with_labels([match mode.freq_per_rev {
+                        Some(per_rev) => format!(
+                            "mode {}: {per_rev:.4}/rev, zeta {:.3e}",
+                            mode.mode, mode.damping_ratio
+                        ),
+                        None => format!(
+                            "mode {}: {:.4} Hz, zeta {:.3e}",
+                            mode.mode, mode.freq_hz, mode.damping_ratio
+                        ),
+                    }]),
                 )
                 .map_err(|e| VizError::Log(e.to_string()))?;
         }

@@ -24,7 +24,7 @@ impl Args {
             return Ok(());
         }
         if self.check {
-            let scenario = ctx.scenario()?;
+            let scenario = ctx.any_scenario()?;
             print!(
                 "{}",
                 toml::to_string_pretty(&scenario).context("serialising the scenario")?

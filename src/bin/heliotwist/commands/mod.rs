@@ -30,8 +30,17 @@ pub struct Context {
 }
 
 impl Context {
-    /// The scenario of `--config`, or the thesis default.
+    /// The scenario of `--config`, or the thesis default, of a spinning blade: every command but
+    /// `modes`, `config` and `identify` works on the blade in flight (a hanging one is refused,
+    /// naming `blade.tension`).
     pub fn scenario(&self) -> CmdResult<Scenario> {
+        let scenario = self.any_scenario()?;
+        scenario.require_spinning("this command")?;
+        Ok(scenario)
+    }
+
+    /// The scenario of `--config` whatever tensions its blade (the spin or gravity).
+    pub fn any_scenario(&self) -> CmdResult<Scenario> {
         Ok(Scenario::load_or_default(self.config.as_deref())?)
     }
 

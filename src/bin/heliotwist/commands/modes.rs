@@ -29,7 +29,7 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
-        let mut scenario = ctx.scenario()?;
+        let mut scenario = ctx.any_scenario()?;
         if let Some(n) = self.elements {
             scenario.set_elements(n)?;
         }
