@@ -35,7 +35,7 @@ PY := $(VENV)/bin/python
 python: setup
 	@$(PY) -m pip --version >/dev/null 2>&1 || { rm -rf $(VENV); python3 -m venv $(VENV) 2>/dev/null; } || \
 		{ apt-get update -qq && apt-get install -y -qq python3 python3-venv && rm -rf $(VENV) && python3 -m venv $(VENV); }
-	$(PY) -m pip install -q "maturin[patchelf]>=1.5,<2" "numpy>=1.21" pytest pillow
+	$(PY) -m pip install -q "maturin[patchelf]>=1.5,<2" "numpy>=1.21" pytest pillow "control==0.10.2"
 	cd python && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --release --quiet
 
 # The tests compare the module with the CLI, so the binary is built first.

@@ -41,6 +41,7 @@ pub mod control;
 pub mod cv;
 pub mod experiment;
 pub mod geometry;
+pub mod identify;
 pub mod measure;
 pub mod render;
 pub mod scenario;

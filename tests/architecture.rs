@@ -26,6 +26,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         &["validate", "camera", "geometry", "render", "measure", "cv"],
     ),
     ("actuator", &["validate"]),
+    ("identify", &["validate"]),
     ("control", &["validate"]),
     (
         "sensing",
@@ -43,7 +44,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         "viz",
         &[
             "validate", "blade", "camera", "geometry", "render", "measure", "sensing", "sim",
-            "analysis",
+            "analysis", "identify",
         ],
     ),
     (
@@ -70,6 +71,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "viz",
             "scenario",
             "calibrate",
+            "identify",
         ],
     ),
 ];

@@ -50,7 +50,11 @@ fn clamped_hz(p: &BladeParams, count: usize) -> Vec<f64> {
 /// 100+ elements. The ladder's error falls as 1/N^2 (checked at 400), so 0.5 % is not luck.
 #[test]
 fn a_bare_ribbon_hangs_as_a_chain() {
-    let zeros = [2.404_825_557_695_773, 5.520_078_110_286_311, 8.653_727_912_911_013];
+    let zeros = [
+        2.404_825_557_695_773,
+        5.520_078_110_286_311,
+        8.653_727_912_911_013,
+    ];
     let r = 0.88265;
     let exact: Vec<f64> = zeros
         .iter()
@@ -170,7 +174,10 @@ fn hanging_blade_input_is_checked() {
     assert!(e.to_string().contains("blade.spin_rate_rpm"), "{e}");
     let off = base.replace("span_m = 0.87265", "span_m = 0.9");
     let e = Scenario::from_toml_str(&off).expect_err("off the blade");
-    assert!(e.to_string().contains("blade.point_masses[4].span_m"), "{e}");
+    assert!(
+        e.to_string().contains("blade.point_masses[4].span_m"),
+        "{e}"
+    );
     let out = Command::new(env!("CARGO_BIN_EXE_heliotwist"))
         .args(["--config", "scenarios/lab-hanging-blade.toml", "simulate"])
         .output()
@@ -179,7 +186,12 @@ fn hanging_blade_input_is_checked() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("blade.tension"), "{err}");
     let out = Command::new(env!("CARGO_BIN_EXE_heliotwist"))
-        .args(["--config", "scenarios/lab-hanging-blade.toml", "modes", "--json"])
+        .args([
+            "--config",
+            "scenarios/lab-hanging-blade.toml",
+            "modes",
+            "--json",
+        ])
         .output()
         .expect("runs");
     assert!(out.status.success());

@@ -157,11 +157,16 @@ impl ModesReport {
             "Hanging membrane ladder: {} elements ({} rungs), g = {} m/s^2, tip mass {} kg, d = {:e} N m^2 s/rad\n\n",
             self.elements, self.rungs, g_m_s2, self.tip_mass_kg, self.damping_n_m2_s_per_rad
         );
-        out.push_str("mode |   clamped root (theta_1 = 0)   |  closed form (ribbon)  |      free root\n");
+        out.push_str(
+            "mode |   clamped root (theta_1 = 0)   |  closed form (ribbon)  |      free root\n",
+        );
         out.push_str("     |       Hz        zeta (%)       |       Hz    diff (%)   |       Hz        zeta (%)\n");
         out.push_str(&"-".repeat(96));
         out.push('\n');
-        let rows = self.clamped_root_modes.len().max(self.free_root_modes.len());
+        let rows = self
+            .clamped_root_modes
+            .len()
+            .max(self.free_root_modes.len());
         for i in 0..rows {
             out.push_str(&format!("{:>4} |", i + 1));
             match self.clamped_root_modes.get(i) {
@@ -172,7 +177,10 @@ impl ModesReport {
                 )),
                 None => out.push_str(&format!("{:32}|", "")),
             }
-            match (self.hanging_closed_form_hz.get(i), self.clamped_root_modes.get(i)) {
+            match (
+                self.hanging_closed_form_hz.get(i),
+                self.clamped_root_modes.get(i),
+            ) {
                 (Some(f), Some(m)) => out.push_str(&format!(
                     " {:>10.6}  {:>+8.3}   |",
                     f,

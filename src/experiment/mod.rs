@@ -12,6 +12,7 @@ pub mod dataset;
 pub mod demo;
 pub mod focus;
 pub mod frame;
+pub mod identify;
 mod mount;
 pub mod report;
 pub mod settling;

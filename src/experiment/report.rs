@@ -3,9 +3,9 @@
 use serde::Serialize;
 
 use crate::control::discrete::margins::CommandMargins;
+use crate::identify::era::IdentifiedMode;
 use crate::sensing::faults::FaultStats;
 use crate::sim::damping::EnvelopeFit;
-use crate::sim::identify::IdentifiedMode;
 use crate::sim::{MembraneCheck, RunSummary, SensorStats};
 
 /// Everything `simulate --json` prints.

@@ -3,7 +3,7 @@
 //! and the free decay's blade modes among those ERA identifies.
 
 use crate::blade::LadderModel;
-use crate::sim::identify::IdentifiedMode;
+use crate::identify::era::IdentifiedMode;
 use crate::sim::Record;
 
 /// When the tip twist enters and stays within `fraction` of `target` (s from the start); None if it

@@ -12,13 +12,13 @@ use super::settling::{
 use super::ExperimentError;
 use crate::control::law::RootLaw;
 use crate::control::ManeuverKind;
+use crate::identify::era::{era_modes, EraOptions, IdentifiedMode};
 use crate::scenario::FreeDecayStart;
 use crate::scenario::Scenario;
 use crate::sensing::faults::{FaultStats, FaultyLink};
 use crate::sensing::image::{FrameHook, FrameRecord, ImageSensor};
 use crate::sensing::{Sensor, SensorKind};
 use crate::sim::damping::{envelope_fit, EnvelopeFit};
-use crate::sim::identify::{era_modes, EraOptions, IdentifiedMode};
 use crate::sim::{
     loop_is_linear, run, summarise, ClosedLoop, MembraneCheck, Record, RunOutput, SimError,
     SimulationRecords,

@@ -29,7 +29,6 @@
 pub mod compensator;
 pub mod damping;
 pub mod effects;
-pub mod identify;
 pub mod record;
 pub mod stepper;
 pub mod summary;

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    analyze, calibrate, compare, config, dataset, demo, export, lens, measure, modes, project,
-    render, resolution, simulate, stars, sweep, Context, Failure,
+    analyze, calibrate, compare, config, dataset, demo, export, identify, lens, measure, modes,
+    project, render, resolution, simulate, stars, sweep, Context, Failure,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -60,6 +60,10 @@ enum Command {
     CalibrateLens(lens::CalibrateArgs),
     /// Generate a dataset of frames over a documented range of states and noise levels.
     Dataset(dataset::Args),
+    /// Modes identified from free-decay time series (CSV records, or the scenario's blade released
+    /// and sampled with noise): ERA's stabilisation diagram, then a weighted fit with each
+    /// frequency's and damping's uncertainty; a Monte Carlo of how often its intervals hold.
+    Identify(identify::Args),
     /// Closed-loop simulation of the maneuver, then a free decay that measures first-mode damping.
     Simulate(simulate::Args),
     /// The end-to-end demo: the closed loop with ideal, quantised and image sensing, a summary,
@@ -80,6 +84,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Config(a) => a.run(&ctx),
         Command::Modes(a) => a.run(&ctx),
+        Command::Identify(a) => a.run(&ctx),
         Command::Resolution(a) => a.run(&ctx),
         Command::Project(a) => a.run(&ctx),
         Command::Analyze(a) => a.run(&ctx),

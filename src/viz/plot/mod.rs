@@ -2,6 +2,7 @@
 //! [`mod@sim_plots`] (time histories) and [`mod@loop_plots`] (Bode, Nyquist, pole-zero).
 
 pub mod camera_view;
+pub mod identify_plots;
 pub mod loop_plots;
 pub mod sim_plots;
 pub mod sweep_plots;
@@ -12,6 +13,7 @@ use std::sync::OnceLock;
 use plotters::prelude::*;
 
 pub use camera_view::camera_view;
+pub use identify_plots::stabilisation_plot;
 pub use loop_plots::loop_plots;
 pub use sim_plots::{compare_tip_plot, robustness_plot, time_history_plots};
 pub use sweep_plots::{focus_plot, sweep_heat_map, sweep_line, FocusCurve};

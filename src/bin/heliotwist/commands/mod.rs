@@ -7,6 +7,7 @@ pub mod config;
 pub mod dataset;
 pub mod demo;
 pub mod export;
+pub mod identify;
 pub mod lens;
 pub mod measure;
 pub mod modes;
@@ -131,6 +132,8 @@ from_library!(
     heliotwist::cv::CvError,
     heliotwist::calibrate::flat::FlatError,
     heliotwist::calibrate::stars::StarFailure,
+    heliotwist::identify::series::SeriesError,
+    heliotwist::identify::fit::FitError,
 );
 
 /// Errors of the run itself: I/O, serialisation, and whatever the CLI wrapped with context.

@@ -47,43 +47,100 @@ impl Default for EraOptions {
 /// Identify the oscillatory modes of `outputs` (each a channel sampled at `t`), sorted by frequency;
 /// None when the record is too short for the Hankel matrix or has no signal.
 pub fn era_modes(t: &[f64], outputs: &[&[f64]], opts: &EraOptions) -> Option<Vec<IdentifiedMode>> {
-    let h = t.get(1)? - t[0];
-    let every = ((opts.dt_s / h).round() as usize).max(1);
-    let dt = every as f64 * h;
-    let samples = t.len() / every;
-    let m = outputs.len();
-    let rows = opts.block_rows;
-    if samples < 2 * rows + 2 || m == 0 {
-        return None;
+    let realization = Realization::new(t, outputs, opts.dt_s, opts.block_rows)?;
+    realization.modes(opts.order, opts.min_relative_amplitude)
+}
+
+/// The SVD of a record's Hankel matrix, from which a realization of any order is read: one SVD
+/// serves every order of a stabilisation diagram.
+pub struct Realization {
+    u: DMatrix<f64>,
+    v_t: DMatrix<f64>,
+    s: nalgebra::DVector<f64>,
+    h1: DMatrix<f64>,
+    channels: usize,
+    dt: f64,
+}
+
+impl Realization {
+    /// The Hankel matrices of `outputs` decimated to `dt_s` with `block_rows` block rows and their
+    /// SVD; None when the record is too short or has no signal.
+    pub fn new(t: &[f64], outputs: &[&[f64]], dt_s: f64, block_rows: usize) -> Option<Self> {
+        let h = t.get(1)? - t[0];
+        let every = ((dt_s / h).round() as usize).max(1);
+        let dt = every as f64 * h;
+        let samples = t.len() / every;
+        let m = outputs.len();
+        let rows = block_rows;
+        if samples < 2 * rows + 2 || m == 0 {
+            return None;
+        }
+        let cols = samples - rows - 1;
+        let y = |k: usize, ch: usize| outputs[ch][k * every];
+        let hankel =
+            |shift: usize| DMatrix::from_fn(rows * m, cols, |r, c| y(r / m + c + shift, r % m));
+        let h0 = hankel(0);
+        let h1 = hankel(1);
+        let svd = h0.svd(true, true);
+        let (u, v_t) = (svd.u?, svd.v_t?);
+        let s = svd.singular_values;
+        if s[0] <= 0.0 || !s[0].is_finite() {
+            return None;
+        }
+        Some(Self {
+            u,
+            v_t,
+            s,
+            h1,
+            channels: m,
+            dt,
+        })
     }
-    let cols = samples - rows - 1;
-    let y = |k: usize, ch: usize| outputs[ch][k * every];
-    let hankel =
-        |shift: usize| DMatrix::from_fn(rows * m, cols, |r, c| y(r / m + c + shift, r % m));
-    let h0 = hankel(0);
-    let h1 = hankel(1);
-    let svd = h0.svd(true, true);
-    let (u, v_t) = (svd.u?, svd.v_t?);
-    let s = &svd.singular_values;
-    if s[0] <= 0.0 || !s[0].is_finite() {
-        return None;
+
+    /// The sample time the record was decimated to (s).
+    pub fn dt_s(&self) -> f64 {
+        self.dt
     }
-    let order = opts
-        .order
-        .min(s.iter().filter(|x| **x > 1e-12 * s[0]).count());
-    if order < 2 {
-        return None;
+
+    /// The modes of the realization of `order` states, sorted by frequency, those below
+    /// `min_relative_amplitude` of the strongest dropped; None when fewer than 2 states carry signal.
+    pub fn modes(&self, order: usize, min_relative_amplitude: f64) -> Option<Vec<IdentifiedMode>> {
+        let (u, v_t, s, h1, m, dt) = (
+            &self.u,
+            &self.v_t,
+            &self.s,
+            &self.h1,
+            self.channels,
+            self.dt,
+        );
+        let order = order.min(s.iter().filter(|x| **x > 1e-12 * s[0]).count());
+        if order < 2 {
+            return None;
+        }
+        let ur = u.columns(0, order);
+        let vr = v_t.rows(0, order).transpose();
+        let s_isqrt = DMatrix::from_diagonal(&s.rows(0, order).map(|x| 1.0 / x.sqrt()));
+        let s_sqrt = DMatrix::from_diagonal(&s.rows(0, order).map(|x| x.sqrt()));
+        let a = &s_isqrt * ur.transpose() * h1 * &vr * &s_isqrt;
+        // Output matrix (first block row of U S^1/2) and initial state (first column of S^1/2 V').
+        let c = ur.rows(0, m) * &s_sqrt;
+        let x0 = &s_sqrt * vr.transpose().columns(0, 1);
+        Some(modes_of(&a, &c, &x0, dt, min_relative_amplitude))
     }
-    let ur = u.columns(0, order);
-    let vr = v_t.rows(0, order).transpose();
-    let s_isqrt = DMatrix::from_diagonal(&s.rows(0, order).map(|x| 1.0 / x.sqrt()));
-    let s_sqrt = DMatrix::from_diagonal(&s.rows(0, order).map(|x| x.sqrt()));
-    let a = &s_isqrt * ur.transpose() * &h1 * &vr * &s_isqrt;
-    // Output matrix (first block row of U S^1/2) and initial state (first column of S^1/2 V').
-    let c = ur.rows(0, m) * &s_sqrt;
-    let x0 = &s_sqrt * vr.transpose().columns(0, 1);
+}
+
+/// The oscillatory modes of the realization `(a, c, x0)` at sample time `dt`: each eigenvalue of
+/// positive imaginary part, its amplitude in the outputs from the initial state.
+fn modes_of(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    x0: &DMatrix<f64>,
+    dt: f64,
+    min_relative_amplitude: f64,
+) -> Vec<IdentifiedMode> {
+    let order = a.nrows();
     let eig = a.clone().map(|x| Complex::new(x, 0.0));
-    let z = a.complex_eigenvalues();
+    let z = a.clone().complex_eigenvalues();
     // Each mode's amplitude: project x0 on the eigenvector (inverse iteration) and map to outputs.
     let mut modes = Vec::new();
     for zi in z.iter().filter(|z| z.im > 1e-9) {
@@ -137,16 +194,14 @@ pub fn era_modes(t: &[f64], outputs: &[&[f64]], opts: &EraOptions) -> Option<Vec
         .map(|m| m.relative_amplitude)
         .fold(0.0, f64::max);
     if top <= 0.0 {
-        return None;
+        return Vec::new();
     }
     for mode in &mut modes {
         mode.relative_amplitude /= top;
     }
-    modes.retain(|m| {
-        m.relative_amplitude >= opts.min_relative_amplitude && m.damping_ratio.is_finite()
-    });
+    modes.retain(|m| m.relative_amplitude >= min_relative_amplitude && m.damping_ratio.is_finite());
     modes.sort_by(|a, b| a.freq_rad_s.total_cmp(&b.freq_rad_s));
-    Some(modes)
+    modes
 }
 
 #[cfg(test)]
