@@ -61,22 +61,6 @@ impl Scenario {
         }
     }
 
-    /// Refuse a hanging blade where the command needs the spinning one (its maneuvers, loops and
-    /// figures are per revolution; the coning is the spin's): `what` names the command.
-    pub fn require_spinning(&self, what: &str) -> Result<(), InvalidValue> {
-        match self.blade.tension {
-            TensionKind::Centrifugal => Ok(()),
-            TensionKind::Gravity => Err(InvalidValue::new(
-                "blade.tension",
-                "\"gravity\"",
-                format!(
-                    "\"centrifugal\" for {what} (a hanging blade is taken by `modes` and \
-                     `identify` only so far)"
-                ),
-            )),
-        }
-    }
-
     /// Every rung of the dynamics model but the root, as (rung number, span in m), the span by the
     /// same formula as [`Scenario::station_m`] so the sensing rung's is the same number.
     pub fn rung_stations(&self) -> Vec<(usize, f64)> {

@@ -123,6 +123,24 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// Refuse a hanging blade where the command needs the spinning one (its maneuvers, loops and
+    /// figures are per revolution; the coning is the spin's): `what` names the command.
+    pub fn require_spinning(&self, what: &str) -> Result<(), InvalidValue> {
+        match self.blade.tension {
+            TensionKind::Centrifugal => Ok(()),
+            TensionKind::Gravity => Err(InvalidValue::new(
+                "blade.tension",
+                "\"gravity\"",
+                format!(
+                    "\"centrifugal\" for {what} (a hanging blade is taken by `modes` and \
+                     `identify` only so far)"
+                ),
+            )),
+        }
+    }
+}
+
 impl BladeSection {
     /// `[blade]`.
     pub fn validate(&self) -> Result<(), InvalidValue> {
