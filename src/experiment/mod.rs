@@ -15,6 +15,7 @@ pub mod frame;
 pub mod identify;
 mod mount;
 pub mod report;
+pub mod sequence;
 pub mod settling;
 pub mod simulate;
 pub mod sweep;

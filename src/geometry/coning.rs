@@ -51,12 +51,18 @@ impl Coning {
     }
 
     fn scale_m(&self) -> f64 {
+        if self.solar_pressure_pa == 0.0 {
+            return 0.0; // flat (also for a blade that does not spin: hanging in the lab)
+        }
         2.0 * self.solar_pressure_pa
             / (self.thickness_m * self.density_kg_m3 * self.spin_rate_rad_s.powi(2))
     }
 
     /// Local coning slope beta(r) = dw/dr (rad).
     pub fn slope_rad(&self, r_m: f64) -> f64 {
+        if self.solar_pressure_pa == 0.0 {
+            return 0.0;
+        }
         if self.tip_tension_n_per_m > 0.0 {
             return self.solar_pressure_pa * self.tip_mass_per_pa(r_m).0;
         }
@@ -65,6 +71,9 @@ impl Coning {
 
     /// Flapwise deflection w(r) away from the camera (m), w(0) = 0.
     pub fn deflection_m(&self, r_m: f64) -> f64 {
+        if self.solar_pressure_pa == 0.0 {
+            return 0.0;
+        }
         if self.tip_tension_n_per_m > 0.0 {
             return self.solar_pressure_pa * self.tip_mass_per_pa(r_m).1;
         }

@@ -69,7 +69,7 @@ pub struct ModalFit {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FitError {
     /// Nothing to fit.
-    #[error("no mode to fit (ERA found none above the amplitude threshold)")]
+    #[error("no mode to fit: ERA found no stable mode above the amplitude threshold (a record needs more than twice the Hankel block rows in samples, and a mode 5 sigmas above its noise)")]
     NoModes,
     /// Fewer samples than parameters.
     #[error("{samples} samples for {parameters} parameters")]

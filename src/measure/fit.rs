@@ -150,7 +150,7 @@ impl Measurer {
         let (first, last) = pts.iter().fold((0.0f64, 0.0f64), |(a, b), q| {
             (a.min(along(q)), b.max(along(q)))
         });
-        let (lo_limit, hi_limit) = (0.5, self.coning.span_m);
+        let (lo_limit, hi_limit) = (self.fd_step_m(), self.coning.span_m);
         // Widen each side until its end node lies MARGIN_PX beyond the points (or the blade
         // ends), then bisect to within a pixel of that.
         let reach = |need_px: f64, direction: f64, limit: f64| -> Option<f64> {

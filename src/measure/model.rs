@@ -179,14 +179,21 @@ impl Measurer {
             .ok()
     }
 
+    /// The span step (m) of the edge's image direction and speed at the station: 0.5 m of the
+    /// thesis's 200 m blade, the same share of any other (2.2 mm of the lab's 0.88 m one).
+    pub(super) fn fd_step_m(&self) -> f64 {
+        self.coning.span_m / 400.0
+    }
+
     /// The span distance (m) that moves the station's edge point `px` pixels along the image edge
     /// (the edge's image speed varies ~1/r^2 along the span), clamped to the blade.
     pub(super) fn span_for_px(&self, edge: Edge, p: &Params, px: f64) -> f64 {
         let speed = match (
-            self.edge_px(edge, self.station_m - 0.5, p),
-            self.edge_px(edge, self.station_m + 0.5, p),
+            self.edge_px(edge, self.station_m - self.fd_step_m(), p),
+            self.edge_px(edge, self.station_m + self.fd_step_m(), p),
         ) {
-            (Some(a), Some(b)) => (b - a).norm(),
+            // px per metre of span (the step is 1 m in all on the thesis's blade: exact there).
+            (Some(a), Some(b)) => (b - a).norm() / (2.0 * self.fd_step_m()),
             _ => 1.0,
         };
         (px / speed.max(1e-3)).min(self.coning.span_m)
@@ -207,7 +214,7 @@ impl Measurer {
 
     /// Spans from r_s - half to r_s + half, clamped inside the blade (and in front of the camera).
     pub(super) fn span_samples(&self, half: f64, n: usize) -> Vec<f64> {
-        let lo = (self.station_m - half).max(0.5);
+        let lo = (self.station_m - half).max(self.fd_step_m());
         let hi = (self.station_m + half).min(self.coning.span_m);
         (0..=n)
             .map(|k| lo + (hi - lo) * k as f64 / n as f64)
@@ -217,8 +224,8 @@ impl Measurer {
     /// Predicted station point and unit image tangent of an edge (toward increasing span).
     pub(super) fn edge_frame(&self, edge: Edge, p: &Params) -> Option<(Point2<f64>, Vector2<f64>)> {
         let q0 = self.edge_px(edge, self.station_m, p)?;
-        let a = self.edge_px(edge, self.station_m - 0.5, p)?;
-        let b = self.edge_px(edge, self.station_m + 0.5, p)?;
+        let a = self.edge_px(edge, self.station_m - self.fd_step_m(), p)?;
+        let b = self.edge_px(edge, self.station_m + self.fd_step_m(), p)?;
         let t = b - a;
         let n = t.norm();
         (n > 0.0 && n.is_finite()).then(|| (q0, t / n))

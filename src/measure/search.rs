@@ -104,7 +104,7 @@ impl Measurer {
                 for edge in [Edge::Leading, Edge::Trailing] {
                     let half = self.span_for_px(edge, &p, 20.0);
                     for r in [self.station_m - half, self.station_m + half] {
-                        if let Some(q) = self.edge_px(edge, r.max(0.5), &p) {
+                        if let Some(q) = self.edge_px(edge, r.max(self.fd_step_m()), &p) {
                             x0 = x0.min(q.x);
                             x1 = x1.max(q.x);
                             y0 = y0.min(q.y);

@@ -8,7 +8,8 @@ use crate::camera::MountedCamera;
 use crate::geometry::{scallop_inset_m, DeformedBlade};
 
 /// Nearest span sampled for the blade's polygons (m); it projects below the frame.
-const NEAR_SPAN_M: f64 = 2.0;
+/// The nearest span sampled, as a share of the span (2 m of the thesis's 200 m blade).
+const NEAR_SPAN_SHARE: f64 = 0.01;
 /// Samples along each edge curve (uniform in 1/r, in which the projected edge is nearly linear).
 const EDGE_SAMPLES: usize = 800;
 
@@ -189,7 +190,7 @@ pub(super) fn polygons(
 
 /// The nearest span worth sampling: where the blade's centreline leaves the bottom of the frame by
 /// a margin (found by bisection; the centreline's image row falls monotonically with span), or
-/// `NEAR_SPAN_M` if it never does. Nearer sections are below the frame and are clipped anyway.
+/// `NEAR_SPAN_SHARE` of the span if it never does. Nearer sections are below the frame and are clipped anyway.
 pub(super) fn near_span_m(camera: &MountedCamera, blade: &DeformedBlade) -> f64 {
     let span = blade.coning.span_m;
     let margin_row = camera.model.height_px as f64 + 20.0 + blade.chord_m * camera.model.fy / span;
@@ -198,7 +199,8 @@ pub(super) fn near_span_m(camera: &MountedCamera, blade: &DeformedBlade) -> f64 
             .pixel_from_blade_unbounded(&blade.point_in_blade(r, 0.0))
             .map_or(true, |p| p.y > margin_row)
     };
-    let (mut lo, mut hi) = (NEAR_SPAN_M.min(span / 2.0), span);
+    let nearest = span / (1.0 / NEAR_SPAN_SHARE);
+    let (mut lo, mut hi) = (nearest, span);
     if !below(lo) {
         return lo;
     }
@@ -211,7 +213,7 @@ pub(super) fn near_span_m(camera: &MountedCamera, blade: &DeformedBlade) -> f64 
         }
     }
     // Step back a little so the polygon's near end is safely below the frame.
-    (lo * 0.9).max(NEAR_SPAN_M.min(span / 2.0))
+    (lo * 0.9).max(nearest)
 }
 
 #[cfg(test)]

@@ -87,8 +87,19 @@ impl Scenario {
                     / self.blade.chord_m
             }
         };
+        // A hanging blade is not pushed out of its plane (the lab's air and light are nothing
+        // against gravity's tension): flat. Its out-of-plane shape per pascal, which the
+        // measurement fits as a nuisance, is the spinning blade's at the spin whose film tension
+        // at the root is the hanging film's weight (Omega^2 = 2 g / R).
+        let (solar_pressure_pa, spin_rate_rad_s) = match self.blade.tension {
+            TensionKind::Centrifugal => (self.geometry.solar_pressure_pa, spin_rate_rad_s),
+            TensionKind::Gravity => (
+                0.0,
+                (2.0 * self.blade.gravity_m_s2 / self.blade.span_m).sqrt(),
+            ),
+        };
         Coning {
-            solar_pressure_pa: self.geometry.solar_pressure_pa,
+            solar_pressure_pa,
             thickness_m: self.blade.thickness_m,
             density_kg_m3: self.blade.density_kg_m3,
             spin_rate_rad_s,
@@ -222,6 +233,9 @@ impl Scenario {
         let mut m = Measurer::new(camera, self.blade.chord_m, self.coning(), self.station_m());
         m.config.edge_scallop_m = self.render.edge_scallop_m;
         m.config.rung_spacing_m = self.blade.span_m / self.blade.elements as f64;
+        // The sampled stretch is at most 9 % of the span each side (18 m of the thesis's 200 m
+        // blade: beyond it the local quadratic twist model stops holding).
+        m.config.window_half_span_m = m.config.window_half_span_m.min(0.09 * self.blade.span_m);
         m.config.sensor = self.scene(m.max_dn, true).sensor;
         let c = &self.camera;
         m.config.mount_uncertainty = MountUncertainty {

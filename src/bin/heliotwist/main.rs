@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     analyze, calibrate, compare, config, dataset, demo, export, identify, lens, measure, modes,
-    project, render, resolution, simulate, stars, sweep, Context, Failure,
+    project, render, resolution, sequence, simulate, stars, sweep, Context, Failure,
 };
 
 /// Sense and control the twist of a heliogyro blade with a root-mounted camera (after Smith 2015).
@@ -60,6 +60,9 @@ enum Command {
     CalibrateLens(lens::CalibrateArgs),
     /// Generate a dataset of frames over a documented range of states and noise levels.
     Dataset(dataset::Args),
+    /// Measure a directory of frames (with their timestamps) at every station: the twist time
+    /// series as a CSV record for `identify`.
+    MeasureSequence(sequence::Args),
     /// Modes identified from free-decay time series (CSV records, or the scenario's blade released
     /// and sampled with noise): ERA's stabilisation diagram, then a weighted fit with each
     /// frequency's and damping's uncertainty; a Monte Carlo of how often its intervals hold.
@@ -85,6 +88,7 @@ fn main() -> ExitCode {
         Command::Config(a) => a.run(&ctx),
         Command::Modes(a) => a.run(&ctx),
         Command::Identify(a) => a.run(&ctx),
+        Command::MeasureSequence(a) => a.run(&ctx),
         Command::Resolution(a) => a.run(&ctx),
         Command::Project(a) => a.run(&ctx),
         Command::Analyze(a) => a.run(&ctx),

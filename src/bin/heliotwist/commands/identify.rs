@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use heliotwist::experiment::identify::{
-    identify, monte_carlo, true_modes, Coverage, DecayOptions, FreeDecay, IdentifyOptions,
-    IdentifyReport,
+    frames_record, identify, monte_carlo, true_modes, Coverage, DecayOptions, FreeDecay,
+    IdentifyOptions, IdentifyReport,
 };
 use heliotwist::experiment::progress_bar;
 use heliotwist::identify::series::Record;
@@ -39,6 +39,17 @@ pub struct Args {
     /// The release: modes 1 and 2's peak twists (deg), comma-separated.
     #[arg(long, value_name = "DEG,DEG", value_delimiter = ',', num_args = 2, default_values_t = [2.0, 0.5])]
     initial_deg: Vec<f64>,
+    /// Make the records from frames: each sample rendered as the scenario's camera sees the blade
+    /// (`[camera]`, `[render]`, its sensor noise) and measured at every span by the loop's image
+    /// pipeline, its own sigma kept (--noise-deg is then not used; --loss is the share of frames
+    /// lost). No frame is written.
+    #[arg(long)]
+    frames: bool,
+    /// With --frames: also write every frame (rendered whole, slower) to DIR as 16-bit PNGs with
+    /// timestamps.csv and truth.csv (the true twist at each span), for `measure-sequence`; the
+    /// first record only.
+    #[arg(long, value_name = "DIR", requires = "frames")]
+    write_frames: Option<PathBuf>,
     /// Made records fitted together (their noise drawn from --seed, --seed + 1, ...).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
     records: u64,
@@ -139,13 +150,49 @@ impl Args {
         let decay = self.decay(&scenario)?;
         let truth = true_modes(&scenario);
         let made = FreeDecay::new(&scenario, &decay);
+        let samples = made.t_s.len() as u64;
+        if let Some(dir) = &self.write_frames {
+            std::fs::create_dir_all(dir)?;
+        }
+        let from_frames = |i: u64, tick: &dyn Fn()| {
+            let dir = self.write_frames.as_deref().filter(|_| i == 0);
+            frames_record(
+                &scenario,
+                &decay,
+                self.seed.wrapping_add(i << 32),
+                dir,
+                tick,
+            )
+        };
         if let Some(n) = self.monte_carlo {
-            let bar = progress_bar(!self.json.json, n, "records");
-            let cov = monte_carlo(&made, &opts, &truth, 2, n as usize, &|| bar.inc(1));
+            let (len, unit) = if self.frames {
+                (n * samples, "frames")
+            } else {
+                (n, "records")
+            };
+            let bar = progress_bar(!self.json.json, len, unit);
+            let make = |i: u64| {
+                if self.frames {
+                    from_frames(i, &|| bar.inc(1)).ok()
+                } else {
+                    bar.inc(1);
+                    Some(made.record(i))
+                }
+            };
+            let cov = monte_carlo(&make, &opts, &truth, 2, n as usize, &|| {});
             bar.finish_and_clear();
             return print_coverage(&cov, &truth, self.json.json);
         }
-        let records: Vec<Record> = (0..self.records).map(|i| made.record(i)).collect();
+        let records: Vec<Record> = if self.frames {
+            let bar = progress_bar(!self.json.json, self.records * samples, "frames");
+            let records = (0..self.records)
+                .map(|i| from_frames(i, &|| bar.inc(1)))
+                .collect::<Result<Vec<_>, _>>()?;
+            bar.finish_and_clear();
+            records
+        } else {
+            (0..self.records).map(|i| made.record(i)).collect()
+        };
         if let Some(dir) = &self.write_series {
             std::fs::create_dir_all(dir)?;
             for (i, r) in records.iter().enumerate() {

@@ -47,7 +47,7 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
-        let scenario = ctx.scenario()?;
+        let scenario = ctx.any_scenario()?;
         let mut measurer = scenario.measurer()?;
         if let Some(e) = self.estimator {
             measurer.config.estimator = e;

@@ -14,6 +14,7 @@ pub mod modes;
 pub mod project;
 pub mod render;
 pub mod resolution;
+pub mod sequence;
 pub mod simulate;
 pub mod stars;
 pub mod sweep;

@@ -27,7 +27,7 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
-        let scenario = self.camera.apply(ctx.scenario()?)?;
+        let scenario = self.camera.apply(ctx.any_scenario()?)?;
         let cam = scenario.mounted_camera()?;
         let blade = scenario.deformed_blade(self.profile, self.twist_deg.to_radians());
         let station_m = scenario.station_m();

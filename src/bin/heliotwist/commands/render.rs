@@ -66,7 +66,7 @@ pub struct Args {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
-        let scenario = ctx.scenario()?;
+        let scenario = ctx.any_scenario()?;
         let out = &self.out;
         let Some(encoding) = FrameEncoding::of_path(out) else {
             return Err(UsageError(format!(

@@ -107,7 +107,7 @@ struct Output<'a> {
 impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
-        let scenario = self.camera.apply(ctx.scenario()?)?;
+        let scenario = self.camera.apply(ctx.any_scenario()?)?;
         if self.focus {
             return self.run_focus(&scenario);
         }

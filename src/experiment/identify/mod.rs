@@ -10,42 +10,19 @@
 //! each mode's frequency, damping and shape with its sigma. A Monte Carlo of `records` noise draws,
 //! each identified alone, says how often the 95 % intervals hold the truth.
 
-use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::identify::era::Realization;
 use crate::identify::fit::{fit_modes, FitError, FittedMode, ModalFit, ModeGuess};
-use crate::identify::series::{Channel, Record};
-use crate::render::noise::Rng;
-use crate::scenario::Scenario;
+use crate::identify::series::Record;
 
-/// How the records are made from the scenario's blade.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct DecayOptions {
-    /// Spans of the sampled rungs (m); each is read at the nearest rung.
-    pub spans_m: Vec<f64>,
-    /// Sample rate (Hz), the camera's frame rate.
-    pub rate_hz: f64,
-    /// Record length (s).
-    pub duration_s: f64,
-    /// Each sample's 1-sigma noise (deg).
-    pub noise_deg: f64,
-    /// Share of the samples lost (0 to 1).
-    pub loss: f64,
-    /// The release: the first two clamped modes' peak twists (deg).
-    pub initial_deg: [f64; 2],
-    /// Seed of the first record's noise; record i uses seed + i.
-    pub seed: u64,
-}
+mod decay;
+mod frames;
 
-/// One mode of the truth: an eigenvalue of the clamped blade's state matrix.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TrueMode {
-    /// Undamped natural frequency |lambda| / 2 pi (Hz).
-    pub freq_hz: f64,
-    /// Damping ratio -Re(lambda) / |lambda|.
-    pub damping_ratio: f64,
-}
+pub use decay::{
+    channel_names, free_decay, noisy_record, true_modes, DecayOptions, FreeDecay, TrueMode,
+};
+pub use frames::frames_record;
 
 /// One pole of the stabilisation diagram.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -132,167 +109,6 @@ impl Default for IdentifyOptions {
             min_snr: 5.0,
         }
     }
-}
-
-/// The clamped-root blade's state matrix `[[0, I], [-M^-1 K, -M^-1 C]]` (rungs 2 .. N + 1) and the
-/// 0-based rung index (among those) nearest each span.
-fn clamped_system(
-    scenario: &Scenario,
-    spans_m: &[f64],
-) -> (DMatrix<f64>, Vec<usize>, Vec<Vec<f64>>) {
-    let ladder = scenario.ladder();
-    let k = ladder.clamped_root_stiffness();
-    let n = k.nrows();
-    let c_full = ladder.damping();
-    let c = DMatrix::from_fn(n, n, |i, j| {
-        let (a, b) = (i + 1, j + 1);
-        let tri = if a == b {
-            c_full.diag[a]
-        } else if a + 1 == b {
-            c_full.off[a]
-        } else if b + 1 == a {
-            c_full.off[b]
-        } else {
-            0.0
-        };
-        tri + ladder.extra_damping.as_ref().map_or(0.0, |d| d[(a, b)])
-    });
-    let j = &ladder.rung_inertia_kg_m2[1..];
-    let mut a = DMatrix::zeros(2 * n, 2 * n);
-    for i in 0..n {
-        a[(i, n + i)] = 1.0;
-        for col in 0..n {
-            a[(n + i, col)] = -k[(i, col)] / j[i];
-            a[(n + i, n + col)] = -c[(i, col)] / j[i];
-        }
-    }
-    let dx = ladder.element_length_m;
-    let rungs = spans_m
-        .iter()
-        .map(|x| ((x / dx).round() as usize).clamp(1, n) - 1)
-        .collect();
-    let shapes = ladder
-        .clamped_root_modes(2)
-        .map(|m| m.into_iter().map(|m| m.shape[..].to_vec()).collect())
-        .unwrap_or_default();
-    (a, rungs, shapes)
-}
-
-/// The truth: the clamped blade's modes, by frequency.
-pub fn true_modes(scenario: &Scenario) -> Vec<TrueMode> {
-    let (a, _, _) = clamped_system(scenario, &[]);
-    let mut modes: Vec<TrueMode> = a
-        .complex_eigenvalues()
-        .iter()
-        .filter(|z| z.im > 0.0)
-        .map(|z| TrueMode {
-            freq_hz: z.norm() / (2.0 * std::f64::consts::PI),
-            damping_ratio: -z.re / z.norm(),
-        })
-        .collect();
-    modes.sort_by(|p, q| p.freq_hz.total_cmp(&q.freq_hz));
-    modes
-}
-
-/// The noiseless free decay at the spans (rad), each channel a span, by the exact discretisation
-/// `x(t + dt) = exp(A dt) x(t)`.
-pub fn free_decay(scenario: &Scenario, opts: &DecayOptions) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let (a, rungs, shapes) = clamped_system(scenario, &opts.spans_m);
-    let n = a.nrows() / 2;
-    let mut x = nalgebra::DVector::zeros(2 * n);
-    for (shape, amp) in shapes.iter().zip(opts.initial_deg) {
-        for i in 0..n {
-            x[i] += amp.to_radians() * shape[i];
-        }
-    }
-    let dt = 1.0 / opts.rate_hz;
-    let phi = (&a * dt).exp();
-    let steps = (opts.duration_s * opts.rate_hz).round() as usize + 1;
-    let mut t = Vec::with_capacity(steps);
-    let mut channels = vec![Vec::with_capacity(steps); rungs.len()];
-    for step in 0..steps {
-        t.push(step as f64 * dt);
-        for (ch, &r) in channels.iter_mut().zip(&rungs) {
-            ch.push(x[r]);
-        }
-        x = &phi * x;
-    }
-    (t, channels)
-}
-
-/// The scenario's free decay, noiseless, at the spans of its options: records are drawn from it.
-#[derive(Debug, Clone)]
-pub struct FreeDecay {
-    /// Sample times (s).
-    pub t_s: Vec<f64>,
-    /// The twist at each span (rad).
-    pub clean: Vec<Vec<f64>>,
-    /// The channels' names.
-    pub names: Vec<String>,
-    /// How it was made.
-    pub options: DecayOptions,
-}
-
-impl FreeDecay {
-    /// The free decay of `scenario`'s blade as `options` say.
-    pub fn new(scenario: &Scenario, options: &DecayOptions) -> Self {
-        let (t_s, clean) = free_decay(scenario, options);
-        Self {
-            t_s,
-            clean,
-            names: channel_names(scenario, &options.spans_m),
-            options: options.clone(),
-        }
-    }
-
-    /// Record `index`: the free decay with its own noise and losses.
-    pub fn record(&self, index: u64) -> Record {
-        noisy_record(&self.t_s, &self.clean, &self.names, &self.options, index)
-    }
-}
-
-/// Record `index` of the free decay: the noiseless series with its own noise and losses.
-pub fn noisy_record(
-    t: &[f64],
-    clean: &[Vec<f64>],
-    names: &[String],
-    opts: &DecayOptions,
-    index: u64,
-) -> Record {
-    let mut rng = Rng::new(opts.seed.wrapping_add(index));
-    let sigma = opts.noise_deg.to_radians();
-    Record {
-        t_s: t.to_vec(),
-        channels: clean
-            .iter()
-            .zip(names)
-            .map(|(values, name)| Channel {
-                name: name.clone(),
-                values: values
-                    .iter()
-                    .map(|v| {
-                        let lost = rng.uniform() < opts.loss;
-                        let noisy = v + sigma * rng.normal();
-                        if lost {
-                            f64::NAN
-                        } else {
-                            noisy
-                        }
-                    })
-                    .collect(),
-                sigma: Some(vec![sigma; values.len()]),
-            })
-            .collect(),
-    }
-}
-
-/// The channels' names for `spans_m`: the rung each is read at.
-pub fn channel_names(scenario: &Scenario, spans_m: &[f64]) -> Vec<String> {
-    let (_, rungs, _) = clamped_system(scenario, spans_m);
-    rungs
-        .iter()
-        .map(|r| format!("rung_{}_rad", r + 2))
-        .collect()
 }
 
 /// ERA's stabilisation diagram of `record` and the stable poles at its top order (module doc).
@@ -456,18 +272,18 @@ pub struct Coverage {
 }
 
 /// Run the Monte Carlo (see [`Coverage`]); `tick` is called after each record.
+/// `make(i)` makes record i (None: it could not be made, counted as not found).
 pub fn monte_carlo(
-    decay: &FreeDecay,
+    make: &dyn Fn(u64) -> Option<Record>,
     opts: &IdentifyOptions,
     truth: &[TrueMode],
     modes: usize,
     count: usize,
-    tick: &(dyn Fn() + Sync),
+    tick: &dyn Fn(),
 ) -> Coverage {
     let results: Vec<Vec<Option<ModeReport>>> = (0..count)
         .map(|i| {
-            let record = decay.record(i as u64);
-            let report = identify(&[record], opts, Some(truth)).ok();
+            let report = make(i as u64).and_then(|r| identify(&[r], opts, Some(truth)).ok());
             tick();
             truth[..modes]
                 .iter()
