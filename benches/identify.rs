@@ -1,6 +1,8 @@
 //! The identification of a 17-minute, 4-channel free decay at 10 Hz (the lab's record): ERA's
 //! diagram from one SVD and the weighted fit of two modes.
 
+#![allow(missing_docs)] // criterion's macros generate undocumented public functions
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use heliotwist::experiment::identify::{identify, IdentifyOptions};
 use heliotwist::identify::series::{Channel, Record};
