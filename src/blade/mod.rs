@@ -243,20 +243,18 @@ impl LadderModel {
     /// The stiffness matrix restricted to rungs 2 .. N + 1 (the root rung clamped), dense: the
     /// static problems of a held root (a released tip twist, the twist a held pitch leaves).
     pub fn clamped_root_stiffness(&self) -> nalgebra::DMatrix<f64> {
-        let k = self.stiffness();
-        let m = self.rungs() - 1;
-        nalgebra::DMatrix::from_fn(m, m, |i, j| {
-            let (a, b) = (i + 1, j + 1);
-            if a == b {
-                k.diag[a]
-            } else if a + 1 == b {
-                k.off[a]
-            } else if b + 1 == a {
-                k.off[b]
-            } else {
-                0.0
-            }
-        })
+        without_root(&self.stiffness())
+    }
+
+    /// The damping matrix restricted to rungs 2 .. N + 1 (the root rung clamped), dense: the
+    /// tridiagonal material damping and a truth plant's structural damping, if any.
+    pub fn clamped_root_damping(&self) -> nalgebra::DMatrix<f64> {
+        let mut c = without_root(&self.damping());
+        if let Some(extra) = &self.extra_damping {
+            let m = c.nrows();
+            c += extra.view((1, 1), (m, m));
+        }
+        c
     }
 
     /// The damping matrix C as a symmetric tridiagonal matrix (N m s/rad).
@@ -412,6 +410,23 @@ impl LadderModel {
             .collect();
         Ok(modes)
     }
+}
+
+/// A symmetric tridiagonal matrix without its first row and column, dense.
+fn without_root(t: &SymTridiag) -> nalgebra::DMatrix<f64> {
+    let m = t.len() - 1;
+    nalgebra::DMatrix::from_fn(m, m, |i, j| {
+        let (a, b) = (i + 1, j + 1);
+        if a == b {
+            t.diag[a]
+        } else if a + 1 == b {
+            t.off[a]
+        } else if b + 1 == a {
+            t.off[b]
+        } else {
+            0.0
+        }
+    })
 }
 
 /// MacNeal's closed-form twist frequencies for a root-clamped blade without tip mass (thesis Table

@@ -46,20 +46,7 @@ fn clamped_system(
     let ladder = scenario.ladder();
     let k = ladder.clamped_root_stiffness();
     let n = k.nrows();
-    let c_full = ladder.damping();
-    let c = DMatrix::from_fn(n, n, |i, j| {
-        let (a, b) = (i + 1, j + 1);
-        let tri = if a == b {
-            c_full.diag[a]
-        } else if a + 1 == b {
-            c_full.off[a]
-        } else if b + 1 == a {
-            c_full.off[b]
-        } else {
-            0.0
-        };
-        tri + ladder.extra_damping.as_ref().map_or(0.0, |d| d[(a, b)])
-    });
+    let c = ladder.clamped_root_damping();
     let j = &ladder.rung_inertia_kg_m2[1..];
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for i in 0..n {
