@@ -7,6 +7,7 @@
 //! call; they are not `Sync` and never leave the calling thread.
 
 pub mod calib;
+pub mod video;
 
 use nalgebra::{Isometry3, Matrix3, Point2, Point3, Vector2};
 use opencv::boxed_ref::BoxedRef;

@@ -35,6 +35,15 @@ pub enum ExperimentError {
     /// A plot could not be drawn or written.
     #[error(transparent)]
     Plot(#[from] crate::viz::plot::PlotError),
+    /// An input file (a frame, a video) could not be read or is not what the scenario's camera
+    /// delivers.
+    #[error("reading {path}: {message}")]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     /// An output file could not be written.
     #[error("writing {path}: {message}")]
     Write {
@@ -53,6 +62,7 @@ impl ExperimentError {
             Self::Sim(e) => e.kind(),
             Self::Viz(e) => e.kind(),
             Self::Plot(e) => e.kind(),
+            Self::Read { .. } => crate::validate::ErrorKind::UserInput,
             Self::Write { .. } => crate::validate::ErrorKind::Run,
         }
     }

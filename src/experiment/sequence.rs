@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use crate::identify::series::{Channel, Record};
 use crate::measure::mosaic::{to_mono, MosaicMethod};
+use crate::measure::video::read_video_frames;
 use crate::measure::{read_camera_frame, Measurer, Prior};
 use crate::render::encoding::FrameEncoding;
 use crate::scenario::Scenario;
@@ -109,6 +110,68 @@ pub fn list_frames(dir: &Path, times: &FrameTimes) -> Result<Vec<(PathBuf, f64)>
     Ok(sorted)
 }
 
+/// Each station's measurer, its last valid estimate and what it has measured so far.
+struct Stations {
+    rungs: Vec<usize>,
+    measurers: Vec<Measurer>,
+    priors: Vec<Option<Prior>>,
+    t_s: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    sigmas: Vec<Vec<f64>>,
+}
+
+impl Stations {
+    fn new(scenario: &Scenario, rungs: &[usize]) -> Result<Self, ExperimentError> {
+        let base = scenario.measurer()?;
+        Ok(Self {
+            rungs: rungs.to_vec(),
+            measurers: rungs
+                .iter()
+                .map(|&r| Measurer {
+                    station_m: scenario.rung_span_m(r - 1),
+                    ..base.clone()
+                })
+                .collect(),
+            priors: vec![None; rungs.len()],
+            t_s: Vec::new(),
+            values: vec![Vec::new(); rungs.len()],
+            sigmas: vec![Vec::new(); rungs.len()],
+        })
+    }
+
+    /// Measure one (monochrome) frame at every station.
+    fn push(&mut self, t: f64, frame: &crate::render::Frame) {
+        self.t_s.push(t);
+        for (k, m) in self.measurers.iter().enumerate() {
+            let (v, s) = match m.measure(frame, self.priors[k]) {
+                Ok(est) => {
+                    self.priors[k] = Some(est.as_prior());
+                    (est.differential_twist_rad, est.sigma_rad)
+                }
+                Err(_) => (f64::NAN, f64::NAN),
+            };
+            self.values[k].push(v);
+            self.sigmas[k].push(s);
+        }
+    }
+
+    fn record(self) -> Record {
+        Record {
+            t_s: self.t_s,
+            channels: self
+                .rungs
+                .iter()
+                .zip(self.values.into_iter().zip(self.sigmas))
+                .map(|(r, (values, sigma))| Channel {
+                    name: format!("rung_{r}_rad"),
+                    values,
+                    sigma: Some(sigma),
+                })
+                .collect(),
+        }
+    }
+}
+
 /// Measure `frames` at the rungs `rungs` (1-based, of the scenario's ladder); `tick` after each.
 pub fn measure_sequence(
     scenario: &Scenario,
@@ -116,63 +179,65 @@ pub fn measure_sequence(
     rungs: &[usize],
     tick: &dyn Fn(),
 ) -> Result<Record, ExperimentError> {
-    let base = scenario.measurer()?;
-    let measurers: Vec<Measurer> = rungs
-        .iter()
-        .map(|&r| Measurer {
-            station_m: scenario.rung_span_m(r - 1),
-            ..base.clone()
-        })
-        .collect();
-    let model = &base.camera.model;
-    let scene = scenario.scene(base.max_dn, true);
-    let mut priors: Vec<Option<Prior>> = vec![None; rungs.len()];
-    let mut values = vec![Vec::new(); rungs.len()];
-    let mut sigmas = vec![Vec::new(); rungs.len()];
-    for (path, _) in frames {
-        let raw =
-            read_camera_frame(path, model.width_px, model.height_px, base.max_dn).map_err(|e| {
-                ExperimentError::Write {
-                    path: path.clone(),
-                    message: e.to_string(),
-                }
-            })?;
+    let mut stations = Stations::new(scenario, rungs)?;
+    let base = &stations.measurers[0];
+    let (model, max_dn) = (base.camera.model.clone(), base.max_dn);
+    let scene = scenario.scene(max_dn, true);
+    let fail = |path: &Path, message: String| ExperimentError::Read {
+        path: path.to_path_buf(),
+        message,
+    };
+    for (path, t) in frames {
+        let raw = read_camera_frame(path, model.width_px, model.height_px, max_dn)
+            .map_err(|e| fail(path, e.to_string()))?;
         let frame = to_mono(
             &raw,
             &scene.color_filter,
             scene.sensor.dark_offset_dn,
-            base.max_dn,
+            max_dn,
             MosaicMethod::Balance,
         )
-        .map_err(|e| ExperimentError::Write {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        for (k, m) in measurers.iter().enumerate() {
-            match m.measure(&frame, priors[k]) {
-                Ok(est) => {
-                    priors[k] = Some(est.as_prior());
-                    values[k].push(est.differential_twist_rad);
-                    sigmas[k].push(est.sigma_rad);
-                }
-                Err(_) => {
-                    values[k].push(f64::NAN);
-                    sigmas[k].push(f64::NAN);
-                }
-            }
-        }
+        .map_err(|e| fail(path, e.to_string()))?;
+        stations.push(*t, &frame);
         tick();
     }
-    Ok(Record {
-        t_s: frames.iter().map(|f| f.1).collect(),
-        channels: rungs
-            .iter()
-            .zip(values.into_iter().zip(sigmas))
-            .map(|(r, (values, sigma))| Channel {
-                name: format!("rung_{r}_rad"),
-                values,
-                sigma: Some(sigma),
-            })
-            .collect(),
+    Ok(stations.record())
+}
+
+/// Measure every frame of the video at `path` (its own timestamps) at the rungs `rungs`; `tick`
+/// after each. A frame of another size than the camera's is an error naming both.
+pub fn measure_video(
+    scenario: &Scenario,
+    path: &Path,
+    rungs: &[usize],
+    tick: &dyn Fn(),
+) -> Result<Record, ExperimentError> {
+    let mut stations = Stations::new(scenario, rungs)?;
+    let base = &stations.measurers[0];
+    let (w, h, max_dn) = (
+        base.camera.model.width_px,
+        base.camera.model.height_px,
+        base.max_dn,
+    );
+    let mut wrong = None;
+    read_video_frames(path, max_dn, |t, frame| {
+        if frame.dimensions() != (w, h) {
+            wrong = Some(frame.dimensions());
+            return false;
+        }
+        stations.push(t, &frame);
+        tick();
+        true
     })
+    .map_err(|e| ExperimentError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if let Some((fw, fh)) = wrong {
+        return Err(ExperimentError::Read {
+            path: path.to_path_buf(),
+            message: format!("its frames are {fw} x {fh} px, the camera's {w} x {h}"),
+        });
+    }
+    Ok(stations.record())
 }

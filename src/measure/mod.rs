@@ -70,6 +70,7 @@ pub mod window;
 pub mod crlb;
 pub mod intensity;
 pub mod mosaic;
+pub mod video;
 
 pub use estimate::{
     IntensityFailure, IntensityFit, IntensityOutcome, InvalidReason, MeasureReport, MeasureResult,

@@ -8,6 +8,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::identify::series::{Channel, Record};
 use crate::render::truth::{write_encoded_image, Encoded};
+use crate::render::Frame;
 use crate::scenario::Scenario;
 use crate::sensing::image::FrameHook;
 use crate::sensing::{BladeSnapshot, Sensor};
@@ -16,34 +17,58 @@ use crate::experiment::ExperimentError;
 
 use super::decay::{channel_names, rung_indices, visit_free_decay, DecayOptions};
 
+/// Where each frame goes besides the measurement, when anywhere: rendered whole, then written to
+/// `dir` (`frame_NNNNNN.png`, 16-bit, with `timestamps.csv` (`frame,t_s`) and `truth.csv` (the
+/// true twist at each span, rad), for `measure-sequence`) and handed to `sink` (its time and the
+/// frame; an error it returns stops the record).
+#[derive(Default)]
+pub struct FrameOutput<'a> {
+    /// A directory for the frames as PNGs.
+    pub dir: Option<&'a Path>,
+    /// A consumer of each frame (a video writer).
+    #[allow(clippy::type_complexity)]
+    pub sink: Option<Box<dyn FnMut(f64, &Frame) -> Result<(), String> + Send + 'a>>,
+}
+
 /// The record of `opts`' free decay measured from rendered frames (module doc): `opts.loss` is the
 /// share of frames lost, `seed` the first frame's noise; `tick` is called after each frame. With
-/// `write_dir` every frame is also rendered whole and written there (`frame_NNNNNN.png`, 16-bit)
-/// with a `timestamps.csv` (`frame,t_s`) and `truth.csv` (the true twist at each span, rad), for
-/// `measure-sequence`.
+/// `output` every frame is also rendered whole and handed on ([`FrameOutput`]).
 pub fn frames_record(
     scenario: &Scenario,
     opts: &DecayOptions,
     seed: u64,
-    write_dir: Option<&Path>,
+    output: FrameOutput<'_>,
     tick: &dyn Fn(),
 ) -> Result<Record, ExperimentError> {
+    let FrameOutput {
+        dir: write_dir,
+        sink,
+    } = output;
     let rungs = rung_indices(scenario, &opts.spans_m);
     let ladder = scenario.ladder();
     let mut s = scenario.clone();
     s.sensing.station_rung = rungs[0] + 1;
     s.sensing.camera_rate_hz = opts.rate_hz;
     let extra: Vec<f64> = rungs[1..].iter().map(|&r| ladder.rung_span_m[r]).collect();
-    let mut sensor = s.image_sensor(seed, opts.loss)?.with_extra_stations(&extra);
+    let mut sensor: crate::sensing::image::ImageSensor<'_> =
+        s.image_sensor(seed, opts.loss)?.with_extra_stations(&extra);
     let written: Arc<Mutex<(Vec<String>, Option<String>)>> = Arc::default();
-    if let Some(dir) = write_dir {
-        let (dir, written) = (dir.to_path_buf(), Arc::clone(&written));
-        let hook: FrameHook<'static> = Box::new(move |record, frame, _| {
-            let name = format!("frame_{:06}.png", record.index);
+    if write_dir.is_some() || sink.is_some() {
+        let (dir, written) = (write_dir.map(Path::to_path_buf), Arc::clone(&written));
+        let mut sink = sink;
+        let hook: FrameHook<'_> = Box::new(move |record, frame, _| {
             let mut w = written.lock().unwrap_or_else(|e| e.into_inner());
-            match write_encoded_image(frame, &dir.join(&name), &Encoded::Png) {
-                Ok(()) => w.0.push(format!("{name},{}", record.t_s)),
-                Err(e) => w.1 = w.1.take().or(Some(e.to_string())),
+            if let Some(dir) = &dir {
+                let name = format!("frame_{:06}.png", record.index);
+                match write_encoded_image(frame, &dir.join(&name), &Encoded::Png) {
+                    Ok(()) => w.0.push(format!("{name},{}", record.t_s)),
+                    Err(e) => w.1 = w.1.take().or(Some(e.to_string())),
+                }
+            }
+            if let Some(sink) = sink.as_mut() {
+                if let Err(e) = sink(record.t_s, frame) {
+                    w.1 = w.1.take().or(Some(e));
+                }
             }
         });
         sensor = sensor.with_hook_every(hook, 1);
@@ -76,15 +101,19 @@ pub fn frames_record(
         }
         tick();
     });
+    drop(sensor);
+    if let Some(e) = &written.lock().unwrap_or_else(|e| e.into_inner()).1 {
+        return Err(ExperimentError::Write {
+            path: write_dir.map_or_else(|| "the frame sink".into(), Path::to_path_buf),
+            message: e.clone(),
+        });
+    }
     if let Some(dir) = write_dir {
         let w = written.lock().unwrap_or_else(|e| e.into_inner());
         let fail = |message: String| ExperimentError::Write {
             path: dir.to_path_buf(),
             message,
         };
-        if let Some(e) = &w.1 {
-            return Err(fail(e.clone()));
-        }
         let stamps = format!("frame,t_s\n{}\n", w.0.join("\n"));
         std::fs::write(dir.join("timestamps.csv"), stamps).map_err(|e| fail(e.to_string()))?;
         let header = std::iter::once("t_s".to_string()).chain(names.iter().cloned());

@@ -22,7 +22,7 @@ mod frames;
 pub use decay::{
     channel_names, free_decay, noisy_record, true_modes, DecayOptions, FreeDecay, TrueMode,
 };
-pub use frames::frames_record;
+pub use frames::{frames_record, FrameOutput};
 
 /// One pole of the stabilisation diagram.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -2,10 +2,14 @@
 //! blade), with their uncertainty, a stabilisation diagram and a Monte Carlo of their coverage.
 
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use heliotwist::cv::video::GreyVideoWriter;
+use heliotwist::render::encoding::to_8bit;
 
 use heliotwist::experiment::identify::{
-    frames_record, identify, monte_carlo, true_modes, Coverage, DecayOptions, FreeDecay,
-    IdentifyOptions, IdentifyReport,
+    frames_record, identify, monte_carlo, true_modes, Coverage, DecayOptions, FrameOutput,
+    FreeDecay, IdentifyOptions, IdentifyReport,
 };
 use heliotwist::experiment::progress_bar;
 use heliotwist::identify::series::Record;
@@ -50,6 +54,13 @@ pub struct Args {
     /// first record only.
     #[arg(long, value_name = "DIR", requires = "frames")]
     write_frames: Option<PathBuf>,
+    /// With --frames: also write every frame (rendered whole, 8-bit) to a video file (the first
+    /// record only), at --rate-hz, with the codec of --video-codec.
+    #[arg(long, value_name = "FILE.mp4", requires = "frames")]
+    video: Option<PathBuf>,
+    /// The video's four-character codec: avc1 (H.264, FFmpeg's libx264), MJPG, ...
+    #[arg(long, value_name = "FOURCC", default_value = "avc1")]
+    video_codec: String,
     /// Made records fitted together (their noise drawn from --seed, --seed + 1, ...).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
     records: u64,
@@ -154,13 +165,35 @@ impl Args {
         if let Some(dir) = &self.write_frames {
             std::fs::create_dir_all(dir)?;
         }
+        let video = match &self.video {
+            Some(p) => Some(Arc::new(Mutex::new(GreyVideoWriter::new(
+                p,
+                &self.video_codec,
+                self.rate_hz,
+            )?))),
+            None => None,
+        };
+        let max_dn = scenario.camera_model()?.max_dn();
         let from_frames = |i: u64, tick: &dyn Fn()| {
-            let dir = self.write_frames.as_deref().filter(|_| i == 0);
+            let first = i == 0;
+            let sink = video.as_ref().filter(|_| first).map(|v| {
+                let v = Arc::clone(v);
+                Box::new(move |_t: f64, frame: &heliotwist::render::Frame| {
+                    let grey = to_8bit(frame, max_dn);
+                    let mut w = v.lock().unwrap_or_else(|e| e.into_inner());
+                    w.write(&grey).map_err(|e| e.to_string())
+                })
+                    as Box<dyn FnMut(f64, &heliotwist::render::Frame) -> Result<(), String> + Send>
+            });
+            let output = FrameOutput {
+                dir: self.write_frames.as_deref().filter(|_| first),
+                sink,
+            };
             frames_record(
                 &scenario,
                 &decay,
                 self.seed.wrapping_add(i << 32),
-                dir,
+                output,
                 tick,
             )
         };
@@ -189,6 +222,17 @@ impl Args {
                 .map(|i| from_frames(i, &|| bar.inc(1)))
                 .collect::<Result<Vec<_>, _>>()?;
             bar.finish_and_clear();
+            if let Some(v) = video.and_then(|v| Arc::try_unwrap(v).ok()) {
+                let n = v.into_inner().unwrap_or_else(|e| e.into_inner()).finish()?;
+                if !self.json.json {
+                    eprintln!(
+                        "wrote {n} frames to {}",
+                        self.video
+                            .as_deref()
+                            .map_or_else(String::new, |p| p.display().to_string())
+                    );
+                }
+            }
             records
         } else {
             (0..self.records).map(|i| made.record(i)).collect()

@@ -4,14 +4,17 @@
 use std::path::PathBuf;
 
 use heliotwist::experiment::progress_bar;
-use heliotwist::experiment::sequence::{list_frames, measure_sequence, FrameTimes};
+use heliotwist::experiment::sequence::{list_frames, measure_sequence, measure_video, FrameTimes};
+use heliotwist::measure::video::is_video;
 
 use super::{Context, JsonFlag, UsageError};
 
 /// `measure-sequence`'s flags.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The directory of frames (any encoding `measure` reads), measured in time order.
+    /// The directory of frames (any encoding `measure` reads), measured in time order; or a video
+    /// file (.mp4, .avi, .mkv, .mov, .webm: H.264, MJPEG, ... through OpenCV), its frames the
+    /// camera's size, measured at their own timestamps.
     dir: PathBuf,
     /// The frames' times: a CSV with columns `frame` (the file name) and `t_s` (default: the
     /// directory's timestamps.csv when there is one).
@@ -35,6 +38,24 @@ impl Args {
     /// Run the command.
     pub fn run(self, ctx: &Context) -> super::CmdResult {
         let scenario = ctx.any_scenario()?;
+        let rungs = self.rungs.clone().unwrap_or_else(|| {
+            std::iter::once(scenario.sensing.station_rung)
+                .chain(scenario.sensing.extra_station_rungs.iter().copied())
+                .collect()
+        });
+        let top = scenario.blade.elements + 1;
+        if let Some(r) = rungs.iter().find(|r| **r < 2 || **r > top) {
+            return Err(UsageError(format!("--rungs {r}: a rung from 2 to {top}")).into());
+        }
+        if is_video(&self.dir) {
+            let bar = indicatif::ProgressBar::new_spinner();
+            if self.json.json {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            let record = measure_video(&scenario, &self.dir, &rungs, &|| bar.inc(1))?;
+            bar.finish_and_clear();
+            return self.report(&record, record.t_s.len());
+        }
         let times = match (&self.timestamps, self.rate_hz) {
             (Some(p), _) => FrameTimes::File(p.clone()),
             (None, Some(hz)) if hz > 0.0 && hz.is_finite() => FrameTimes::Rate(hz),
@@ -53,18 +74,21 @@ impl Args {
             }
         };
         let frames = list_frames(&self.dir, &times).map_err(UsageError)?;
-        let rungs = self.rungs.clone().unwrap_or_else(|| {
-            std::iter::once(scenario.sensing.station_rung)
-                .chain(scenario.sensing.extra_station_rungs.iter().copied())
-                .collect()
-        });
-        let top = scenario.blade.elements + 1;
-        if let Some(r) = rungs.iter().find(|r| **r < 2 || **r > top) {
-            return Err(UsageError(format!("--rungs {r}: a rung from 2 to {top}")).into());
-        }
         let bar = progress_bar(!self.json.json, frames.len() as u64, "frames");
         let record = measure_sequence(&scenario, &frames, &rungs, &|| bar.inc(1))?;
         bar.finish_and_clear();
+        self.report(&record, frames.len())
+    }
+
+    /// Write the record and say what it holds.
+    fn report(
+        &self,
+        record: &heliotwist::identify::series::Record,
+        frames: usize,
+    ) -> super::CmdResult {
+        if record.t_s.is_empty() {
+            return Err(UsageError(format!("{}: no frame in it", self.dir.display())).into());
+        }
         record.write_csv(&self.out)?;
         let valid: Vec<usize> = record
             .channels
@@ -81,7 +105,7 @@ impl Args {
             println!(
                 "{}",
                 serde_json::to_string_pretty(&serde_json::json!({
-                    "frames": frames.len(),
+                    "frames": frames,
                     "first_t_s": record.t_s[0],
                     "last_t_s": record.t_s[record.t_s.len() - 1],
                     "channels": channels,
@@ -91,7 +115,7 @@ impl Args {
         } else {
             println!(
                 "{} frames from {} s to {} s; valid per rung: {}; written to {}",
-                frames.len(),
+                frames,
                 record.t_s[0],
                 record.t_s[record.t_s.len() - 1],
                 record
