@@ -99,3 +99,56 @@ fn frames_written_to_disk_measure_back_to_their_truth() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no frame"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The same frames as an H.264 video (`identify --frames --video`, OpenCV's writer through FFmpeg's
+/// libx264) read back by `measure-sequence` through OpenCV's reader: every frame, at its time,
+/// valid at every batten, the error's RMS under 0.05 deg and its largest under 0.12 deg at each
+/// (measured: RMS 0.004 / 0.006 / 0.009 / 0.037 deg from the nearest batten to the tip, largest
+/// 0.077 deg: the 8-bit, lossy video, 4-6x the pipeline's sigma, which knows nothing of the codec;
+/// the 16-bit PNGs' RMS is 0.001-0.016 deg).
+#[test]
+fn a_video_of_the_frames_measures_back_to_their_truth() {
+    let dir = std::env::temp_dir().join(format!("heliotwist-vid-{}", std::process::id()));
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let video = dir.join("decay.mp4");
+    let lab = ["--config", "scenarios/lab-hanging-blade.toml"];
+    heliotwist()
+        .args(lab)
+        .args(["identify", "--frames", "--duration", "3", "--write-frames"])
+        .arg(&frames)
+        .arg("--video")
+        .arg(&video)
+        .output()
+        .expect("runs");
+    let series = dir.join("series.csv");
+    let out = heliotwist()
+        .args(lab)
+        .arg("measure-sequence")
+        .arg(&video)
+        .arg("--out")
+        .arg(&series)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (th, truth) = read_csv(&frames.join("truth.csv"));
+    let (sh, measured) = read_csv(&series);
+    assert_eq!(measured.len(), truth.len());
+    for (k, name) in th.iter().enumerate().skip(1) {
+        let col = sh.iter().position(|h| h == name).expect("channel");
+        let mut sum = 0.0;
+        for (t, m) in truth.iter().zip(&measured) {
+            assert!((t[0] - m[0]).abs() < 1e-3, "times {} {}", t[0], m[0]);
+            let err_deg = (m[col] - t[k]).to_degrees();
+            assert!(err_deg.abs() < 0.12, "{name} at {} s: {err_deg} deg", t[0]);
+            sum += err_deg * err_deg;
+        }
+        let rms = (sum / truth.len() as f64).sqrt();
+        assert!(rms < 0.05, "{name}: RMS {rms} deg");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
