@@ -37,12 +37,9 @@ pub struct TrueMode {
     pub damping_ratio: f64,
 }
 
-/// The clamped-root blade's state matrix `[[0, I], [-M^-1 K, -M^-1 C]]` (rungs 2 .. N + 1) and the
-/// 0-based rung index (among those) nearest each span.
-fn clamped_system(
-    scenario: &Scenario,
-    spans_m: &[f64],
-) -> (DMatrix<f64>, Vec<usize>, Vec<Vec<f64>>) {
+/// The clamped-root blade's state matrix `[[0, I], [-M^-1 K, -M^-1 C]]` (rungs 2 .. N + 1) and its
+/// first two clamped mode shapes.
+fn clamped_system(scenario: &Scenario) -> (DMatrix<f64>, Vec<Vec<f64>>) {
     let ladder = scenario.ladder();
     let k = ladder.clamped_root_stiffness();
     let n = k.nrows();
@@ -56,21 +53,16 @@ fn clamped_system(
             a[(n + i, n + col)] = -c[(i, col)] / j[i];
         }
     }
-    let dx = ladder.element_length_m;
-    let rungs = spans_m
-        .iter()
-        .map(|x| ((x / dx).round() as usize).clamp(1, n) - 1)
-        .collect();
     let shapes = ladder
         .clamped_root_modes(2)
         .map(|m| m.into_iter().map(|m| m.shape[..].to_vec()).collect())
         .unwrap_or_default();
-    (a, rungs, shapes)
+    (a, shapes)
 }
 
 /// The truth: the clamped blade's modes, by frequency.
 pub fn true_modes(scenario: &Scenario) -> Vec<TrueMode> {
-    let (a, _, _) = clamped_system(scenario, &[]);
+    let (a, _) = clamped_system(scenario);
     let mut modes: Vec<TrueMode> = a
         .complex_eigenvalues()
         .iter()
@@ -92,7 +84,7 @@ pub fn visit_free_decay(
     opts: &DecayOptions,
     mut visit: impl FnMut(f64, &[f64], &[f64]),
 ) {
-    let (a, _, shapes) = clamped_system(scenario, &[]);
+    let (a, shapes) = clamped_system(scenario);
     let n = a.nrows() / 2;
     let mut x = nalgebra::DVector::zeros(2 * n);
     for (shape, amp) in shapes.iter().zip(opts.initial_deg) {
@@ -112,10 +104,14 @@ pub fn visit_free_decay(
     }
 }
 
-/// The 0-based rung (of the whole ladder, root 0) nearest each span.
+/// The 0-based rung (of the whole ladder, root 0) nearest each span, never the root.
 pub fn rung_indices(scenario: &Scenario, spans_m: &[f64]) -> Vec<usize> {
-    let (_, rungs, _) = clamped_system(scenario, spans_m);
-    rungs.iter().map(|r| r + 1).collect()
+    let n = scenario.blade.elements;
+    let dx = scenario.blade.span_m / n as f64;
+    spans_m
+        .iter()
+        .map(|x| ((x / dx).round() as usize).clamp(1, n))
+        .collect()
 }
 
 /// The noiseless free decay at the spans (rad), each channel a span ([`visit_free_decay`]).
@@ -200,9 +196,8 @@ pub fn noisy_record(
 
 /// The channels' names for `spans_m`: the rung each is read at.
 pub fn channel_names(scenario: &Scenario, spans_m: &[f64]) -> Vec<String> {
-    let (_, rungs, _) = clamped_system(scenario, spans_m);
-    rungs
+    rung_indices(scenario, spans_m)
         .iter()
-        .map(|r| format!("rung_{}_rad", r + 2))
+        .map(|r| format!("rung_{}_rad", r + 1))
         .collect()
 }

@@ -251,7 +251,8 @@ fn beside_truth(m: &FittedMode, truth: Option<&[TrueMode]>) -> ModeReport {
 }
 
 /// The Monte Carlo of `count` records, each identified alone: for each of the first `modes` true
-/// modes, how often its 95 % intervals (1.96 sigma) hold the truth, and the worst errors.
+/// modes, how often its 95 % intervals (1.96 sigma) hold the truth, and the worst errors (`make`
+/// reports its own progress).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Coverage {
     /// Records drawn.
@@ -271,7 +272,7 @@ pub struct Coverage {
     pub sigma_ratio: Vec<(f64, f64)>,
 }
 
-/// Run the Monte Carlo (see [`Coverage`]); `tick` is called after each record.
+/// Run the Monte Carlo (see [`Coverage`]); `make` reports its own progress.
 /// `make(i)` makes record i (None: it could not be made, counted as not found).
 pub fn monte_carlo(
     make: &dyn Fn(u64) -> Option<Record>,
@@ -279,12 +280,10 @@ pub fn monte_carlo(
     truth: &[TrueMode],
     modes: usize,
     count: usize,
-    tick: &dyn Fn(),
 ) -> Coverage {
     let results: Vec<Vec<Option<ModeReport>>> = (0..count)
         .map(|i| {
             let report = make(i as u64).and_then(|r| identify(&[r], opts, Some(truth)).ok());
-            tick();
             truth[..modes]
                 .iter()
                 .map(|tm| {

@@ -212,7 +212,7 @@ impl Args {
                     Some(made.record(i))
                 }
             };
-            let cov = monte_carlo(&make, &opts, &truth, 2, n as usize, &|| {});
+            let cov = monte_carlo(&make, &opts, &truth, 2, n as usize);
             bar.finish_and_clear();
             return print_coverage(&cov, &truth, self.json.json);
         }
