@@ -404,6 +404,24 @@ pub struct ExportedDiscreteLaw {
     pub g_ref: Option<Vec<f64>>,
     /// The loop's margins at the actuator command (`control::discrete::margins`).
     pub command_margins: crate::control::discrete::margins::CommandMargins,
+    /// Where the design model is linearised (null: about zero pitch, the ladder's linear
+    /// propeller moment). With a held collective, `f`, `g`, `h` are the tangent of the exact
+    /// moment `-J Omega^2 sin(theta) cos(theta)` about the model's rest there, the filter predicts
+    /// `xi' = f xi + g_ref r + g u + (xi* - f xi* - g_ref p)` with `xi*` the model's exact rest under
+    /// the held pitch p (`rest_state_at_collective` at the collective), and `closed_loop` is the
+    /// truth's loop linearised about its own rest at the collective.
+    pub linearised_about: Option<ExportedHeldCollective>,
+}
+
+/// A frame law's held collective, as exported.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExportedHeldCollective {
+    /// The held collective (rad).
+    pub collective_rad: f64,
+    /// The spin the design believes (rad/s).
+    pub spin_rate_rad_s: f64,
+    /// The model's exact rest state under it (the model's states, as `f`'s).
+    pub rest_state_at_collective: Vec<f64>,
 }
 
 /// A frame law's command roll-off, as exported.
@@ -449,6 +467,14 @@ pub fn export_frame_law(system: &ClosedLoop) -> Option<ExportedDiscreteLaw> {
         }),
         g_ref: law.g_ref.as_ref().map(v),
         command_margins: sampled.command.margins(),
+        linearised_about: law
+            .operating_point
+            .as_ref()
+            .map(|op| ExportedHeldCollective {
+                collective_rad: op.collective_rad,
+                spin_rate_rad_s: op.spin_rate_rad_s,
+                rest_state_at_collective: v(&law.held_state(op.collective_rad)),
+            }),
     })
 }
 

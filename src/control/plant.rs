@@ -77,6 +77,84 @@ impl InnerLoopPlant {
     }
 }
 
+/// The exact propeller moment's part beyond the ladder's linear one on a rung of twist inertia
+/// `j_kg_m2` at pitch `theta_rad`: `J Omega^2 (theta - sin theta cos theta)` (N m), and its
+/// derivative `J Omega^2 (1 - cos 2 theta)` (N m/rad).
+fn propeller_excess(j_kg_m2: f64, spin_rate_rad_s: f64, theta_rad: f64) -> (f64, f64) {
+    let jw2 = j_kg_m2 * spin_rate_rad_s * spin_rate_rad_s;
+    (
+        jw2 * (theta_rad - 0.5 * (2.0 * theta_rad).sin()),
+        jw2 * (1.0 - (2.0 * theta_rad).cos()),
+    )
+}
+
+impl InnerLoopPlant {
+    /// The inertia a torque on rung `i` accelerates (the root's with the armature).
+    fn loop_inertia_kg_m2(&self, i: usize) -> f64 {
+        if i == 0 {
+            self.root_inertia_kg_m2
+        } else {
+            self.rung_inertia_kg_m2[i]
+        }
+    }
+
+    /// `x' = a x + b theta_ref` with each rung's exact propeller moment
+    /// `-J Omega^2 sin(theta) cos(theta)` in place of the ladder's `-J Omega^2 theta`, and its
+    /// Jacobian in x.
+    fn exact_field(
+        &self,
+        spin_rate_rad_s: f64,
+        theta_ref_rad: f64,
+        x: &DVector<f64>,
+    ) -> (DVector<f64>, DMatrix<f64>) {
+        let n = self.rungs();
+        let mut f = &self.a * x + &self.b * theta_ref_rad;
+        let mut jac = self.a.clone();
+        for i in 0..n {
+            let (excess, slope) =
+                propeller_excess(self.rung_inertia_kg_m2[i], spin_rate_rad_s, x[i]);
+            let ji = self.loop_inertia_kg_m2(i);
+            f[n + i] += excess / ji;
+            jac[(n + i, i)] += slope / ji;
+        }
+        (f, jac)
+    }
+
+    /// The state at rest under a held `theta_ref_rad` with the exact propeller moment at spin
+    /// `spin_rate_rad_s` (the blade's static shape: the root at the inner loop's pitch, each rung
+    /// where its tension and its exact moment balance), by Newton's method from the linear
+    /// ladder's `-a^-1 b theta_ref`; None if it does not converge (the state matrix of the plant
+    /// must be 2 (N + 1) square, no roll-off).
+    pub fn held_pitch_equilibrium(
+        &self,
+        spin_rate_rad_s: f64,
+        theta_ref_rad: f64,
+    ) -> Option<DVector<f64>> {
+        let lu = self.a.clone().lu();
+        let mut x = -lu.solve(&(&self.b * theta_ref_rad))?;
+        for _ in 0..50 {
+            let (f, jac) = self.exact_field(spin_rate_rad_s, theta_ref_rad, &x);
+            let step = jac.lu().solve(&f)?;
+            x -= &step;
+            if step.amax() <= 1e-14 * (1.0 + x.amax()) {
+                return x.iter().all(|v| v.is_finite()).then_some(x);
+            }
+        }
+        None
+    }
+
+    /// The plant linearised about the state `x_eq` with the exact propeller moment: each rung's
+    /// stiffness `J Omega^2 cos 2 theta` at its pitch there in place of `J Omega^2` (the energy
+    /// weight's stiffness stays the ladder's).
+    pub fn tangent_about(&self, spin_rate_rad_s: f64, x_eq: &DVector<f64>) -> Self {
+        let (_, jac) = self.exact_field(spin_rate_rad_s, 0.0, x_eq);
+        Self {
+            a: jac,
+            ..self.clone()
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

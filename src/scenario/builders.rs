@@ -579,6 +579,14 @@ impl DesignPlant for Scenario {
     fn camera_delay_s(&self) -> f64 {
         self.sensing.delay_s
     }
+
+    fn spin_rate_rad_s(&self) -> f64 {
+        self.blade_params().spin_rate_rad_s
+    }
+
+    fn held_collective_rad(&self) -> f64 {
+        self.maneuver.collective_deg.to_radians()
+    }
 }
 
 impl Scenario {

@@ -243,11 +243,18 @@ impl ClosedLoop {
             .chain(self.extra_station_outputs())
             .map(|c| c.rows(0, plant_states).into_owned())
             .collect();
-        Some(law.sampled_loop(
-            &self.inner_loop_plant(*inner_gain_a_per_rad),
-            &outputs,
-            stepper::effective_delay_s(self, delay_s),
-        ))
+        // A law made about a held collective runs on the truth's tangent about its own rest
+        // there, when the truth's propeller moment is the exact one.
+        let mut inner = self.inner_loop_plant(*inner_gain_a_per_rad);
+        if let Some(op) = &law.operating_point {
+            let spin = self.ladder.params.spin_rate_rad_s;
+            if self.effects.propeller == PropellerMoment::Nonlinear {
+                if let Some(x) = inner.held_pitch_equilibrium(spin, op.collective_rad) {
+                    inner = inner.tangent_about(spin, &x);
+                }
+            }
+        }
+        Some(law.sampled_loop(&inner, &outputs, stepper::effective_delay_s(self, delay_s)))
     }
 
     /// Row vectors picking the differential twist at each further station from x.

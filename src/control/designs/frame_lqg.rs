@@ -6,7 +6,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::{key, no_design, Design, DesignPlant};
-use crate::control::discrete::{self, CommandFilter, DiscreteError, DiscreteWeights};
+use crate::control::discrete::{
+    self, CommandFilter, DiscreteError, DiscreteWeights, HeldCollective,
+};
 use crate::control::law::RootLaw;
 use crate::validate::{check_positive, check_range, InvalidValue};
 
@@ -34,6 +36,21 @@ pub struct FrameLqgTable {
     pub rolloff_order: usize,
     /// Each lag's corner (rad/s).
     pub rolloff_rad_s: f64,
+    /// Where the design model is linearised: `zero-pitch` (the ladder's linear propeller moment)
+    /// or `held-collective` (the exact moment's tangent and rest at `maneuver.collective_deg`,
+    /// the pitch the maneuver commands; [`discrete::HeldCollective`]).
+    pub linearised_about: LinearisedAbout,
+}
+
+/// Where the frame design's model is linearised (`linearised_about`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearisedAbout {
+    /// Zero pitch: the ladder as it is (`J Omega^2` on every rung).
+    #[default]
+    ZeroPitch,
+    /// The maneuver's held collective, with the exact propeller moment.
+    HeldCollective,
 }
 
 impl Default for FrameLqgTable {
@@ -50,13 +67,15 @@ impl Default for FrameLqgTable {
             gate_sigmas: 4.0,
             rolloff_order: 0,
             rolloff_rad_s: 0.25,
+            linearised_about: LinearisedAbout::ZeroPitch,
         }
     }
 }
 
 impl FrameLqgTable {
     /// The weights and the camera the law is made for: the frame period `1 / camera_rate_hz`,
-    /// the latency `model_delay_s` or the camera's.
+    /// the latency `model_delay_s` or the camera's, the model about zero pitch or the held
+    /// collective.
     pub fn weights(&self, plant: &dyn DesignPlant) -> DiscreteWeights {
         DiscreteWeights {
             energy_weight_per_j: self.energy_weight_per_j,
@@ -70,6 +89,13 @@ impl FrameLqgTable {
                 order: self.rolloff_order,
                 rate_rad_s: self.rolloff_rad_s,
             }),
+            linearised_at: match self.linearised_about {
+                LinearisedAbout::ZeroPitch => None,
+                LinearisedAbout::HeldCollective => Some(HeldCollective {
+                    collective_rad: plant.held_collective_rad(),
+                    spin_rate_rad_s: plant.spin_rate_rad_s(),
+                }),
+            },
         }
     }
 

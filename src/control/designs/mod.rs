@@ -33,7 +33,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 pub use anchors::{BlomquistTable, GuerrantTable, MacNealTable};
-pub use frame_lqg::FrameLqgTable;
+pub use frame_lqg::{FrameLqgTable, LinearisedAbout};
 pub use lqg_outer::LqgTable;
 pub use smith_thesis::{smith_thesis, SmithThesisTable};
 pub use wave::{WaveAbsorbing, WaveTable};
@@ -56,6 +56,10 @@ pub trait DesignPlant {
     fn camera_rate_hz(&self) -> f64;
     /// The camera's latency from exposure to the controller (s).
     fn camera_delay_s(&self) -> f64;
+    /// The spin the design believes (rad/s; 0 for a blade hanging in 1 g).
+    fn spin_rate_rad_s(&self) -> f64;
+    /// The collective pitch the maneuver holds (rad): the command a design may be scheduled on.
+    fn held_collective_rad(&self) -> f64;
 }
 
 /// A root controller's `[controller.<kind>]` table: its keys, its checks and its law.

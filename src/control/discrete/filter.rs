@@ -75,7 +75,7 @@ impl<'a> DiscreteFilter<'a> {
             // At rest: at zero, or in the model's equilibrium at a held pitch the run starts at.
             xi: match reference.initial_pitch_rad() {
                 0.0 => DVector::zeros(law.f.nrows()),
-                pitch => &law.xi_eq * pitch,
+                pitch => law.held_state(pitch),
             },
             p: law.p_steady.clone(),
             consecutive_gated: vec![0; law.stations],
@@ -101,6 +101,9 @@ impl<'a> DiscreteFilter<'a> {
 
     /// The model state the reference makes at `t_s` (module doc).
     pub fn reference_state(&self, t_s: f64) -> DVector<f64> {
+        if self.law.operating_point.is_some() {
+            return self.reference_state_held(t_s);
+        }
         let r = &self.reference;
         let quasi_static = &self.law.xi_eq * r.theta_ref(t_s);
         match &self.phasor {
@@ -120,6 +123,33 @@ impl<'a> DiscreteFilter<'a> {
             }
             None => quasi_static,
         }
+    }
+
+    /// The held part of the reference at `t_s` (rad): a sine maneuver's collective, or the
+    /// whole of a held or ramped pitch.
+    fn held_pitch_rad(&self, t_s: f64) -> f64 {
+        match self.phasor {
+            Some(_) => self.reference.collective_at(t_s),
+            None => self.reference.theta_ref(t_s),
+        }
+    }
+
+    /// [`Self::reference_state`] of a model linearised about a held collective: the exact rest
+    /// under the held part, the tangent's response to the rest (the sine blended into its forced
+    /// response as for the linear model).
+    fn reference_state_held(&self, t_s: f64) -> DVector<f64> {
+        let r = &self.reference;
+        let held_rad = self.held_pitch_rad(t_s);
+        let held = self.law.held_state(held_rad);
+        let Some(p) = &self.phasor else {
+            return held;
+        };
+        let e = Complex::from_polar(r.amplitude_rad, r.omega_rad_s * t_s + r.phase_rad);
+        let forced = p.map(|z| (z * e).im);
+        let s = (t_s / (0.25 * r.period_s())).clamp(0.0, 1.0);
+        let blend = s * s * (3.0 - 2.0 * s);
+        let sine = &self.law.xi_eq * (r.theta_ref(t_s) - held_rad);
+        forced * blend + sine * (1.0 - blend) + held
     }
 
     /// Update with a frame at the update instant `t_s` (one reading per station, in the law's
@@ -146,6 +176,11 @@ impl<'a> DiscreteFilter<'a> {
             Some(g_ref) => &law.f * &self.xi + g_ref * ref_mean_rad + &law.g * u,
             None => &law.f * &self.xi + &law.g * (ref_mean_rad + u),
         };
+        // About a held collective the model is affine: its rest under the held pitch is the
+        // exact one.
+        if let Some(offset) = law.held_offset(self.held_pitch_rad(t_s + 0.5 * law.period_s)) {
+            self.xi += offset;
+        }
         self.p = &law.f * &self.p * law.f.transpose() + &law.qd;
         self.p = (&self.p + self.p.transpose()) * 0.5;
         Update {

@@ -47,11 +47,13 @@
 use nalgebra::{DMatrix, DVector};
 
 mod filter;
+mod held;
 pub mod margins;
 mod rolloff;
 mod sampled;
 
 pub use filter::{DiscreteFilter, FilterStats, Reading, Update};
+pub use held::{HeldCollective, OperatingPoint};
 pub use rolloff::CommandFilter;
 pub use sampled::SampledLoop;
 
@@ -106,6 +108,9 @@ pub struct DiscreteWeights {
     /// The command roll-off between the held command and the inner loop; None: the staircase
     /// goes to the inner loop as it is.
     pub command_filter: Option<CommandFilter>,
+    /// Where the model is linearised: None about zero pitch (the ladder's linear propeller
+    /// moment), or about a held collective with the exact moment ([`HeldCollective`]).
+    pub linearised_at: Option<HeldCollective>,
 }
 
 /// A designed frame law: the model on the update grid, the regulator and the steady-state filter.
@@ -149,6 +154,30 @@ pub struct DiscreteLaw {
     /// unfiltered (`g` is then the filtered command's); None: the reference and the command
     /// share `g`.
     pub g_ref: Option<DVector<f64>>,
+    /// With the model linearised about a held collective, its exact states at rest from zero to
+    /// the collective; None: the linear model's `xi_eq` per unit pitch.
+    pub operating_point: Option<OperatingPoint>,
+}
+
+impl DiscreteLaw {
+    /// The model state at rest under a held pitch (rad): `xi_eq * pitch`, or the operating
+    /// point's exact rest.
+    pub fn held_state(&self, pitch_rad: f64) -> DVector<f64> {
+        match &self.operating_point {
+            Some(op) => op.state_at(pitch_rad, &self.xi_eq),
+            None => &self.xi_eq * pitch_rad,
+        }
+    }
+
+    /// With an operating point, what the prediction adds so that the exact rest under a held
+    /// pitch is the model's fixed point: `xi* - F xi* - g_ref pitch` (None: the linear model's
+    /// rest is its own, nothing to add).
+    pub fn held_offset(&self, pitch_rad: f64) -> Option<DVector<f64>> {
+        let op = self.operating_point.as_ref()?;
+        let xi = op.state_at(pitch_rad, &self.xi_eq);
+        let g_ref = self.g_ref.as_ref().unwrap_or(&self.g);
+        Some(&xi - &self.f * &xi - g_ref * pitch_rad)
+    }
 }
 
 /// Exact zero-order-hold discretisation of `xdot = A x + B w` over `h`: `(Phi, Gamma)`.
@@ -352,7 +381,10 @@ pub fn design(
     check(weights)?;
     let w = weights;
     let t = w.period_s;
-    let base = plant;
+    let held = w.linearised_at.filter(|h| h.collective_rad != 0.0);
+    let tangent = held.map(|h| h.tangent(plant)).transpose()?;
+    let zero_pitch = plant;
+    let base = tangent.as_ref().unwrap_or(plant);
     let (filtered, b_ref) = match &w.command_filter {
         Some(cf) => {
             let (p, b_ref) = cf.augment(base);
@@ -429,6 +461,24 @@ pub fn design(
             which: "filter",
             why: "singular innovation covariance".into(),
         })?;
+    // The exact rests under held pitches, as model states: the plant's, the roll-off at rest, each
+    // station's chain holding its static twist, no bias.
+    let operating_point = held
+        .map(|h| {
+            h.table(zero_pitch, |x| {
+                let x = pad(x);
+                let mut xi = DVector::zeros(n);
+                xi.rows_mut(0, np).copy_from(&x);
+                for (j, c) in outputs.iter().enumerate() {
+                    let y = c.dot(&x);
+                    for i in 0..chain {
+                        xi[np + j * chain + i] = y;
+                    }
+                }
+                xi
+            })
+        })
+        .transpose()?;
     Ok(DiscreteLaw {
         period_s: t,
         delay_s: w.delay_s,
@@ -452,5 +502,6 @@ pub fn design(
             let by_reference = InnerLoopPlant { b, ..plant.clone() };
             frame_model(&by_reference, &outputs, t, w.delay_s, with_bias).1
         }),
+        operating_point,
     })
 }
