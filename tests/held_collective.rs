@@ -113,6 +113,7 @@ fn the_tangent_is_the_exact_moments_slope() {
 #[test]
 fn no_collective_gives_the_plain_law() {
     let mut s = damping_scenario();
+    s.controller.designs.frame_lqg.linearised_about = LinearisedAbout::ZeroPitch;
     let plain = s.root_law();
     s.controller.designs.frame_lqg.linearised_about = LinearisedAbout::HeldCollective;
     assert_eq!(s.root_law(), plain);

@@ -14,6 +14,7 @@ pub mod focus;
 pub mod frame;
 pub mod identify;
 mod mount;
+pub mod poles;
 pub mod report;
 pub mod sequence;
 pub mod settling;

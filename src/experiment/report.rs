@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use crate::control::discrete::margins::CommandMargins;
+use crate::experiment::poles::LightPoles;
 use crate::identify::era::IdentifiedMode;
 use crate::sensing::faults::FaultStats;
 use crate::sim::damping::EnvelopeFit;
@@ -101,6 +102,14 @@ pub struct SimulationReport {
     /// Each mode ERA identified, matched to the linearised loop's nearest eigenvalue (the
     /// sampled loop's at the run's latency for a frame law): where both exist, how far apart.
     pub mode_matches: Vec<ModeMatch>,
+    /// The least damped pole of the linearised loop in each blade mode's band (the bands
+    /// `mode_damping_ratios` reads ERA's modes in; [`crate::experiment::poles`]): modes 1-6 from
+    /// the eigenvalues, strict (every pole in the band counts), with no identification between;
+    /// null for a band with no oscillatory pole.
+    pub eig_band_damping_ratios: Vec<Option<f64>>,
+    /// The linearised loop's poles below 40 /rev against the least of 0.5 % and the truth's own
+    /// open-loop damping of its nearest mode.
+    pub light_poles: LightPoles,
     /// A frame law's margins at the actuator command (the sampled loop on the truth at the run's
     /// latency, cut at the plant's input); null for a continuous law.
     pub command_margins: Option<CommandMargins>,
@@ -294,7 +303,7 @@ impl SimulationReport {
              first-mode damping: {} (free decay of theta_tip), {} (closed-loop eigenvalues)\n\
              average power V I (net): {:.4} W; peak friction torque {:.4} N m; peak root torque on the blade {:.3e} N m\n\
              sensor samples {}, invalid {}, gated {}\n\
-             modes 1-6 damping (ERA): {}; settled within 5 %: the held pitch {} (collective only), the free decay {}\n",
+             modes 1-6 damping (ERA): {}; settled within 5 %: the held pitch {} (collective only), the free decay {}\n             modes 1-6 damping (the linearised loop's least damped pole in each band): {}; poles below 40 /rev short of min(0.5 %, open loop): {} of {}\n",
             self.sensor,
             if self.outer_loop { "inner + outer" } else { "inner only" },
             self.duration_s,
@@ -315,6 +324,13 @@ impl SimulationReport {
                 .join(" / "),
             revs(self.settling_time_revs),
             revs(self.free_decay_settling_time_revs),
+            self.eig_band_damping_ratios
+                .iter()
+                .map(|z| pct(*z))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            self.light_poles.short.len(),
+            self.light_poles.checked,
         )
     }
 }

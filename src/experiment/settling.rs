@@ -103,28 +103,42 @@ pub fn all_rungs_settling_s(rec: &Record, period_s: f64, fraction: f64) -> Optio
 /// How many blade modes the report identifies.
 pub const REPORTED_MODES: usize = 6;
 
-/// The first [`REPORTED_MODES`] blade modes among ERA's: mode k is the strongest identified mode whose frequency
-/// lies in the k-th window between the midpoints of the blade's clamped-root mode frequencies
-/// (the first from 0.6 times the first clamped mode). Controller modes and stick-slip artefacts lie
-/// outside or are weaker; a window with no mode gives None.
+/// The frequency windows of the first [`REPORTED_MODES`] blade modes (rad/s, `[lo, hi)`): between
+/// the midpoints of the blade's clamped-root mode frequencies, the first from 0.6 times the first
+/// clamped mode; None when the modes cannot be computed.
+pub fn mode_bands(ladder: &LadderModel) -> Option<Vec<(f64, f64)>> {
+    let clamped = ladder.clamped_root_modes(REPORTED_MODES + 1).ok()?;
+    let w: Vec<f64> = clamped.iter().map(|m| m.omega_rad_s).collect();
+    Some(
+        (0..REPORTED_MODES.min(w.len()))
+            .map(|k| {
+                let lo = if k == 0 {
+                    0.6 * w[0]
+                } else {
+                    0.5 * (w[k - 1] + w[k])
+                };
+                let hi = w
+                    .get(k + 1)
+                    .map_or(f64::INFINITY, |next| 0.5 * (w[k] + next));
+                (lo, hi)
+            })
+            .collect(),
+    )
+}
+
+/// The first [`REPORTED_MODES`] blade modes among ERA's: mode k is the strongest identified mode
+/// whose frequency lies in the k-th of [`mode_bands`]. Controller modes and stick-slip artefacts
+/// lie outside or are weaker; a window with no mode gives None.
 pub fn pick_blade_modes(
     identified: &[IdentifiedMode],
     ladder: &LadderModel,
 ) -> Vec<Option<IdentifiedMode>> {
-    let Ok(clamped) = ladder.clamped_root_modes(REPORTED_MODES + 1) else {
+    let Some(bands) = mode_bands(ladder) else {
         return vec![None; REPORTED_MODES];
     };
-    let w: Vec<f64> = clamped.iter().map(|m| m.omega_rad_s).collect();
-    (0..REPORTED_MODES.min(w.len()))
-        .map(|k| {
-            let lo = if k == 0 {
-                0.6 * w[0]
-            } else {
-                0.5 * (w[k - 1] + w[k])
-            };
-            let hi = w
-                .get(k + 1)
-                .map_or(f64::INFINITY, |next| 0.5 * (w[k] + next));
+    bands
+        .iter()
+        .map(|&(lo, hi)| {
             identified
                 .iter()
                 .filter(|m| m.freq_rad_s >= lo && m.freq_rad_s < hi)

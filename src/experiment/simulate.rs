@@ -1,6 +1,7 @@
 //! `heliotwist simulate`: a maneuver run and a free-decay run with the chosen sensor, summarised
 //! with the figures of thesis Section 3.2-3.3.
 
+use super::poles::{band_damping, light_poles};
 pub use super::report::{
     match_modes, CameraMountReport, ImageSummary, ModeMatch, MountAngles, SimulationReport,
     TruthPlantReport,
@@ -318,6 +319,8 @@ pub fn simulate_with_sensors(
             membrane_free_decay,
             membrane_slack,
             truth_plant: truth_plant_report(scenario, system),
+            eig_band_damping_ratios: band_damping(&eigenvalues, &system.ladder),
+            light_poles: light_poles(&eigenvalues, &system.ladder, spin),
             command_margins: system
                 .sampled_loop_at(opts.delay_s)
                 .map(|s| s.command.margins()),

@@ -13,9 +13,7 @@ use crate::blade::{rpm_to_rad_s, BladeParams, LadderModel, PointMass, Tension};
 use crate::camera::mount::CameraMount;
 use crate::camera::{CameraFileError, CameraModel, MountedCamera};
 use crate::control::designs::DesignPlant;
-use crate::control::discrete::{DiscreteError, DiscreteWeights};
 use crate::control::law::{OuterLaw, RootLaw};
-use crate::control::lqg::LqgError;
 use crate::control::plant::InnerLoopPlant;
 use crate::control::{CompensationKind, FrictionCompensation, LagCompensator, Reference};
 use crate::geometry::{BladeGeometry, Coning, DeformedBlade, TwistProfile};
@@ -586,22 +584,5 @@ impl DesignPlant for Scenario {
 
     fn held_collective_rad(&self) -> f64 {
         self.maneuver.collective_deg.to_radians()
-    }
-}
-
-impl Scenario {
-    /// The `lqg` design of `[controller.lqg]` on this scenario's inner loop.
-    pub fn lqg_design(&self) -> Result<RootLaw, LqgError> {
-        self.controller.designs.lqg.design(self)
-    }
-
-    /// The `frame-lqg` law's weights and the camera it is made for (`[controller.frame-lqg]`).
-    pub fn frame_weights(&self) -> DiscreteWeights {
-        self.controller.designs.frame_lqg.weights(self)
-    }
-
-    /// The `frame-lqg` design of `[controller.frame-lqg]` on this scenario's inner-loop plant.
-    pub fn frame_design(&self) -> Result<RootLaw, DiscreteError> {
-        self.controller.designs.frame_lqg.design(self)
     }
 }

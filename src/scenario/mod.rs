@@ -36,6 +36,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraFileError;
+use crate::control::discrete::{DiscreteError, DiscreteWeights};
+use crate::control::law::RootLaw;
+use crate::control::lqg::LqgError;
 use crate::validate::InvalidValue;
 pub use optics::{FocusDistance, MIN_FOCUS_M};
 pub use plant::{
@@ -211,6 +214,23 @@ impl Scenario {
         let rung = (station_fraction * elements as f64).round() as usize + 1;
         self.sensing.station_rung = rung.clamp(2, elements.max(1) + 1);
         Ok(self.validate()?)
+    }
+}
+
+impl Scenario {
+    /// The `lqg` design of `[controller.lqg]` on this scenario's inner loop.
+    pub fn lqg_design(&self) -> Result<RootLaw, LqgError> {
+        self.controller.designs.lqg.design(self)
+    }
+
+    /// The `frame-lqg` law's weights and the camera it is made for (`[controller.frame-lqg]`).
+    pub fn frame_weights(&self) -> DiscreteWeights {
+        self.controller.designs.frame_lqg.weights(self)
+    }
+
+    /// The `frame-lqg` design of `[controller.frame-lqg]` on this scenario's inner-loop plant.
+    pub fn frame_design(&self) -> Result<RootLaw, DiscreteError> {
+        self.controller.designs.frame_lqg.design(self)
     }
 }
 

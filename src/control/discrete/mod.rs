@@ -311,6 +311,21 @@ pub fn frame_model(
     (f, g, h, chain)
 }
 
+/// The model state (`n` states) at rest with the plant at `x`: the plant's part, each station's
+/// chain holding its static twist, no bias.
+fn model_rest(x: &DVector<f64>, outputs: &[DVector<f64>], chain: usize, n: usize) -> DVector<f64> {
+    let np = x.len();
+    let mut xi = DVector::zeros(n);
+    xi.rows_mut(0, np).copy_from(x);
+    for (j, c) in outputs.iter().enumerate() {
+        let y = c.dot(x);
+        for i in 0..chain {
+            xi[np + j * chain + i] = y;
+        }
+    }
+    xi
+}
+
 /// The weights and timing in range.
 fn check(weights: &DiscreteWeights) -> Result<(), DiscreteError> {
     let w = weights;
@@ -428,14 +443,7 @@ pub fn design(
         .solve(b_ref.as_ref().unwrap_or(&plant.b))
         .map(|v| -v)
         .ok_or(DiscreteError::NoEquilibrium)?;
-    let mut xi_eq = DVector::zeros(n);
-    xi_eq.rows_mut(0, np).copy_from(&x_eq);
-    for (j, c) in outputs.iter().enumerate() {
-        let y_eq = c.dot(&x_eq);
-        for i in 0..chain {
-            xi_eq[np + j * chain + i] = y_eq;
-        }
-    }
+    let xi_eq = model_rest(&x_eq, &outputs, chain, n);
     // Process noise: the rungs' torque over a frame; the chain's first state a small part of the
     // measurement's (its exposure falls inside the interval); the bias's walk.
     let mut qd = DMatrix::zeros(n, n);
@@ -461,23 +469,9 @@ pub fn design(
             which: "filter",
             why: "singular innovation covariance".into(),
         })?;
-    // The exact rests under held pitches, as model states: the plant's, the roll-off at rest, each
-    // station's chain holding its static twist, no bias.
+    // The exact rests under held pitches, as model states (the roll-off at rest).
     let operating_point = held
-        .map(|h| {
-            h.table(zero_pitch, |x| {
-                let x = pad(x);
-                let mut xi = DVector::zeros(n);
-                xi.rows_mut(0, np).copy_from(&x);
-                for (j, c) in outputs.iter().enumerate() {
-                    let y = c.dot(&x);
-                    for i in 0..chain {
-                        xi[np + j * chain + i] = y;
-                    }
-                }
-                xi
-            })
-        })
+        .map(|h| h.table(zero_pitch, |x| model_rest(&pad(x), &outputs, chain, n)))
         .transpose()?;
     Ok(DiscreteLaw {
         period_s: t,
