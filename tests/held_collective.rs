@@ -122,8 +122,8 @@ fn no_collective_gives_the_plain_law() {
 /// On the nonlinear truth at 35 deg the law linearised there tracks the half-p within the
 /// thesis's 0.034 rad and the free decay settles within 1.5 rev at every rung (the issue's
 /// goals); the law made about zero pitch, which takes the blade's rest for the linear one and
-/// its propeller stiffness for 2.9 times the tangent's, does neither (measured: 0.042 rad,
-/// 13.7 rev; linearised: 0.015 rad, 0.74 rev).
+/// its propeller stiffness for 2.9 times the tangent's, does neither (measured on the CLI's
+/// 6000 s runs: 0.042 rad, 13.7 rev; made about the collective: 0.015 rad, 0.74 rev).
 #[test]
 fn the_held_collective_law_tracks_and_settles_on_the_exact_moment() {
     let held = common::ideal_report(&at_collective(35.0, LinearisedAbout::HeldCollective));

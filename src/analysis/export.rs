@@ -235,9 +235,22 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
             let mut inner_only = system.clone();
             inner_only.law = system.law.without_outer_loop();
             let model = inner_only.linear_model();
-            let (a, b) = (model.a, model.b);
+            let (mut a, b) = (model.a, model.b);
+            let mut name = "inner loop closed";
+            // A frame law made about a held collective, on the exact moment: the truth's tangent
+            // about its rest there, the plant its `--loop frame` closed loop runs on.
+            if let crate::control::law::RootLaw::Discrete {
+                inner_gain_a_per_rad,
+                law,
+            } = &system.law
+            {
+                if law.operating_point.is_some() {
+                    a = system.sampled_inner_plant(*inner_gain_a_per_rad).a;
+                    name = "inner loop closed, linearised about the held collective's rest";
+                }
+            }
             (
-                "inner loop closed",
+                name,
                 a.view((0, 0), (2 * n, 2 * n)).into_owned(),
                 b.view((0, 0), (2 * n, 1)).into_owned(),
                 "theta_cmd_rad",

@@ -243,18 +243,27 @@ impl ClosedLoop {
             .chain(self.extra_station_outputs())
             .map(|c| c.rows(0, plant_states).into_owned())
             .collect();
-        // A law made about a held collective runs on the truth's tangent about its own rest
-        // there, when the truth's propeller moment is the exact one.
-        let mut inner = self.inner_loop_plant(*inner_gain_a_per_rad);
-        if let Some(op) = &law.operating_point {
-            let spin = self.ladder.params.spin_rate_rad_s;
-            if self.effects.propeller == PropellerMoment::Nonlinear {
-                if let Some(x) = inner.held_pitch_equilibrium(spin, op.collective_rad) {
-                    inner = inner.tangent_about(spin, &x);
-                }
-            }
+        Some(law.sampled_loop(
+            &self.sampled_inner_plant(*inner_gain_a_per_rad),
+            &outputs,
+            stepper::effective_delay_s(self, delay_s),
+        ))
+    }
+
+    /// The truth's inner loop of gain `ki` as a frame law's sampled loop runs on it: about zero
+    /// pitch, or, for a law made about a held collective on a truth with the exact propeller
+    /// moment, the truth's tangent about its own rest at that collective.
+    pub fn sampled_inner_plant(&self, ki: f64) -> InnerLoopPlant {
+        let inner = self.inner_loop_plant(ki);
+        let held = self.law.frame().and_then(|l| l.operating_point.as_ref());
+        let (Some(op), PropellerMoment::Nonlinear) = (held, self.effects.propeller) else {
+            return inner;
+        };
+        let spin = self.ladder.params.spin_rate_rad_s;
+        match inner.held_pitch_equilibrium(spin, op.collective_rad) {
+            Some(x) => inner.tangent_about(spin, &x),
+            None => inner,
         }
-        Some(law.sampled_loop(&inner, &outputs, stepper::effective_delay_s(self, delay_s)))
     }
 
     /// Row vectors picking the differential twist at each further station from x.
