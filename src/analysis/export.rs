@@ -241,11 +241,11 @@ pub fn export_state_space(system: &ClosedLoop, kind: ExportKind) -> ExportedStat
             // about its rest there, the plant its `--loop frame` closed loop runs on.
             if let crate::control::law::RootLaw::Discrete {
                 inner_gain_a_per_rad,
-                law,
+                ..
             } = &system.law
             {
-                if law.operating_point.is_some() {
-                    a = system.sampled_inner_plant(*inner_gain_a_per_rad).a;
+                if let Some(tangent) = system.held_collective_tangent(*inner_gain_a_per_rad) {
+                    a = tangent.a;
                     name = "inner loop closed, linearised about the held collective's rest";
                 }
             }

@@ -175,8 +175,7 @@ mod tests {
         // The open loop's own first modes (0.0009-0.007 %, far below the 0.5 % floor) hold as
         // they are; the same mode with half its damping falls short; a pole at 41 /rev is not
         // checked.
-        let open = open_loop_poles(&ladder);
-        let mut sorted = open.clone();
+        let mut sorted = open_loop_poles(&ladder);
         sorted.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
         let check = light_poles(&sorted[..3], &ladder, spin);
         assert_eq!((check.checked, check.short.len()), (3, 0));

@@ -251,19 +251,24 @@ impl ClosedLoop {
     }
 
     /// The truth's inner loop of gain `ki` as a frame law's sampled loop runs on it: about zero
-    /// pitch, or, for a law made about a held collective on a truth with the exact propeller
-    /// moment, the truth's tangent about its own rest at that collective.
+    /// pitch, or its [`Self::held_collective_tangent`].
     pub fn sampled_inner_plant(&self, ki: f64) -> InnerLoopPlant {
-        let inner = self.inner_loop_plant(ki);
-        let held = self.law.frame().and_then(|l| l.operating_point.as_ref());
-        let (Some(op), PropellerMoment::Nonlinear) = (held, self.effects.propeller) else {
-            return inner;
-        };
-        let spin = self.ladder.params.spin_rate_rad_s;
-        match inner.held_pitch_equilibrium(spin, op.collective_rad) {
-            Some(x) => inner.tangent_about(spin, &x),
-            None => inner,
+        self.held_collective_tangent(ki)
+            .unwrap_or_else(|| self.inner_loop_plant(ki))
+    }
+
+    /// For a frame law made about a held collective on a truth with the exact propeller moment,
+    /// the truth's inner loop of gain `ki` linearised about its own rest at that collective; None
+    /// otherwise (or when it has no rest there).
+    pub fn held_collective_tangent(&self, ki: f64) -> Option<InnerLoopPlant> {
+        let op = self.law.frame()?.operating_point.as_ref()?;
+        if self.effects.propeller != PropellerMoment::Nonlinear {
+            return None;
         }
+        let spin = self.ladder.params.spin_rate_rad_s;
+        let inner = self.inner_loop_plant(ki);
+        let x = inner.held_pitch_equilibrium(spin, op.collective_rad)?;
+        Some(inner.tangent_about(spin, &x))
     }
 
     /// Row vectors picking the differential twist at each further station from x.

@@ -99,29 +99,27 @@ impl<'a> DiscreteFilter<'a> {
         &self.p
     }
 
-    /// The model state the reference makes at `t_s` (module doc).
+    /// The model state the reference makes at `t_s` (module doc): the rest under its held part
+    /// ([`DiscreteLaw::held_state`]: the linear model's `xi_eq` per unit pitch, or the exact rest
+    /// about a held collective), and a sine's forced response blended in over its first quarter
+    /// period.
     pub fn reference_state(&self, t_s: f64) -> DVector<f64> {
-        if self.law.operating_point.is_some() {
-            return self.reference_state_held(t_s);
-        }
         let r = &self.reference;
-        let quasi_static = &self.law.xi_eq * r.theta_ref(t_s);
-        match &self.phasor {
-            Some(p) => {
-                let e = Complex::from_polar(r.amplitude_rad, r.omega_rad_s * t_s + r.phase_rad);
-                let forced = p.map(|z| (z * e).im);
-                let s = (t_s / (0.25 * r.period_s())).clamp(0.0, 1.0);
-                let blend = s * s * (3.0 - 2.0 * s);
-                if r.collective_rad == 0.0 {
-                    forced * blend + quasi_static * (1.0 - blend)
-                } else {
-                    // The held collective is quasi-static; the sine blends into its response.
-                    let held = &self.law.xi_eq * r.collective_at(t_s);
-                    let sine = &self.law.xi_eq * (r.theta_ref(t_s) - r.collective_at(t_s));
-                    forced * blend + sine * (1.0 - blend) + held
-                }
-            }
-            None => quasi_static,
+        let held_rad = self.held_pitch_rad(t_s);
+        let Some(p) = &self.phasor else {
+            return self.law.held_state(held_rad);
+        };
+        let e = Complex::from_polar(r.amplitude_rad, r.omega_rad_s * t_s + r.phase_rad);
+        let forced = p.map(|z| (z * e).im);
+        let s = (t_s / (0.25 * r.period_s())).clamp(0.0, 1.0);
+        let blend = s * s * (3.0 - 2.0 * s);
+        let sine = &self.law.xi_eq * (r.theta_ref(t_s) - held_rad);
+        let moving = forced * blend + sine * (1.0 - blend);
+        // The held collective is quasi-static; the sine blends into its response.
+        if held_rad == 0.0 {
+            moving
+        } else {
+            moving + self.law.held_state(held_rad)
         }
     }
 
@@ -132,24 +130,6 @@ impl<'a> DiscreteFilter<'a> {
             Some(_) => self.reference.collective_at(t_s),
             None => self.reference.theta_ref(t_s),
         }
-    }
-
-    /// [`Self::reference_state`] of a model linearised about a held collective: the exact rest
-    /// under the held part, the tangent's response to the rest (the sine blended into its forced
-    /// response as for the linear model).
-    fn reference_state_held(&self, t_s: f64) -> DVector<f64> {
-        let r = &self.reference;
-        let held_rad = self.held_pitch_rad(t_s);
-        let held = self.law.held_state(held_rad);
-        let Some(p) = &self.phasor else {
-            return held;
-        };
-        let e = Complex::from_polar(r.amplitude_rad, r.omega_rad_s * t_s + r.phase_rad);
-        let forced = p.map(|z| (z * e).im);
-        let s = (t_s / (0.25 * r.period_s())).clamp(0.0, 1.0);
-        let blend = s * s * (3.0 - 2.0 * s);
-        let sine = &self.law.xi_eq * (r.theta_ref(t_s) - held_rad);
-        forced * blend + sine * (1.0 - blend) + held
     }
 
     /// Update with a frame at the update instant `t_s` (one reading per station, in the law's
